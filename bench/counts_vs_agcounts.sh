@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # ActiGraph counts of seven days of 30 Hz three-axis raw data (18 144 000 samples, 60 s
-# epochs): vestib-firmware's ActivityCounter against agcounts (`get_counts`) on the same
-# data in the same run. See BENCHMARKS.md, "Counts: seven days at 30 Hz".
+# epochs): vestib-firmware's ActivityCounter, per sample (`push`) and batched
+# (`push_slice`), against agcounts (`get_counts`) on the same data in the same run.
+# See BENCHMARKS.md, "Counts: seven days at 30 Hz".
 #
 #   bench/counts_vs_agcounts.sh            # from the repository root (or anywhere)
 #
@@ -115,40 +116,44 @@ print("last " + " ".join(str(int(v)) for v in counts[-1]))
 counts.astype("<u4").tofile(out)
 EOF
 
-echo "vestib: $RUST_RUNS runs ..." >&2
-"$BIN" "$RAW" "$RATE" "$EPOCH" "$RUST_RUNS" "$WORK/vestib.u32" >"$WORK/vestib.txt"
-grep '^run ' "$WORK/vestib.txt" | sed 's/^/vestib /' >&2
-
 field() { grep "^$2 " "$1" | cut -d' ' -f2-; }
-for key in samples epochs total first last; do
-    a="$(field "$WORK/ag.txt" "$key")"
-    v="$(field "$WORK/vestib.txt" "$key")"
-    if [[ "$a" != "$v" ]]; then
-        echo "MISMATCH in $key: agcounts '$a', vestib '$v'" >&2
+for path in push slice; do
+    echo "vestib ($path): $RUST_RUNS runs ..." >&2
+    COUNTS_PATH=$path "$BIN" "$RAW" "$RATE" "$EPOCH" "$RUST_RUNS" "$WORK/$path.u32" >"$WORK/$path.txt"
+    grep '^run ' "$WORK/$path.txt" | sed "s/^/vestib $path /" >&2
+    for key in samples epochs total first last; do
+        a="$(field "$WORK/ag.txt" "$key")"
+        v="$(field "$WORK/$path.txt" "$key")"
+        if [[ "$a" != "$v" ]]; then
+            echo "MISMATCH ($path) in $key: agcounts '$a', vestib '$v'" >&2
+            exit 1
+        fi
+    done
+    if ! cmp -s "$WORK/ag.u32" "$WORK/$path.u32"; then
+        echo "MISMATCH ($path): epoch counts differ (cmp $WORK/ag.u32 $WORK/$path.u32)" >&2
         exit 1
     fi
 done
-if ! cmp -s "$WORK/ag.u32" "$WORK/vestib.u32"; then
-    echo "MISMATCH: epoch counts differ (cmp $WORK/ag.u32 $WORK/vestib.u32)" >&2
-    exit 1
-fi
 
+runs() { grep '^run ' "$1" | cut -d' ' -f3 | xargs printf '%.3f '; }
 SAMPLES="$(field "$WORK/ag.txt" samples)"
 EPOCHS="$(field "$WORK/ag.txt" epochs)"
 AG_S="$(field "$WORK/ag.txt" median_s)"
-VE_S="$(field "$WORK/vestib.txt" median_s)"
-AG_RUNS_S="$(grep '^run ' "$WORK/ag.txt" | cut -d' ' -f3 | xargs printf '%.3f ' )"
-VE_RUNS_S="$(grep '^run ' "$WORK/vestib.txt" | cut -d' ' -f3 | xargs printf '%.3f ')"
+PU_S="$(field "$WORK/push.txt" median_s)"
+SL_S="$(field "$WORK/slice.txt" median_s)"
+AG_RUNS_S="$(runs "$WORK/ag.txt")"
+PU_RUNS_S="$(runs "$WORK/push.txt")"
+SL_RUNS_S="$(runs "$WORK/slice.txt")"
 
 echo
-echo "$SAMPLES samples ($DAYS days at $RATE Hz), $EPOCHS epochs of $EPOCH s; all epoch counts identical"
+echo "$SAMPLES samples ($DAYS days at $RATE Hz), $EPOCHS epochs of $EPOCH s; all epoch counts identical (both paths)"
 echo "(total per axis: $(field "$WORK/ag.txt" total); first epoch: $(field "$WORK/ag.txt" first); last: $(field "$WORK/ag.txt" last))"
-echo "agcounts runs (s): ${AG_RUNS_S% }; vestib runs (s): ${VE_RUNS_S% }"
+echo "agcounts runs (s): ${AG_RUNS_S% }; push: ${PU_RUNS_S% }; push_slice: ${SL_RUNS_S% }"
 echo
-awk -v n="$SAMPLES" -v ag="$AG_S" -v ve="$VE_S" -v agr="$AG_RUNS" -v ver="$RUST_RUNS" 'BEGIN {
-    print "| implementation | median wall (s) | samples/s | ratio to agcounts |"
-    print "|---|---:|---:|---:|"
-    printf "| agcounts 0.2.6 `get_counts` (baseline, %d runs) | %.3f | %.3g | 1.00 |\n", agr, ag, n / ag
-    printf "| vestib `ActivityCounter` (%d runs) | %.3f | %.3g | %.3f |\n", ver, ve, n / ve, ve / ag
-    printf "\nvestib is %.1fx faster than agcounts\n", ag / ve
+awk -v n="$SAMPLES" -v ag="$AG_S" -v pu="$PU_S" -v sl="$SL_S" -v agr="$AG_RUNS" -v ver="$RUST_RUNS" 'BEGIN {
+    print "| implementation | median wall (s) | ns/sample | ratio to agcounts | speed-up |"
+    print "|---|---:|---:|---:|---:|"
+    printf "| agcounts 0.2.6 `get_counts` (baseline, %d runs) | %.3f | %.1f | 1.00 | 1.0x |\n", agr, ag, 1e9 * ag / n
+    printf "| vestib `ActivityCounter::push` per sample (%d runs) | %.3f | %.1f | %.3f | %.1fx |\n", ver, pu, 1e9 * pu / n, pu / ag, ag / pu
+    printf "| vestib `ActivityCounter::push_slice` (%d runs) | %.3f | %.1f | %.3f | %.1fx |\n", ver, sl, 1e9 * sl / n, sl / ag, ag / sl
 }'

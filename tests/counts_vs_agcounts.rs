@@ -55,6 +55,29 @@ fn rust_counts(rate: u16, epoch_s: u16, raw: &[[f64; 3]]) -> Vec<[u32; 3]> {
         }
     }
     out.extend(c.finish().map(|e| e.counts));
+    // The batched path gives the same counts, fed in uneven slices (chunk and epoch
+    // boundaries fall anywhere), also mixed with single pushes.
+    let mut sliced = Vec::new();
+    let mut rest = raw;
+    let mut k = 0usize;
+    while !rest.is_empty() {
+        let len = (37 + 101 * k % 1013).min(rest.len());
+        let (head, tail) = rest.split_at(len);
+        if k % 3 == 2 {
+            for s in head {
+                sliced.extend(c.push(*s).map(|e| e.counts));
+            }
+        } else {
+            c.push_slice(head, |e| sliced.push(e.counts));
+        }
+        rest = tail;
+        k += 1;
+    }
+    sliced.extend(c.finish().map(|e| e.counts));
+    assert_eq!(
+        sliced, out,
+        "{rate} Hz, epoch {epoch_s} s: push_slice vs push"
+    );
     out
 }
 
@@ -86,6 +109,21 @@ fn check_rate(rate: u16) {
     for epoch_s in [1u16, 5, 10, 60] {
         let want = expected(&json, rate, epoch_s);
         let got = rust_counts(rate, epoch_s, &raw);
+        // What `vestib counts` computes (batched, flushed at the end): the same.
+        let host = vestib::pa_commands::counts(
+            &vestib::pa_commands::RawForCounts {
+                rate_hz: rate as f64,
+                start_s: 0.0,
+                samples_g: raw.clone(),
+                axis_names: ["x", "y", "z"].map(String::from),
+                timezone: None,
+                filled: vec![false; raw.len()],
+                warnings: Vec::new(),
+            },
+            epoch_s,
+        )
+        .unwrap();
+        assert_eq!(host, want, "{rate} Hz, {epoch_s} s: vestib counts");
         assert_eq!(
             got.len(),
             want.len(),

@@ -19,16 +19,30 @@ fn usage() -> ! {
     std::process::exit(2)
 }
 
-fn count(raw: &[[f64; 3]], params: CountsParams) -> Vec<[u32; 3]> {
+/// How the counter is fed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Path {
+    /// `push` per sample (the device's streaming path).
+    Push,
+    /// `push_slice` on the whole recording, portable code.
+    Slice,
+}
+
+fn count(raw: &[[f64; 3]], params: CountsParams, path: Path) -> Vec<[u32; 3]> {
     let mut counter = ActivityCounter::new(params).unwrap_or_else(|e| {
         eprintln!("counts_file: {e}");
         std::process::exit(2)
     });
     let mut out = Vec::with_capacity(raw.len() / (params.sample_rate_hz as usize).max(1));
-    for s in raw {
-        if let Some(e) = counter.push(*s) {
-            out.push(e.counts);
+    match path {
+        Path::Push => {
+            for s in raw {
+                if let Some(e) = counter.push(*s) {
+                    out.push(e.counts);
+                }
+            }
         }
+        Path::Slice => counter.push_slice(raw, |e| out.push(e.counts)),
     }
     out.extend(counter.finish().map(|e| e.counts));
     out
@@ -71,11 +85,21 @@ fn main() {
     drop(bytes);
     println!("samples {}", raw.len());
 
+    let path = match std::env::var("COUNTS_PATH").as_deref() {
+        Ok("push") => Path::Push,
+        Ok("slice") | Err(_) => Path::Slice,
+        Ok(other) => {
+            eprintln!("counts_file: COUNTS_PATH={other}: expected push or slice");
+            std::process::exit(2)
+        }
+    };
+    println!("path {path:?}");
+
     let mut walls = Vec::with_capacity(runs.max(1));
     let mut counts = Vec::new();
     for i in 0..runs.max(1) {
         let start = Instant::now();
-        counts = count(black_box(&raw), params);
+        counts = count(black_box(&raw), params, path);
         let wall = start.elapsed().as_secs_f64();
         black_box(&counts);
         println!("run {i} {wall:.6}");

@@ -181,11 +181,9 @@ pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, String>
     };
     let mut counter = ActivityCounter::new(params).map_err(|e| e.to_string())?;
     let mut out = Vec::new();
-    for s in &raw.samples_g {
-        if let Some(e) = counter.push(*s) {
-            out.push(e.counts);
-        }
-    }
+    counter.push_slice(&raw.samples_g, |e| out.push(e.counts));
+    // The 32-128 Hz resampler still holds 0.5 s, which may complete a last epoch.
+    out.extend(counter.finish().map(|e| e.counts));
     Ok(out)
 }
 

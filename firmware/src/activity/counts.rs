@@ -226,7 +226,78 @@ impl BandPass {
     }
 }
 
+/// 30 Hz samples staged per chunk by [`ActivityCounter::push_slice`]: the chunk buffers
+/// live on the stack (`SLICE_CHUNK` x (32 + 32 + 16) bytes = 10 KiB).
+pub const SLICE_CHUNK: usize = 128;
+
+/// The band-pass of a chunk of 30 Hz samples, lane-major: `x[i]` holds sample `i` of
+/// the three axes in lanes 0-2 (lane 3 is padding, zero), `z[n]` state `n` of each
+/// lane, `y[i]` the output. Every lane runs exactly the operations of
+/// [`BandPass::filter`], so the values are the same doubles; the layout lets the
+/// compiler put one sample of all axes in vector registers, where
+/// the per-sample path runs the axes one after the other. Only arithmetic in the
+/// loop: the trimming is a separate pass, off the filter's dependency chain.
+#[inline(always)]
+fn band_pass_lanes(z: &mut [[f64; 4]; 8], x: &[[f64; 4]], y: &mut [[f64; 4]]) {
+    /// `z + x b - y a` per lane, in this order (as `lfilter`).
+    #[inline(always)]
+    fn step(z: [f64; 4], x: [f64; 4], b: f64, y: [f64; 4], a: f64) -> [f64; 4] {
+        [
+            z[0] + x[0] * b - y[0] * a,
+            z[1] + x[1] * b - y[1] * a,
+            z[2] + x[2] * b - y[2] * a,
+            z[3] + x[3] * b - y[3] * a,
+        ]
+    }
+    let (b, a) = (BPF_B, BPF_A);
+    let [mut z0, mut z1, mut z2, mut z3, mut z4, mut z5, mut z6, mut z7] = *z;
+    for (xn, yo) in x.iter().zip(y.iter_mut()) {
+        let xn = *xn;
+        let yn = step(z0, xn, b[0], [0.0; 4], 0.0);
+        z0 = step(z1, xn, b[1], yn, a[1]);
+        z1 = step(z2, xn, b[2], yn, a[2]);
+        z2 = step(z3, xn, b[3], yn, a[3]);
+        z3 = step(z4, xn, b[4], yn, a[4]);
+        z4 = step(z5, xn, b[5], yn, a[5]);
+        z5 = step(z6, xn, b[6], yn, a[6]);
+        z6 = step(z7, xn, b[7], yn, a[7]);
+        z7 = [
+            b[8] * xn[0] - a[8] * yn[0],
+            b[8] * xn[1] - a[8] * yn[1],
+            b[8] * xn[2] - a[8] * yn[2],
+            b[8] * xn[3] - a[8] * yn[3],
+        ];
+        *yo = yn;
+    }
+    *z = [z0, z1, z2, z3, z4, z5, z6, z7];
+}
+
+/// [`round_3_decimals`] of every lane, in a loop the compiler can vectorise: the
+/// 1.5 * 2^52 rounding is exact below 2^51 in magnitude; a chunk with any larger
+/// value (over 2e12 g) takes the per-value path with libm's `rint`.
+#[inline(always)]
+fn round_3_decimals_lanes(x: &mut [[f64; 4]]) {
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    const LIMIT: f64 = 2_251_799_813_685_248.0;
+    let small = x.iter().all(|v| {
+        v.iter()
+            .fold(true, |ok, &c| ok & ((c * 1000.0).abs() < LIMIT))
+    });
+    if !small {
+        for v in x.iter_mut() {
+            *v = v.map(round_3_decimals);
+        }
+        return;
+    }
+    for v in x.iter_mut() {
+        for c in v.iter_mut() {
+            *c = ((*c * 1000.0 + ROUNDER) - ROUNDER) / 1000.0;
+        }
+    }
+}
+
 /// Steps 3-4: gain, `|.|`, dead-band, saturation, floor. Returns 0 or 4..=128.
+#[inline(always)]
 pub fn trim(filtered: f64) -> u32 {
     let v = libm::fabs(COUNTS_GAIN * filtered);
     let v = if v < DEAD_BAND {
@@ -305,6 +376,133 @@ impl ActivityCounter {
             Resampler::Pow2(r) => r.push(x).map(|v| v.map(round_3_decimals)),
         };
         at_30hz.and_then(|s| self.push_30hz(s))
+    }
+
+    /// Many raw samples at once, the same counts as [`Self::push`] on each in turn
+    /// (bit-exact, tested), about twice as fast on a host: the 30 Hz samples are
+    /// staged in chunks of [`SLICE_CHUNK`], rounded in one vectorisable pass, and
+    /// band-passed with the three axes as the lanes of one `[f64; 4]` ([`band_pass_lanes`]).
+    /// `sink` gets each completed epoch. Slices may have any length and may be mixed
+    /// with `push`; call [`Self::finish`] at the end. Stack: 10 KiB.
+    pub fn push_slice(&mut self, samples: &[[f64; 3]], mut sink: impl FnMut(EpochCounts)) {
+        let mut staged = [[0.0f64; 4]; SLICE_CHUNK];
+        let mut n = 0;
+        // 30, 60, 90 Hz: no low-pass, keep every M-th sample (Rational30 with L = 1),
+        // written out here so the loop is a strided copy with rounding.
+        if let Resampler::Rational(r) = &mut self.resampler {
+            if let Some(m) = r.plain_decimation() {
+                let mut phase = r.phase();
+                let mut held = self.last_finite;
+                for s in samples {
+                    for a in 0..3 {
+                        held[a] = if s[a].is_finite() { s[a] } else { held[a] };
+                    }
+                    if phase == 0 {
+                        staged[n] = [held[0], held[1], held[2], 0.0];
+                        n += 1;
+                        if n == SLICE_CHUNK {
+                            round_3_decimals_lanes(&mut staged);
+                            self.push_30hz_chunk(&staged, &mut sink);
+                            n = 0;
+                        }
+                    }
+                    phase += 1;
+                    if phase == m {
+                        phase = 0;
+                    }
+                }
+                self.last_finite = held;
+                round_3_decimals_lanes(&mut staged[..n]);
+                if let Resampler::Rational(r) = &mut self.resampler {
+                    r.set_phase(phase);
+                }
+                self.push_30hz_chunk(&staged[..n], &mut sink);
+                return;
+            }
+        }
+        for s in samples {
+            for a in 0..3 {
+                if s[a].is_finite() {
+                    self.last_finite[a] = s[a];
+                }
+            }
+            let x = self.last_finite;
+            let at_30hz = match &mut self.resampler {
+                Resampler::Rational(r) => r.push(x),
+                Resampler::Pow2(r) => r.push(x).map(|v| v.map(round_3_decimals)),
+            };
+            if let Some(v) = at_30hz {
+                staged[n] = [v[0], v[1], v[2], 0.0];
+                n += 1;
+                if n == SLICE_CHUNK {
+                    self.push_30hz_chunk(&staged, &mut sink);
+                    n = 0;
+                }
+            }
+        }
+        self.push_30hz_chunk(&staged[..n], &mut sink);
+    }
+
+    /// Steps 2-6 for a chunk of 30 Hz samples (rounded, lane-major), see
+    /// [`Self::push_slice`].
+    #[inline(always)]
+    fn push_30hz_chunk(&mut self, x: &[[f64; 4]], sink: &mut impl FnMut(EpochCounts)) {
+        let Some(first) = x.first() else {
+            return;
+        };
+        if !self.band_pass.started {
+            for a in 0..3 {
+                self.band_pass.z[a] = BPF_ZI.map(|zi| zi * first[a]);
+            }
+            self.band_pass.started = true;
+        }
+        let mut z = [[0.0f64; 4]; 8];
+        for (n, zn) in z.iter_mut().enumerate() {
+            for a in 0..3 {
+                zn[a] = self.band_pass.z[a][n];
+            }
+        }
+        let mut filtered = [[0.0f64; 4]; SLICE_CHUNK];
+        let filtered = &mut filtered[..x.len()];
+        band_pass_lanes(&mut z, x, filtered);
+        for (n, zn) in z.iter().enumerate() {
+            for a in 0..3 {
+                self.band_pass.z[a][n] = zn[a];
+            }
+        }
+        let mut trimmed = [[0u32; 4]; SLICE_CHUNK];
+        let trimmed = &mut trimmed[..x.len()];
+        for (t, y) in trimmed.iter_mut().zip(filtered.iter()) {
+            for l in 0..4 {
+                t[l] = trim(y[l]);
+            }
+        }
+        let blocks_per_epoch = self.params.blocks_per_epoch();
+        for t in trimmed.iter() {
+            for a in 0..3 {
+                self.block_sum[a] += t[a];
+            }
+            self.block_len += 1;
+            if self.block_len < 3 {
+                continue;
+            }
+            for a in 0..3 {
+                self.epoch_sum[a] += self.block_sum[a] / 3;
+            }
+            self.block_sum = [0; 3];
+            self.block_len = 0;
+            self.epoch_len += 1;
+            if self.epoch_len < blocks_per_epoch {
+                continue;
+            }
+            sink(EpochCounts {
+                index: self.epoch_index,
+                counts: self.epoch_sum,
+            });
+            self.epoch_sum = [0; 3];
+            self.epoch_len = 0;
+            self.epoch_index += 1;
+        }
     }
 
     /// End of the recording. The 32-128 Hz path still holds 0.5 s of samples in its
@@ -485,6 +683,39 @@ mod tests {
         let mut held = clean.clone();
         held[200] = [held[199][0], held[199][1], 1.0];
         assert_eq!(run(p, bad), run(p, held));
+    }
+
+    #[test]
+    fn push_slice_equals_push_with_bad_samples_and_uneven_slices() {
+        for rate in [30u16, 50, 60, 64, 90, 100] {
+            let p = CountsParams {
+                sample_rate_hz: rate,
+                epoch_s: 1,
+            };
+            let mut raw: Vec<[f64; 3]> = (0..rate as usize * 40)
+                .map(|i| {
+                    let t = i as f64 / rate as f64;
+                    [
+                        0.9 * libm::sin(5.0 * t),
+                        -0.98 + 0.4 * libm::sin(11.0 * t + 1.0),
+                        0.3 * libm::cos(3.0 * t),
+                    ]
+                })
+                .collect();
+            raw[0][1] = f64::NAN; // before any finite value: held at 0
+            raw[333] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+            raw[334][2] = f64::NAN;
+            raw[700][0] = 3.0e13; // beyond the fast rounding's range
+            let expected = run(p, raw.iter().copied());
+            let mut c = ActivityCounter::new(p).unwrap();
+            let mut got = Vec::new();
+            for chunk in raw.chunks(77) {
+                c.push_slice(chunk, |e| got.push(e.counts));
+            }
+            got.extend(c.finish().map(|e| e.counts));
+            assert_eq!(got, expected, "{rate} Hz");
+            assert!(expected.iter().any(|e| e[0] > 0), "{rate} Hz: {expected:?}");
+        }
     }
 
     #[test]

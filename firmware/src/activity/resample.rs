@@ -20,6 +20,7 @@
 /// integer with ties to even under IEEE 754 default rounding: the value `rint`
 /// returns (a rounded zero may come out +0 instead of -0, which no later step can
 /// tell apart), inline (libm's `rint` is an out-of-line call: 14 % of the run time).
+#[inline(always)]
 pub fn round_3_decimals(x: f64) -> f64 {
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
     let y = x * 1000.0;
@@ -87,6 +88,23 @@ impl Rational30 {
             low_pass: !matches!(sample_rate_hz, 30 | 60 | 90),
             phase: 0,
         })
+    }
+
+    /// `Some(M)` when this is a plain decimation by M (30, 60, 90 Hz: L = 1, no
+    /// low-pass): the 30 Hz samples are the raw samples at phase 0, rounded.
+    pub fn plain_decimation(&self) -> Option<u8> {
+        (self.l == 1 && !self.low_pass).then_some(self.m)
+    }
+
+    /// Index of the next zero-stuffed sample, modulo M.
+    pub fn phase(&self) -> u8 {
+        self.phase
+    }
+
+    /// Sets the phase after samples were decimated outside [`Self::push`]
+    /// (see [`Self::plain_decimation`]).
+    pub fn set_phase(&mut self, phase: u8) {
+        self.phase = phase % self.m;
     }
 
     /// One raw sample in g; at most one 30 Hz sample (rounded to 3 decimals) out.
