@@ -49,6 +49,129 @@ pub enum Command {
     /// minutes, wear, intensity minutes and MVPA bouts per participant-day and per
     /// participant.
     Epochs(EpochsArgs),
+    /// Score Dizziness Handicap Inventory answers: total 0-100, physical, functional
+    /// and emotional subscales, severity band; a missing or invalid answer makes that
+    /// participant's score missing with the reason.
+    Dhi(DhiArgs),
+    /// Statistics on any CSV, printed as SPSS lays them out: describe (descriptives and
+    /// frequencies), spearman (rank correlation), logit (binary logistic regression
+    /// with Hosmer-Lemeshow) and chi2 (crosstab, Pearson, Yates, Fisher).
+    Stats(StatsArgs),
+    /// The PA/dizziness study report of the thesis (Contribution VI) from `vestib
+    /// epochs` participants.csv, DHI answers and participant information.
+    Study(StudyArgs),
+}
+
+/// Which analysis `vestib stats` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StatsTest {
+    /// n, mean, SD, median, min, max of numeric columns; frequencies of text columns.
+    Describe,
+    /// Spearman rank correlation of each --x column with --y (ties averaged).
+    Spearman,
+    /// Binary logistic regression of --y (0/1 or two labels) on the --x columns.
+    Logit,
+    /// Crosstab of --x by --y with Pearson chi-square (Yates and Fisher for 2 x 2).
+    Chi2,
+}
+
+#[derive(Args, Debug)]
+pub struct StatsArgs {
+    /// The analysis.
+    #[arg(value_enum)]
+    pub test: StatsTest,
+    /// The data: a CSV file with a header line (comma, semicolon or tab).
+    pub file: PathBuf,
+    /// Column(s): predictors (logit), variables to correlate with --y (spearman), rows
+    /// of the crosstab (chi2), variables to describe (describe). Comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub x: Vec<String>,
+    /// Column: outcome (logit), the other variable (spearman), columns of the crosstab
+    /// (chi2). Not used by describe.
+    #[arg(long)]
+    pub y: Option<String>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// logit: the value of --y that counts as the event (1), for text outcomes other
+    /// than yes/no.
+    #[arg(long)]
+    pub event: Option<String>,
+    /// logit: groups of the Hosmer-Lemeshow test.
+    #[arg(long, default_value_t = 10)]
+    pub hl_groups: usize,
+    /// spearman: also a permutation p-value from this many random permutations (exact
+    /// enumeration when n <= 8).
+    #[arg(long)]
+    pub permutations: Option<usize>,
+    /// Seed of the permutation test.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print the time spent reading and fitting on stderr.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct DhiArgs {
+    /// Answers: wide (an id column and 25 item columns dhi1..dhi25) or long (id, item,
+    /// answer) CSV.
+    pub file: PathBuf,
+    /// Answer scale: `pt5` (the thesis' Portuguese version, 0-4 per item) or
+    /// `original` (Jacobson & Newman 1990: no 0, sometimes 2, yes 4).
+    #[arg(long, default_value = "pt5")]
+    pub scale: String,
+    /// Severity bands: `thesis` (none 0, light 1-15, mild 16-35, moderate 36-53,
+    /// severe 54-100), `jacobson`, or custom `label:min-max,...` covering 0-100.
+    #[arg(long, default_value = "thesis")]
+    pub bands: String,
+    /// Write the scores here (CSV: id,total,physical,functional,emotional,severity,...).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the scores and summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct StudyArgs {
+    /// Physical activity per participant: `vestib epochs` participants.csv (columns
+    /// participant, valid, sedentary/light/moderate/vigorous_min_per_day).
+    #[arg(long)]
+    pub pa: PathBuf,
+    /// DHI answers (as for `vestib dhi`) of the participants who reported dizziness.
+    #[arg(long)]
+    pub dhi: PathBuf,
+    /// Participant information: id, and optionally dizziness (yes/no), sport_impact
+    /// (high/low), age_years, bmi_kg_m2. Without it, dizziness = has DHI answers.
+    #[arg(long)]
+    pub participants: Option<PathBuf>,
+    /// DHI answer scale (see `vestib dhi`).
+    #[arg(long, default_value = "pt5")]
+    pub scale: String,
+    /// DHI severity bands (see `vestib dhi`).
+    #[arg(long, default_value = "thesis")]
+    pub bands: String,
+    /// DHI score of participants without dizziness (not given the DHI, as in the
+    /// thesis) in the correlations: `zero` (no handicap) or `missing` (left out).
+    #[arg(long, value_enum, default_value_t = NoDizzinessScore::Zero)]
+    pub no_dizziness_score: NoDizzinessScore,
+    /// Also permutation p-values for the Spearman correlations (this many).
+    #[arg(long)]
+    pub permutations: Option<usize>,
+    /// Seed of the permutation test.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder: report.md, report.json, the tables as CSV, the figures as PNG.
+    #[arg(long, default_value = "study-out")]
+    pub out_dir: PathBuf,
+}
+
+/// What DHI score participants without dizziness get.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum NoDizzinessScore {
+    Zero,
+    Missing,
 }
 
 #[derive(Args, Debug)]
@@ -255,6 +378,10 @@ pub struct MotionArgs {
 pub enum SynthCommand {
     /// A recording of a maneuver from its exact kinematics, plus <OUT stem>.truth.csv.
     Maneuver(SynthArgs),
+    /// A demonstration PA/dizziness cohort with a known, stated effect (see
+    /// `vestib::synth_cohort`): a week of epochs per participant, DHI answers for those
+    /// who report dizziness, participant information and the truth.
+    Cohort(SynthCohortArgs),
 }
 
 #[derive(Args, Debug)]
@@ -400,4 +527,26 @@ fn parse_triple(s: &str) -> Result<[f64; 3], String> {
             format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
         })?;
     <[f64; 3]>::try_from(v).map_err(|_| format!("`{s}`: expected exactly three numbers"))
+}
+
+#[derive(Args, Debug)]
+pub struct SynthCohortArgs {
+    /// Participants (the thesis had 52).
+    #[arg(long, default_value_t = 52)]
+    pub n: usize,
+    /// Random seed: the same seed writes the same cohort.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Days of recording per participant.
+    #[arg(long, default_value_t = 7)]
+    pub days: usize,
+    /// Epoch length, s: 60, or 5 as the thesis recorded (12 times larger files).
+    #[arg(long, default_value_t = 60)]
+    pub epoch_s: u32,
+    /// Write the epoch files gzip-compressed (`P01.csv.gz`; `vestib epochs` reads them).
+    #[arg(long)]
+    pub gzip: bool,
+    /// Output folder: epochs/, dhi.csv, info.csv, truth.csv.
+    #[arg(long, default_value = "cohort")]
+    pub out_dir: PathBuf,
 }

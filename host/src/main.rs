@@ -8,12 +8,16 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Motion(a) => commands::motion(a),
         Command::Synth(SynthCommand::Maneuver(a)) => commands::synth(a),
+        Command::Synth(SynthCommand::Cohort(a)) => vestib::synth_cohort::run(a),
         Command::Calibrate(a) => commands::calibrate(a),
         Command::Simulate(a) => vestib::sim_commands::simulate(a),
         Command::Replay(a) => vestib::sim_commands::replay(a),
         Command::Convergence(a) => vestib::sim_commands::convergence(a),
         Command::Counts(a) => vestib::pa_commands::run(a),
         Command::Epochs(a) => vestib::study_epochs::run(a),
+        Command::Dhi(a) => vestib::dhi_command::run(a),
+        Command::Stats(a) => vestib::stats_commands::run(a),
+        Command::Study(a) => vestib::study_report::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

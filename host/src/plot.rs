@@ -139,3 +139,96 @@ where
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// One scatter panel: points and labels (a figure of side-by-side panels, such as the
+/// thesis' Fig. 1 of DHI score against light and vigorous minutes).
+pub struct ScatterPanel<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub points: &'a [(f64, f64)],
+}
+
+/// Draws scatter panels side by side into `path` (`.png` or `.svg`).
+pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<(), String> {
+    register_font();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let size = (520 * panels.len().max(1) as u32, 480);
+    match ext.as_str() {
+        "png" => draw_scatter(
+            BitMapBackend::new(path, size).into_drawing_area(),
+            title,
+            panels,
+        ),
+        "svg" => draw_scatter(
+            SVGBackend::new(path, size).into_drawing_area(),
+            title,
+            panels,
+        ),
+        _ => Err(format!(
+            "{}: unknown plot format `{ext}`; use a .png or .svg file name",
+            path.display()
+        )),
+    }
+}
+
+fn draw_scatter<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    panels: &[ScatterPanel],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (area, p) in areas.iter().zip(panels) {
+        let finite = || {
+            p.points
+                .iter()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+        };
+        let (x0, x1) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (x, _)| {
+            (a.min(*x), b.max(*x))
+        });
+        let (y0, y1) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (_, y)| {
+            (a.min(*y), b.max(*y))
+        });
+        let (x0, x1) = if x0.is_finite() {
+            (x0, x1.max(x0 + 1.0))
+        } else {
+            (0.0, 1.0)
+        };
+        let (y0, y1) = if y0.is_finite() {
+            (y0, y1.max(y0 + 1.0))
+        } else {
+            (0.0, 1.0)
+        };
+        let (px, py) = (0.05 * (x1 - x0), 0.05 * (y1 - y0));
+        let mut chart = ChartBuilder::on(area)
+            .caption(p.title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(p.x_label)
+            .y_desc(p.y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(finite().map(|&(x, y)| Circle::new((x, y), 4, BLUE_.filled())))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -110,15 +110,38 @@ pub fn read_epochs(path: &Path) -> Result<EpochRecording, String> {
     match ext.as_str() {
         "agd" => actigraph::read_agd(path).map_err(|e| e.to_string()),
         _ => {
-            let head = std::fs::read_to_string(path)
-                .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+            let head = if ext == "gz" {
+                read_gzip_text(path)?
+            } else {
+                std::fs::read_to_string(path)
+                    .map_err(|e| format!("{}: cannot read: {e}", path.display()))?
+            };
             if head.starts_with("timestamp,axis1,axis2,axis3") {
                 read_vestib_counts(path, &head)
+            } else if ext == "gz" {
+                actigraph::epoch_csv::read_epoch_csv_text(path, &head).map_err(|e| e.to_string())
             } else {
                 actigraph::read_epoch_csv(path).map_err(|e| e.to_string())
             }
         }
     }
+}
+
+/// The text of a gzip-compressed file (`.csv.gz`).
+fn read_gzip_text(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let mut text = String::new();
+    flate2::read::MultiGzDecoder::new(std::io::BufReader::new(file))
+        .read_to_string(&mut text)
+        .map_err(|e| {
+            format!(
+                "{}: not a readable gzip text file ({e}); decompress it or check it is complete",
+                path.display()
+            )
+        })?;
+    Ok(text)
 }
 
 /// Parses `YYYY-MM-DD HH:MM:SS` as device-clock seconds since 1970.
@@ -388,11 +411,17 @@ pub fn summarize(
     (days, participant_row)
 }
 
-fn participant_name(path: &Path) -> String {
-    path.file_stem()
+/// The file name without its extension (`P01.csv` and `P01.csv.gz` both name `P01`).
+pub fn participant_name(path: &Path) -> String {
+    let name = path
+        .file_name()
         .and_then(|s| s.to_str())
-        .unwrap_or("participant")
-        .to_string()
+        .unwrap_or("participant");
+    let name = name.strip_suffix(".gz").unwrap_or(name);
+    match name.rsplit_once('.') {
+        Some((stem, _)) if !stem.is_empty() => stem.to_string(),
+        _ => name.to_string(),
+    }
 }
 
 fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<(), String> {
@@ -411,7 +440,7 @@ fn write_minutes(path: &Path, mins: &[Minute]) -> Result<(), String> {
     let io = |e: std::io::Error| format!("{}: {e}", path.display());
     writeln!(
         w,
-        "clock,local_date,axis1,axis2,axis3,steps,epochs,wear,intensity,mvpa_bout"
+        "clock,local_date,axis1,axis2,axis3,steps,epochs,filled_samples,wear,intensity,mvpa_bout"
     )
     .map_err(io)?;
     for m in mins {

@@ -34,7 +34,12 @@ pub fn read_epoch_csv(path: &Path) -> Result<EpochRecording, ActigraphError> {
             .caused_by(e)
             .hint("check the path and that the file is readable")
     })?;
-    let text = String::from_utf8_lossy(&bytes);
+    read_epoch_csv_text(path, &String::from_utf8_lossy(&bytes))
+}
+
+/// [`read_epoch_csv`] on text already read (e.g. decompressed); `path` names it in
+/// errors.
+pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, ActigraphError> {
     let lines: Vec<&str> = text
         .lines()
         .map(|l| l.trim_start_matches('\u{feff}').trim_end_matches('\r'))

@@ -1,0 +1,583 @@
+//! `vestib stats describe|spearman|logit|chi2`: the [`crate::stats`] analyses on any
+//! CSV, printed as SPSS lays them out (tables "Descriptive Statistics",
+//! "Correlations", "Variables in the Equation", "Hosmer and Lemeshow Test",
+//! "Chi-Square Tests") or as JSON with fixed keys.
+
+use crate::cli::{StatsArgs, StatsTest};
+use crate::commands::CmdResult;
+use crate::stats;
+use crate::table::{spss, Table, TextTable};
+use serde_json::json;
+use std::time::Instant;
+
+pub fn run(a: &StatsArgs) -> CmdResult {
+    let t0 = Instant::now();
+    let table = Table::read(&a.file)?;
+    let read_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let out = match a.test {
+        StatsTest::Describe => describe(&table, a),
+        StatsTest::Spearman => spearman(&table, a),
+        StatsTest::Logit => logit(&table, a),
+        StatsTest::Chi2 => chi2(&table, a),
+    }?;
+    let fit_s = t1.elapsed().as_secs_f64();
+    print!("{out}");
+    if a.timings {
+        eprintln!(
+            "timings: read {read_s:.3} s ({} rows), analysis {fit_s:.3} s",
+            table.rows.len()
+        );
+    }
+    Ok(())
+}
+
+fn need_y(a: &StatsArgs) -> Result<&str, String> {
+    a.y.as_deref()
+        .ok_or_else(|| format!("vestib stats {:?}: --y COLUMN is required", a.test).to_lowercase())
+}
+
+fn describe(t: &Table, a: &StatsArgs) -> Result<String, String> {
+    let mut numeric = TextTable::new(
+        "Descriptive Statistics",
+        &[
+            "",
+            "N",
+            "Missing",
+            "Minimum",
+            "Maximum",
+            "Mean",
+            "Std. Deviation",
+            "Median",
+        ],
+    );
+    let mut json_vars = Vec::new();
+    let mut freq_tables = Vec::new();
+    for name in &a.x {
+        let c = t.column(name)?;
+        match t.numeric_at(c) {
+            Ok(v) => {
+                let d = stats::describe(&v).map_err(|e| format!("`{name}`: {e}"))?;
+                numeric.row(vec![
+                    t.headers[c].clone(),
+                    d.n.to_string(),
+                    d.missing.to_string(),
+                    spss(d.min, 3),
+                    spss(d.max, 3),
+                    spss(d.mean, 3),
+                    d.sd.map_or(".".into(), |s| spss(s, 3)),
+                    spss(d.median, 3),
+                ]);
+                json_vars.push(json!({"name": t.headers[c], "descriptives": d}));
+            }
+            Err(_) => {
+                let values = t.text(name)?;
+                let f = stats::frequencies(&values);
+                let mut ft = TextTable::new(
+                    &t.headers[c],
+                    &[
+                        "",
+                        "Frequency",
+                        "Percent",
+                        "Valid Percent",
+                        "Cumulative Percent",
+                    ],
+                );
+                for r in &f {
+                    ft.row(vec![
+                        if r.value.is_empty() {
+                            "Missing".into()
+                        } else {
+                            r.value.clone()
+                        },
+                        r.count.to_string(),
+                        format!("{:.1}", r.percent),
+                        if r.value.is_empty() {
+                            String::new()
+                        } else {
+                            format!("{:.1}", r.valid_percent)
+                        },
+                        if r.value.is_empty() {
+                            String::new()
+                        } else {
+                            format!("{:.1}", r.cumulative_percent)
+                        },
+                    ]);
+                }
+                ft.row(vec![
+                    "Total".into(),
+                    values.len().to_string(),
+                    "100.0".into(),
+                    String::new(),
+                    String::new(),
+                ]);
+                freq_tables.push(ft.render());
+                json_vars.push(json!({"name": t.headers[c], "frequencies": f}));
+            }
+        }
+    }
+    if a.json {
+        return Ok(format!(
+            "{}\n",
+            serde_json::to_string_pretty(&json!({ "variables": json_vars }))
+                .map_err(|e| e.to_string())?
+        ));
+    }
+    let mut out = String::new();
+    if !numeric.rows.is_empty() {
+        out.push_str(&numeric.render());
+    }
+    for f in freq_tables {
+        out.push('\n');
+        out.push_str(&f);
+    }
+    Ok(out)
+}
+
+/// Spearman of each --x with --y, on the pairs where both are present.
+pub fn spearman_pairs(
+    t: &Table,
+    xs: &[String],
+    y: &str,
+    permutations: Option<usize>,
+    seed: u64,
+) -> Result<Vec<(String, stats::Spearman, Option<stats::PermutationP>)>, String> {
+    let yv = t.numeric(y)?;
+    let mut out = Vec::new();
+    for x in xs {
+        let xv = t.numeric(x)?;
+        let r = stats::spearman(&xv, &yv).map_err(|e| format!("{x} vs {y}: {e}"))?;
+        let perm = match permutations {
+            Some(n) => Some(
+                stats::spearman_permutation(&xv, &yv, n, seed)
+                    .map_err(|e| format!("{x} vs {y}: {e}"))?,
+            ),
+            None => None,
+        };
+        out.push((t.headers[t.column(x)?].clone(), r, perm));
+    }
+    Ok(out)
+}
+
+/// The SPSS "Correlations" table (Spearman's rho) of several variables with one.
+pub fn spearman_table(
+    y: &str,
+    results: &[(String, stats::Spearman, Option<stats::PermutationP>)],
+) -> TextTable {
+    let mut headers = vec!["Spearman's rho".to_string(), String::new()];
+    headers.extend(results.iter().map(|(x, _, _)| x.clone()));
+    let mut tt = TextTable {
+        title: "Correlations".into(),
+        headers,
+        ..TextTable::default()
+    };
+    let cells = |f: &dyn Fn(&stats::Spearman, &Option<stats::PermutationP>) -> String| {
+        results.iter().map(|(_, r, p)| f(r, p)).collect::<Vec<_>>()
+    };
+    let mut row = |label: &str, first: &str, v: Vec<String>| {
+        let mut r = vec![first.to_string(), label.to_string()];
+        r.extend(v);
+        tt.rows.push(r);
+    };
+    row("Correlation Coefficient", y, cells(&|r, _| spss(r.r, 3)));
+    row("Sig. (2-tailed)", "", cells(&|r, _| spss(r.p, 3)));
+    if results.iter().any(|(_, _, p)| p.is_some()) {
+        row(
+            "Sig. (permutation)",
+            "",
+            cells(&|_, p| p.as_ref().map_or(String::new(), |p| spss(p.p, 3))),
+        );
+    }
+    row("N", "", cells(&|r, _| r.n.to_string()));
+    if let Some((_, _, Some(p))) = results.first() {
+        tt.note(if p.exact {
+            "Permutation p: exact, over all orderings.".to_string()
+        } else {
+            format!(
+                "Permutation p: {} random permutations, seed {}, p = (1 + b) / (1 + m).",
+                p.resamples, p.seed
+            )
+        });
+    }
+    tt
+}
+
+fn spearman(t: &Table, a: &StatsArgs) -> Result<String, String> {
+    let y = need_y(a)?;
+    let results = spearman_pairs(t, &a.x, y, a.permutations, a.seed)?;
+    if a.json {
+        let obj = |(x, r, p): &(String, stats::Spearman, Option<stats::PermutationP>)| {
+            let mut o = json!({"x": x, "y": y, "n": r.n, "r": r.r, "p": r.p});
+            if let Some(p) = p {
+                o["permutation_p"] = json!(p.p);
+                o["permutations"] = json!(p.resamples);
+                o["exact"] = json!(p.exact);
+            }
+            o
+        };
+        let v = if results.len() == 1 {
+            obj(&results[0])
+        } else {
+            serde_json::Value::Array(results.iter().map(obj).collect())
+        };
+        return Ok(format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        ));
+    }
+    Ok(spearman_table(y, &results).render())
+}
+
+/// The logit's coefficient table in SPSS's "Variables in the Equation" layout.
+pub fn logit_table(fit: &stats::Logit) -> TextTable {
+    let mut tt = TextTable::new(
+        "Variables in the Equation",
+        &[
+            "",
+            "B",
+            "S.E.",
+            "Wald",
+            "df",
+            "Sig.",
+            "Exp(B)",
+            "95% C.I. Lower",
+            "95% C.I. Upper",
+        ],
+    );
+    for c in &fit.coefficients {
+        tt.row(vec![
+            if c.name == "const" {
+                "Constant".into()
+            } else {
+                c.name.clone()
+            },
+            spss(c.b, 3),
+            spss(c.se, 3),
+            spss(c.wald, 3),
+            "1".into(),
+            spss(c.p, 3),
+            spss(c.odds_ratio, 3),
+            if c.name == "const" {
+                String::new()
+            } else {
+                spss(c.ci_low, 3)
+            },
+            if c.name == "const" {
+                String::new()
+            } else {
+                spss(c.ci_high, 3)
+            },
+        ]);
+    }
+    let names: Vec<&str> = fit
+        .coefficients
+        .iter()
+        .filter(|c| c.name != "const")
+        .map(|c| c.name.as_str())
+        .collect();
+    tt.note(format!(
+        "a. Variable(s) entered on step 1: {}.",
+        names.join(", ")
+    ));
+    tt
+}
+
+/// "Model Summary", "Omnibus Tests" and "Hosmer and Lemeshow Test" as one block.
+pub fn logit_summary_tables(fit: &stats::Logit, hl: Option<&stats::HosmerLemeshow>) -> String {
+    let mut om = TextTable::new(
+        "Omnibus Tests of Model Coefficients",
+        &["", "Chi-square", "df", "Sig."],
+    );
+    om.row(vec![
+        "Model".into(),
+        spss(fit.omnibus.chi2, 3),
+        fit.omnibus.df.to_string(),
+        spss(fit.omnibus.p, 3),
+    ]);
+    let mut ms = TextTable::new(
+        "Model Summary",
+        &[
+            "Step",
+            "-2 Log likelihood",
+            "Cox & Snell R Square",
+            "Nagelkerke R Square",
+        ],
+    );
+    ms.row(vec![
+        "1".into(),
+        spss(fit.minus2ll, 3),
+        spss(fit.cox_snell_r2, 3),
+        spss(fit.nagelkerke_r2, 3),
+    ]);
+    ms.note(format!(
+        "a. Estimation terminated at iteration number {} (full convergence); SPSS's \
+         criterion (parameter change < .001) is met at iteration {}.",
+        fit.iterations, fit.spss_iterations
+    ));
+    let mut out = om.render();
+    out.push('\n');
+    out.push_str(&ms.render());
+    if let Some(hl) = hl {
+        let mut h = TextTable::new(
+            "Hosmer and Lemeshow Test",
+            &["Step", "Chi-square", "df", "Sig."],
+        );
+        h.row(vec![
+            "1".into(),
+            spss(hl.chi2, 3),
+            hl.df.to_string(),
+            spss(hl.p, 3),
+        ]);
+        out.push('\n');
+        out.push_str(&h.render());
+        let mut ct = TextTable::new(
+            "Contingency Table for Hosmer and Lemeshow Test",
+            &[
+                "Group",
+                "y = 0 Observed",
+                "y = 0 Expected",
+                "y = 1 Observed",
+                "y = 1 Expected",
+                "Total",
+            ],
+        );
+        for (i, g) in hl.groups.iter().enumerate() {
+            ct.row(vec![
+                (i + 1).to_string(),
+                spss(g.observed_0, 0),
+                spss(g.expected_0, 3),
+                spss(g.observed_1, 0),
+                spss(g.expected_1, 3),
+                g.n.to_string(),
+            ]);
+        }
+        out.push('\n');
+        out.push_str(&ct.render());
+    }
+    out
+}
+
+/// The logit of --y on --x with its Hosmer-Lemeshow test, rows with a missing value
+/// dropped.
+pub fn fit_logit(
+    t: &Table,
+    xs: &[String],
+    y: &str,
+    event: Option<&str>,
+    hl_groups: usize,
+) -> Result<(stats::Logit, Result<stats::HosmerLemeshow, String>), String> {
+    let yv = t.binary(y, event)?;
+    let mut cols = Vec::new();
+    let mut names = Vec::new();
+    for x in xs {
+        cols.push(t.numeric(x)?);
+        names.push(t.headers[t.column(x)?].clone());
+    }
+    let fit = stats::logit(&yv, &cols, &names, stats::LogitOptions::default())
+        .map_err(|e| format!("logistic regression of `{y}`: {e}"))?;
+    let used: Vec<usize> = (0..yv.len())
+        .filter(|&i| !yv[i].is_nan() && cols.iter().all(|c| !c[i].is_nan()))
+        .collect();
+    let y_used: Vec<f64> = used.iter().map(|&i| yv[i]).collect();
+    let hl = stats::hosmer_lemeshow(&y_used, &fit.fitted, hl_groups).map_err(|e| e.to_string());
+    Ok((fit, hl))
+}
+
+fn logit(t: &Table, a: &StatsArgs) -> Result<String, String> {
+    let y = need_y(a)?;
+    let (fit, hl) = fit_logit(t, &a.x, y, a.event.as_deref(), a.hl_groups)?;
+    if a.json {
+        let v = logit_json(&fit, hl.as_ref().ok());
+        return Ok(format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        ));
+    }
+    let mut out = String::new();
+    if fit.dropped > 0 {
+        out.push_str(&format!(
+            "{} of {} rows left out (a missing value in --y or an --x column).\n\n",
+            fit.dropped,
+            t.rows.len()
+        ));
+    }
+    out.push_str(&logit_summary_tables(&fit, hl.as_ref().ok()));
+    if let Err(e) = &hl {
+        out.push_str(&format!("\nHosmer and Lemeshow Test: not computed: {e}\n"));
+    }
+    out.push('\n');
+    out.push_str(&logit_table(&fit).render());
+    Ok(out)
+}
+
+/// The JSON keys of `vestib stats logit --json`.
+pub fn logit_json(fit: &stats::Logit, hl: Option<&stats::HosmerLemeshow>) -> serde_json::Value {
+    json!({
+        "n": fit.n,
+        "coefficients": fit.coefficients.iter().map(|c| json!({
+            "name": c.name, "b": c.b, "se": c.se, "wald": c.wald, "p": c.p,
+            "odds_ratio": c.odds_ratio, "ci_low": c.ci_low, "ci_high": c.ci_high,
+        })).collect::<Vec<_>>(),
+        "minus2ll": fit.minus2ll,
+        "cox_snell_r2": fit.cox_snell_r2,
+        "nagelkerke_r2": fit.nagelkerke_r2,
+        "omnibus": {"chi2": fit.omnibus.chi2, "df": fit.omnibus.df, "p": fit.omnibus.p},
+        "iterations": fit.iterations,
+        "hosmer_lemeshow": hl.map(|h| json!({"chi2": h.chi2, "df": h.df, "p": h.p})),
+    })
+}
+
+/// Crosstab of two text columns and its chi-square tests.
+pub fn crosstab_tests(
+    t: &Table,
+    x: &str,
+    y: &str,
+) -> Result<(stats::Crosstab, stats::ChiSquareTests), String> {
+    let ct = stats::crosstab(&t.text(x)?, &t.text(y)?);
+    let tests = stats::chi_square(&ct.counts).map_err(|e| format!("{x} by {y}: {e}"))?;
+    Ok((ct, tests))
+}
+
+/// SPSS's "Crosstabulation" and "Chi-Square Tests" tables.
+pub fn chi2_tables(x: &str, y: &str, ct: &stats::Crosstab, r: &stats::ChiSquareTests) -> String {
+    let mut headers = vec![format!("{x} \\ {y}")];
+    headers.extend(ct.col_labels.iter().cloned());
+    headers.push("Total".into());
+    let mut xt = TextTable {
+        title: format!("{x} * {y} Crosstabulation (Count)"),
+        headers,
+        ..TextTable::default()
+    };
+    let ncol = ct.col_labels.len();
+    let mut col_tot = vec![0u64; ncol];
+    for (label, row) in ct.row_labels.iter().zip(&ct.counts) {
+        let mut cells = vec![label.clone()];
+        cells.extend(row.iter().map(|c| c.to_string()));
+        cells.push(row.iter().sum::<u64>().to_string());
+        for (j, c) in row.iter().enumerate() {
+            col_tot[j] += c;
+        }
+        xt.row(cells);
+    }
+    let mut cells = vec!["Total".to_string()];
+    cells.extend(col_tot.iter().map(|c| c.to_string()));
+    cells.push(col_tot.iter().sum::<u64>().to_string());
+    xt.row(cells);
+
+    let mut tt = TextTable::new(
+        "Chi-Square Tests",
+        &[
+            "",
+            "Value",
+            "df",
+            "Asymptotic Significance (2-sided)",
+            "Exact Sig. (2-sided)",
+            "Exact Sig. (1-sided)",
+        ],
+    );
+    tt.row(vec![
+        "Pearson Chi-Square".into(),
+        spss(r.chi2, 3),
+        r.df.to_string(),
+        spss(r.p, 3),
+        String::new(),
+        String::new(),
+    ]);
+    if let (Some(c), Some(p)) = (r.yates_chi2, r.yates_p) {
+        tt.row(vec![
+            "Continuity Correction".into(),
+            spss(c, 3),
+            "1".into(),
+            spss(p, 3),
+            String::new(),
+            String::new(),
+        ]);
+    }
+    tt.row(vec![
+        "Likelihood Ratio".into(),
+        spss(r.likelihood_ratio, 3),
+        r.df.to_string(),
+        spss(r.likelihood_ratio_p, 3),
+        String::new(),
+        String::new(),
+    ]);
+    if let Some(f) = &r.fisher {
+        tt.row(vec![
+            "Fisher's Exact Test".into(),
+            String::new(),
+            String::new(),
+            String::new(),
+            spss(f.p_two_sided, 3),
+            spss(f.p_less.min(f.p_greater), 3),
+        ]);
+    }
+    tt.row(vec![
+        "Linear-by-Linear Association".into(),
+        spss(r.linear_by_linear, 3),
+        "1".into(),
+        spss(r.linear_by_linear_p, 3),
+        String::new(),
+        String::new(),
+    ]);
+    tt.row(vec![
+        "N of Valid Cases".into(),
+        r.n.to_string(),
+        String::new(),
+        String::new(),
+        String::new(),
+        String::new(),
+    ]);
+    if r.yates_chi2.is_some() {
+        tt.note("a. Computed only for a 2x2 table");
+    }
+    tt.note(format!(
+        "b. {} cells ({:.1}%) have expected count less than 5. The minimum expected count is {}.",
+        r.cells_expected_below_5,
+        100.0 * r.cells_expected_below_5 as f64 / (ct.counts.len() * ncol).max(1) as f64,
+        spss(r.min_expected, 2)
+    ));
+    let mut out = xt.render();
+    out.push('\n');
+    out.push_str(&tt.render());
+    if let Some(w) = &r.warning {
+        out.push_str(&format!("warning: {w}\n"));
+    }
+    out
+}
+
+/// The JSON keys of `vestib stats chi2 --json`.
+pub fn chi2_json(ct: &stats::Crosstab, r: &stats::ChiSquareTests) -> serde_json::Value {
+    json!({
+        "chi2": r.chi2, "df": r.df, "p": r.p,
+        "yates_chi2": r.yates_chi2, "yates_p": r.yates_p,
+        "fisher_p": r.fisher.as_ref().map(|f| f.p_two_sided),
+        "likelihood_ratio": r.likelihood_ratio, "likelihood_ratio_p": r.likelihood_ratio_p,
+        "n": r.n, "min_expected": r.min_expected,
+        "cells_expected_below_5": r.cells_expected_below_5,
+        "rows": ct.row_labels, "columns": ct.col_labels, "counts": ct.counts,
+        "warning": r.warning,
+    })
+}
+
+fn chi2(t: &Table, a: &StatsArgs) -> Result<String, String> {
+    let y = need_y(a)?;
+    if a.x.len() != 1 {
+        return Err(format!(
+            "vestib stats chi2: --x takes one column (got {}: {})",
+            a.x.len(),
+            a.x.join(",")
+        ));
+    }
+    let x = &a.x[0];
+    let (ct, r) = crosstab_tests(t, x, y)?;
+    if a.json {
+        return Ok(format!(
+            "{}\n",
+            serde_json::to_string_pretty(&chi2_json(&ct, &r)).map_err(|e| e.to_string())?
+        ));
+    }
+    if let Some(w) = &r.warning {
+        eprintln!("warning: {w}");
+    }
+    Ok(chi2_tables(x, y, &ct, &r))
+}

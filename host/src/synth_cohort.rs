@@ -1,0 +1,337 @@
+//! `vestib synth cohort`: a demonstration PA/dizziness study with a known effect, in the
+//! shape of the thesis' Contribution VI (52 young women, a hip-worn ActiGraph for seven
+//! days, the Portuguese DHI for those who report dizziness).
+//!
+//! Per participant it writes a week of 60 s (or 5 s) epochs as an ActiLife epoch CSV
+//! (axis 1, as a hip-worn GT1M), which `vestib epochs` reads, optionally gzipped; one row of DHI answers (pt5 scale, 0-4) if the
+//! participant reports dizziness; and a row of participant information. `truth.csv`
+//! holds what was generated, so tests can check what the pipeline recovers.
+//!
+//! ## The built-in effect (stated, so a user can check the analysis finds it)
+//!
+//! - Worn minutes per day are drawn per participant and per day: light ~ N(300, 60),
+//!   moderate ~ N(30, 12), vigorous ~ Gamma(shape 2, mean 5) minutes, the rest of the
+//!   11-15 h wear sedentary. Every worn minute's axis-1 count lies inside its Troiano
+//!   2008 class, so `vestib epochs` recovers the minutes exactly. One day in ten is
+//!   worn only 4-7 h (invalid under the 8 h rule).
+//! - Dizziness (yes/no) ~ Bernoulli(logistic(1.0 + 0.16 (V - 5) - 0.004 (L - 300)))
+//!   with V, L the participant's mean vigorous and light minutes per day: an odds ratio
+//!   of exp(0.16) = 1.17 per daily vigorous minute (the thesis reports 1.164) and a
+//!   prevalence near the thesis' 67.3 % (seed 1, n = 52: 38 of 52, 73.1 %).
+//! - DHI total (dizzy only) = round(10 + 1.5 (V - 5) - 0.04 (L - 300) + N(0, 4)),
+//!   clamped to 1-60, spread over the 25 items with the physical items three times and
+//!   the functional twice as likely as the emotional ones to take each point (the
+//!   thesis: physical most affected, then functional, then emotional).
+//! - Sport impact (high/low) is drawn independently of everything: no effect.
+
+use crate::cli::SynthCohortArgs;
+use crate::commands::CmdResult;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Gamma, Normal};
+use std::io::Write;
+use std::path::Path;
+
+/// Axis-1 counts per minute inside each Troiano 2008 class (lower, upper inclusive).
+const SEDENTARY: (u32, u32) = (0, 99);
+const LIGHT: (u32, u32) = (100, 2019);
+const MODERATE: (u32, u32) = (2020, 5998);
+const VIGOROUS: (u32, u32) = (5999, 9500);
+
+/// What was generated for one participant.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TruthRow {
+    pub id: String,
+    /// Mean worn minutes per day over the days with at least 8 h of wear.
+    pub sedentary_min_per_day: f64,
+    pub light_min_per_day: f64,
+    pub moderate_min_per_day: f64,
+    pub vigorous_min_per_day: f64,
+    pub valid_days: usize,
+    pub dizziness: String,
+    /// Empty when the DHI was not administered (no dizziness).
+    pub dhi_total: Option<u32>,
+}
+
+/// Minutes of each class in one day: (sedentary, light, moderate, vigorous).
+type DayPlan = [usize; 4];
+
+pub fn run(a: &SynthCohortArgs) -> CmdResult {
+    if a.n == 0 {
+        return Err("--n 0: the cohort needs at least one participant".into());
+    }
+    if a.epoch_s != 5 && a.epoch_s != 60 {
+        return Err(format!(
+            "--epoch-s {}: use 60 (one count per minute) or 5 (the thesis' epochs)",
+            a.epoch_s
+        ));
+    }
+    let epochs_dir = a.out_dir.join("epochs");
+    std::fs::create_dir_all(&epochs_dir)
+        .map_err(|e| format!("{}: cannot create: {e}", epochs_dir.display()))?;
+    let mut rng = StdRng::seed_from_u64(a.seed);
+    let mut info = String::from("id,age_years,bmi_kg_m2,sport_impact,dizziness\n");
+    let mut dhi = String::from("id");
+    for i in 1..=25 {
+        dhi.push_str(&format!(",dhi{i}"));
+    }
+    dhi.push('\n');
+    let mut truth = Vec::new();
+    let width = a.n.to_string().len().max(2);
+    for p in 0..a.n {
+        let id = format!("P{:0width$}", p + 1);
+        let light = normal(&mut rng, 300.0, 60.0).clamp(120.0, 480.0);
+        let moderate = normal(&mut rng, 30.0, 12.0).clamp(5.0, 80.0);
+        let vigorous: f64 = Gamma::new(2.0, 2.5).expect("valid gamma").sample(&mut rng);
+        let vigorous = vigorous.min(30.0);
+        let plans: Vec<(DayPlan, usize)> = (0..a.days)
+            .map(|_| day_plan(&mut rng, light, moderate, vigorous))
+            .collect();
+        let valid: Vec<&DayPlan> = plans
+            .iter()
+            .filter(|(_, wear)| *wear >= 8 * 60)
+            .map(|(d, _)| d)
+            .collect();
+        let mean = |k: usize| {
+            if valid.is_empty() {
+                f64::NAN
+            } else {
+                valid.iter().map(|d| d[k] as f64).sum::<f64>() / valid.len() as f64
+            }
+        };
+        let (v_mean, l_mean) = (mean(3), mean(1));
+        let logit = 1.0 + 0.16 * (v_mean - 5.0) - 0.004 * (l_mean - 300.0);
+        let dizzy = rng.gen::<f64>() < 1.0 / (1.0 + (-logit).exp());
+        let age = rng.gen_range(19..=34);
+        let bmi = normal(&mut rng, 21.3, 1.9);
+        let impact = if rng.gen::<bool>() { "high" } else { "low" };
+        info.push_str(&format!(
+            "{id},{age},{bmi:.1},{impact},{}\n",
+            if dizzy { "yes" } else { "no" }
+        ));
+        let mut dhi_total = None;
+        if dizzy {
+            let total = (10.0 + 1.5 * (v_mean - 5.0) - 0.04 * (l_mean - 300.0)
+                + normal(&mut rng, 0.0, 4.0))
+            .round()
+            .clamp(1.0, 60.0) as u32;
+            let answers = spread_dhi(&mut rng, total);
+            dhi.push_str(&id);
+            for v in answers {
+                dhi.push_str(&format!(",{v}"));
+            }
+            dhi.push('\n');
+            dhi_total = Some(total);
+        }
+        let path = epochs_dir.join(if a.gzip {
+            format!("{id}.csv.gz")
+        } else {
+            format!("{id}.csv")
+        });
+        write_epochs(&path, &mut rng, &plans, a.epoch_s, a.gzip)?;
+        truth.push(TruthRow {
+            id,
+            sedentary_min_per_day: mean(0),
+            light_min_per_day: l_mean,
+            moderate_min_per_day: mean(2),
+            vigorous_min_per_day: v_mean,
+            valid_days: valid.len(),
+            dizziness: if dizzy { "yes" } else { "no" }.into(),
+            dhi_total,
+        });
+    }
+    write_text(&a.out_dir.join("info.csv"), &info)?;
+    write_text(&a.out_dir.join("dhi.csv"), &dhi)?;
+    let truth_path = a.out_dir.join("truth.csv");
+    let mut w = csv::Writer::from_path(&truth_path)
+        .map_err(|e| format!("{}: {e}", truth_path.display()))?;
+    for t in &truth {
+        w.serialize(t)
+            .map_err(|e| format!("{}: {e}", truth_path.display()))?;
+    }
+    w.flush()
+        .map_err(|e| format!("{}: {e}", truth_path.display()))?;
+    let dizzy = truth.iter().filter(|t| t.dizziness == "yes").count();
+    println!(
+        "{} participants ({} with dizziness, {:.1} %), {} days of {} s epochs each, seed {}",
+        a.n,
+        dizzy,
+        100.0 * dizzy as f64 / a.n as f64,
+        a.days,
+        a.epoch_s,
+        a.seed
+    );
+    println!(
+        "wrote {0}/epochs/, {0}/dhi.csv (pt5 scale), {0}/info.csv, {0}/truth.csv",
+        a.out_dir.display()
+    );
+    Ok(())
+}
+
+fn normal(rng: &mut StdRng, mean: f64, sd: f64) -> f64 {
+    Normal::new(mean, sd).expect("finite sd").sample(rng)
+}
+
+/// One day: minutes of each class while worn, and the worn minutes.
+fn day_plan(rng: &mut StdRng, light: f64, moderate: f64, vigorous: f64) -> (DayPlan, usize) {
+    let short = rng.gen::<f64>() < 0.1;
+    let wear = if short {
+        rng.gen_range(4 * 60..7 * 60)
+    } else {
+        rng.gen_range(11 * 60..=15 * 60)
+    };
+    let scale = wear as f64 / (13.0 * 60.0);
+    let draw = |rng: &mut StdRng, mean: f64| {
+        (normal(rng, mean, 0.2 * mean + 1.0) * scale)
+            .round()
+            .max(0.0) as usize
+    };
+    let v = draw(rng, vigorous);
+    let m = draw(rng, moderate);
+    let l = draw(rng, light).min(wear - v - m);
+    ([wear - l - m - v, l, m, v], wear)
+}
+
+/// DHI answers (0-4 each) summing to `total`, each point going to a non-full item with
+/// weight 3 (physical), 2 (functional) or 1 (emotional).
+fn spread_dhi(rng: &mut StdRng, total: u32) -> [u8; 25] {
+    let weight = |item: usize| match crate::dhi::subscale_of(item as u8) {
+        Some(crate::dhi::Subscale::Physical) => 3.0,
+        Some(crate::dhi::Subscale::Functional) => 2.0,
+        _ => 1.0,
+    };
+    let mut a = [0u8; 25];
+    for _ in 0..total.min(100) {
+        let open: f64 = (1..=25).filter(|&i| a[i - 1] < 4).map(&weight).sum();
+        let mut r = rng.gen::<f64>() * open;
+        for i in 1..=25 {
+            if a[i - 1] >= 4 {
+                continue;
+            }
+            r -= weight(i);
+            if r <= 0.0 {
+                a[i - 1] += 1;
+                break;
+            }
+        }
+    }
+    a
+}
+
+/// A week of epochs: the recording starts on Monday 3 March 2014 at 00:00 (device
+/// clock); each day is worn from a random morning start for its wear minutes, the
+/// classes in blocks (vigorous and moderate in bouts of up to 20 min) in random order;
+/// sedentary minutes are never 0 for long inside wear, so only the unworn hours are
+/// non-wear.
+fn write_epochs(
+    path: &Path,
+    rng: &mut StdRng,
+    plans: &[(DayPlan, usize)],
+    epoch_s: u32,
+    gzip: bool,
+) -> CmdResult {
+    let mut minutes: Vec<u32> = Vec::with_capacity(plans.len() * 1440);
+    for (plan, wear) in plans {
+        // Off by 23:00 at the latest, so every unworn stretch (also the last one, at
+        // the end of the file) is at least 60 min of zeros: non-wear by Troiano.
+        let start = rng.gen_range(6 * 60..=(23 * 60 - wear).min(9 * 60));
+        let mut blocks: Vec<(usize, usize)> = Vec::new(); // (class, length)
+        for (class, &mins) in plan.iter().enumerate() {
+            let mut left = mins;
+            while left > 0 {
+                let len = match class {
+                    0 => left.min(rng.gen_range(20..=90)),
+                    1 => left.min(rng.gen_range(5..=40)),
+                    _ => left.min(rng.gen_range(3..=20)),
+                };
+                blocks.push((class, len));
+                left -= len;
+            }
+        }
+        // Fisher-Yates shuffle of the blocks.
+        for i in (1..blocks.len()).rev() {
+            let j = rng.gen_range(0..=i);
+            blocks.swap(i, j);
+        }
+        let mut day = vec![0u32; 1440];
+        let mut t = start;
+        for (class, len) in blocks {
+            let (lo, hi) = [SEDENTARY, LIGHT, MODERATE, VIGOROUS][class];
+            for m in &mut day[t..t + len] {
+                // Sedentary minutes: 1-99 counts (a worn sensor is rarely at 0 for
+                // long; zero runs of 60 min would read as non-wear).
+                *m = rng.gen_range(lo.max(1)..=hi);
+            }
+            t += len;
+        }
+        minutes.extend(day);
+    }
+    // ActiLife's epoch CSV export, as ActiLife 6.10 wrote the thesis' files: the ten
+    // header lines, a column header, one row per epoch. Axis 1 only (the vertical
+    // axis of a hip-worn GT1M; the cut points and Troiano's non-wear use it alone).
+    let mut text = format!(
+        "------------ Data File Created By ActiGraph GT1M ActiLife v6.10.2 Firmware v7.5.0 \
+         date format M/d/yyyy Filter Normal -----------\r\n\
+         Serial Number: VESTIBSYNTH\r\n\
+         Start Time 00:00:00\r\n\
+         Start Date 3/3/2014\r\n\
+         Epoch Period (hh:mm:ss) 00:{:02}:{:02}\r\n\
+         Download Time 00:00:00\r\n\
+         Download Date 3/{}/2014\r\n\
+         Current Memory Address: 0\r\n\
+         Current Battery Voltage: 4.10     Mode = 0\r\n\
+         --------------------------------------------------\r\n\
+         Axis1\r\n",
+        epoch_s / 60,
+        epoch_s % 60,
+        (3 + plans.len()).min(31)
+    );
+    let per_min = (60 / epoch_s) as usize;
+    for &c in &minutes {
+        // The minute's count over its epochs: equal shares, the remainder on the first
+        // epochs, so the minute sums back exactly.
+        for k in 0..per_min {
+            let share = c / per_min as u32 + u32::from((k as u32) < c % per_min as u32);
+            text.push_str(&format!("{share}\r\n"));
+        }
+    }
+    if gzip {
+        let file = std::fs::File::create(path)
+            .map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
+        let mut enc = flate2::write::GzEncoder::new(file, flate2::Compression::best());
+        enc.write_all(text.as_bytes())
+            .and_then(|_| enc.finish().map(|_| ()))
+            .map_err(|e| format!("{}: {e}", path.display()))
+    } else {
+        write_text(path, &text)
+    }
+}
+
+fn write_text(path: &Path, text: &str) -> CmdResult {
+    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dhi_answers_sum_to_the_total_and_stay_in_range() {
+        let mut rng = StdRng::seed_from_u64(3);
+        for total in [0u32, 1, 17, 60, 100] {
+            let a = spread_dhi(&mut rng, total);
+            assert_eq!(a.iter().map(|&v| v as u32).sum::<u32>(), total);
+            assert!(a.iter().all(|&v| v <= 4));
+        }
+    }
+
+    #[test]
+    fn day_plans_add_up_to_the_wear() {
+        let mut rng = StdRng::seed_from_u64(9);
+        for _ in 0..500 {
+            let (d, wear) = day_plan(&mut rng, 480.0, 80.0, 30.0);
+            assert_eq!(d.iter().sum::<usize>(), wear);
+            assert!(wear <= 15 * 60);
+        }
+    }
+}
