@@ -498,3 +498,55 @@ fn study_lists_mismatched_ids_and_rejects_duplicates() {
     );
     assert!(e.contains("participant `S3` appears twice"), "{e}");
 }
+
+#[test]
+fn dhi_command_scores_and_reports_bad_answers() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let mut text = String::from("id");
+    for i in 1..=25 {
+        text.push_str(&format!(",dhi{i}"));
+    }
+    text.push('\n');
+    // A: every item "often" (3): total 75, physical 21, functional 27, emotional 27.
+    text.push('A');
+    for _ in 0..25 {
+        text.push_str(",3");
+    }
+    text.push('\n');
+    // B: item 7 answered 5 (out of range on the 0-4 scale).
+    text.push('B');
+    for i in 1..=25 {
+        text.push_str(if i == 7 { ",5" } else { ",0" });
+    }
+    text.push('\n');
+    std::fs::write(p.join("dhi.csv"), &text).unwrap();
+    let out = run_vestib(p, &["dhi", "dhi.csv", "--out", "scores.csv"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("item 7 answer `5` on line 3 is out of range"),
+        "{err}"
+    );
+    let scores = Table::read(&p.join("scores.csv")).unwrap();
+    assert_eq!(scores.numeric("total").unwrap()[0], 75.0);
+    assert_eq!(scores.numeric("physical").unwrap()[0], 21.0);
+    assert_eq!(scores.numeric("functional").unwrap()[0], 27.0);
+    assert_eq!(scores.numeric("emotional").unwrap()[0], 27.0);
+    assert_eq!(scores.text("severity").unwrap()[0], "severe");
+    assert!(
+        scores.numeric("total").unwrap()[1].is_nan(),
+        "B is missing, not 0"
+    );
+
+    std::fs::write(p.join("dup.csv"), format!("{text}A{}\n", ",1".repeat(25))).unwrap();
+    let e = fails(p, &["dhi", "dup.csv"]);
+    assert!(
+        e.contains("dup.csv, line 4: participant `A` appears twice: on line 2 and on line 4"),
+        "{e}"
+    );
+    let e = fails(p, &["dhi", "dhi.csv", "--scale", "likert"]);
+    assert!(e.contains("original") && e.contains("pt5"), "{e}");
+    let e = fails(p, &["dhi", "dhi.csv", "--bands", "low:0-10,high:12-100"]);
+    assert!(e.contains("11"), "{e}");
+}

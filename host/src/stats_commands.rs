@@ -26,7 +26,7 @@ pub fn run(a: &StatsArgs) -> CmdResult {
     if a.timings {
         eprintln!(
             "timings: read {read_s:.3} s ({} rows), analysis {fit_s:.3} s",
-            table.rows.len()
+            table.len()
         );
     }
     Ok(())
@@ -366,13 +366,17 @@ pub fn fit_logit(
     event: Option<&str>,
     hl_groups: usize,
 ) -> Result<(stats::Logit, Result<stats::HosmerLemeshow, String>), String> {
+    use rayon::prelude::*;
     let yv = t.binary(y, event)?;
-    let mut cols = Vec::new();
-    let mut names = Vec::new();
-    for x in xs {
-        cols.push(t.numeric(x)?);
-        names.push(t.headers[t.column(x)?].clone());
-    }
+    // Columns parse independently: in parallel (a million rows of text each).
+    let cols: Vec<Vec<f64>> = xs
+        .par_iter()
+        .map(|x| t.numeric(x))
+        .collect::<Result<_, _>>()?;
+    let names: Vec<String> = xs
+        .iter()
+        .map(|x| t.column(x).map(|c| t.headers[c].clone()))
+        .collect::<Result<_, _>>()?;
     let fit = stats::logit(&yv, &cols, &names, stats::LogitOptions::default())
         .map_err(|e| format!("logistic regression of `{y}`: {e}"))?;
     let used: Vec<usize> = (0..yv.len())
@@ -398,7 +402,7 @@ fn logit(t: &Table, a: &StatsArgs) -> Result<String, String> {
         out.push_str(&format!(
             "{} of {} rows left out (a missing value in --y or an --x column).\n\n",
             fit.dropped,
-            t.rows.len()
+            t.len()
         ));
     }
     out.push_str(&logit_summary_tables(&fit, hl.as_ref().ok()));

@@ -90,12 +90,12 @@ pub fn run(a: &StudyArgs) -> CmdResult {
                     t.headers.join(", ")
                 )
             })?;
-        for (i, r) in t.rows.iter().enumerate() {
-            if let Some(prev) = info_by_id.insert(r[c].clone(), i) {
+        for i in 0..t.len() {
+            let id = t.cell(i, c);
+            if let Some(prev) = info_by_id.insert(id.to_string(), i) {
                 return Err(format!(
-                    "{}: participant `{}` appears twice (lines {} and {}); keep one row per participant",
+                    "{}: participant `{id}` appears twice (lines {} and {}); keep one row per participant",
                     t.path.display(),
-                    r[c],
                     t.lines[prev],
                     t.lines[i]
                 ));
@@ -113,8 +113,8 @@ pub fn run(a: &StudyArgs) -> CmdResult {
     let mut notes: Vec<String> = Vec::new();
     let mut rows: Vec<Row> = Vec::new();
     let mut seen_pa: BTreeMap<String, usize> = BTreeMap::new();
-    for (i, r) in pa.rows.iter().enumerate() {
-        let id = r[pa_id].trim().to_string();
+    for i in 0..pa.len() {
+        let id = pa.cell(i, pa_id).to_string();
         if let Some(prev) = seen_pa.insert(id.clone(), i) {
             return Err(format!(
                 "{}: participant `{id}` appears twice (lines {} and {}); keep one row per participant",
@@ -124,7 +124,7 @@ pub fn run(a: &StudyArgs) -> CmdResult {
             ));
         }
         if let Some(v) = valid_col {
-            if !r[v].eq_ignore_ascii_case("true") {
+            if !pa.cell(i, v).eq_ignore_ascii_case("true") {
                 notes.push(format!(
                     "`{id}`: PA data not valid (too few valid days); left out"
                 ));
@@ -132,9 +132,7 @@ pub fn run(a: &StudyArgs) -> CmdResult {
             }
         }
         let minutes = [mins[0][i], mins[1][i], mins[2][i], mins[3][i]];
-        let info_row = info_by_id
-            .get(&id)
-            .and_then(|&k| info.as_ref().map(|t| &t.rows[k]));
+        let info_row = info_by_id.get(&id).copied();
         if info.is_some() && info_row.is_none() {
             notes.push(format!(
                 "`{id}`: in the PA file but not in the participant file; left out"
@@ -142,8 +140,8 @@ pub fn run(a: &StudyArgs) -> CmdResult {
             continue;
         }
         let cell = |c: Option<usize>| -> String {
-            match (info_row, c) {
-                (Some(r), Some(c)) => r.get(c).cloned().unwrap_or_default(),
+            match (&info, info_row, c) {
+                (Some(t), Some(r), Some(c)) => t.cell(r, c).to_string(),
                 _ => String::new(),
             }
         };

@@ -7,11 +7,17 @@ use std::path::{Path, PathBuf};
 
 /// A CSV file's cells by column name. Delimiter (comma, semicolon or tab) detected from
 /// the header; UTF-8 BOM and CRLF accepted; every row must have the header's width.
+///
+/// The cells are kept in one buffer (a million-row file is one allocation, not six
+/// million); [`Table::cell`] reads one.
 #[derive(Clone, Debug)]
 pub struct Table {
     pub path: PathBuf,
     pub headers: Vec<String>,
-    pub rows: Vec<Vec<String>>,
+    /// All cells, trimmed, row after row.
+    buf: String,
+    /// End of each cell in `buf` (row-major, `headers.len()` per row).
+    ends: Vec<usize>,
     /// 1-based line number of each row in the file.
     pub lines: Vec<usize>,
 }
@@ -74,31 +80,57 @@ impl Table {
                 ));
             }
         }
-        let mut rows = Vec::new();
+        let ncol = headers.len();
+        let mut buf = String::with_capacity(text.len());
+        let mut ends = Vec::new();
         let mut lines = Vec::new();
-        for rec in reader.records() {
-            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut rec = csv::StringRecord::new();
+        loop {
+            match reader.read_record(&mut rec) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => return Err(format!("{}: {e}", path.display())),
+            }
             let line = rec.position().map_or(0, |p| p.line() as usize);
             if rec.len() == 1 && rec.get(0).is_some_and(|c| c.trim().is_empty()) {
                 continue; // blank line
             }
-            if rec.len() != headers.len() {
+            if rec.len() != ncol {
                 return Err(format!(
-                    "{}, line {line}: {} fields, but the header has {} columns; every row needs one cell per column (empty for missing)",
+                    "{}, line {line}: {} fields, but the header has {ncol} columns; every row needs one cell per column (empty for missing)",
                     path.display(),
                     rec.len(),
-                    headers.len()
                 ));
             }
-            rows.push(rec.iter().map(|c| c.trim().to_string()).collect());
+            for c in rec.iter() {
+                buf.push_str(c.trim());
+                ends.push(buf.len());
+            }
             lines.push(line);
         }
         Ok(Table {
             path: path.to_path_buf(),
             headers,
-            rows,
+            buf,
+            ends,
             lines,
         })
+    }
+
+    /// Rows (not counting the header).
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// The trimmed cell of row `r` (0-based), column `c`.
+    pub fn cell(&self, r: usize, c: usize) -> &str {
+        let i = r * self.headers.len() + c;
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        &self.buf[start..self.ends[i]]
     }
 
     /// Index of a column by name (case-insensitive).
@@ -132,18 +164,22 @@ impl Table {
     }
 
     pub fn numeric_at(&self, c: usize) -> Result<Vec<f64>, String> {
-        self.rows
-            .iter()
-            .zip(&self.lines)
-            .map(|(r, &line)| {
-                let cell = &r[c];
+        (0..self.len())
+            .map(|r| {
+                let cell = self.cell(r, c);
                 if is_missing(cell) {
                     return Ok(f64::NAN);
                 }
-                cell.replace(',', ".").parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                let parsed = if cell.contains(',') {
+                    cell.replace(',', ".").parse::<f64>()
+                } else {
+                    cell.parse::<f64>()
+                };
+                parsed.ok().filter(|v| v.is_finite()).ok_or_else(|| {
                     format!(
-                        "{}, line {line}, column `{}`: `{cell}` is not a number (use an empty cell or NA for a missing value)",
+                        "{}, line {}, column `{}`: `{cell}` is not a number (use an empty cell or NA for a missing value)",
                         self.path.display(),
+                        self.lines[r],
                         self.headers[c]
                     )
                 })
@@ -154,14 +190,13 @@ impl Table {
     /// A text column (trimmed cells; missing cells are empty strings).
     pub fn text(&self, name: &str) -> Result<Vec<String>, String> {
         let c = self.column(name)?;
-        Ok(self
-            .rows
-            .iter()
+        Ok((0..self.len())
             .map(|r| {
-                if is_missing(&r[c]) {
+                let cell = self.cell(r, c);
+                if is_missing(cell) {
                     String::new()
                 } else {
-                    r[c].clone()
+                    cell.to_string()
                 }
             })
             .collect())
@@ -171,7 +206,7 @@ impl Table {
     /// (or, by default, one of yes/true/y/sim/1) is 1. Missing cells are NaN.
     pub fn binary(&self, name: &str, event: Option<&str>) -> Result<Vec<f64>, String> {
         let c = self.column(name)?;
-        let cells: Vec<&str> = self.rows.iter().map(|r| r[c].as_str()).collect();
+        let cells: Vec<&str> = (0..self.len()).map(|r| self.cell(r, c)).collect();
         let mut labels: Vec<String> = Vec::new();
         for cell in &cells {
             if !is_missing(cell) && !labels.iter().any(|l| l.eq_ignore_ascii_case(cell)) {

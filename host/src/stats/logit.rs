@@ -186,6 +186,9 @@ fn lower_ll(new: f64, old: f64) -> bool {
     new.is_nan() || new < old - 1e-12 * (1.0 + old.abs())
 }
 
+/// Rows per block of [`Design::pass`].
+const BLOCK_ROWS: usize = 1 << 15;
+
 /// Row-major design (predictors then the constant 1) and the 0/1 outcome.
 struct Design {
     n: usize,
@@ -201,18 +204,50 @@ impl Design {
     /// Per row, with e = exp(-|eta|): p = 1/(1+e) or e/(1+e) by the sign of eta,
     /// and log(1 + exp(eta)) = max(eta, 0) + log1p(e), so ln L_i = y eta - log(1 +
     /// exp(eta)) never takes log(0) and p(1-p) never cancels.
+    ///
+    /// Rows are taken in fixed blocks of [`BLOCK_ROWS`], passed in parallel (rayon)
+    /// and summed in block order, so the result does not depend on the number of
+    /// threads; data up to one block is summed row by row as in a serial loop.
     fn pass(&self, beta: &[f64]) -> Pass {
+        use rayon::prelude::*;
+        let p = self.p;
+        let blocks: Vec<Pass> = self
+            .z
+            .par_chunks(BLOCK_ROWS * p)
+            .zip(self.y.par_chunks(BLOCK_ROWS))
+            .map(|(z, y)| Self::pass_block(p, z, y, beta))
+            .collect();
+        let mut total = Pass {
+            ll: 0.0,
+            grad: vec![0.0; p],
+            info: vec![0.0; p * p],
+            n_perfect: 0,
+        };
+        for b in blocks {
+            total.ll += b.ll;
+            total.n_perfect += b.n_perfect;
+            for (t, v) in total.grad.iter_mut().zip(&b.grad) {
+                *t += v;
+            }
+            for (t, v) in total.info.iter_mut().zip(&b.info) {
+                *t += v;
+            }
+        }
+        total
+    }
+
+    fn pass_block(p: usize, z: &[f64], y: &[u8], beta: &[f64]) -> Pass {
         // Fixed-size accumulators (unrolled by the compiler) for up to 9 coefficients.
-        match self.p {
-            2 => self.pass_fixed::<2>(beta),
-            3 => self.pass_fixed::<3>(beta),
-            4 => self.pass_fixed::<4>(beta),
-            5 => self.pass_fixed::<5>(beta),
-            6 => self.pass_fixed::<6>(beta),
-            7 => self.pass_fixed::<7>(beta),
-            8 => self.pass_fixed::<8>(beta),
-            9 => self.pass_fixed::<9>(beta),
-            _ => self.pass_dyn(beta),
+        match p {
+            2 => Self::pass_fixed::<2>(z, y, beta),
+            3 => Self::pass_fixed::<3>(z, y, beta),
+            4 => Self::pass_fixed::<4>(z, y, beta),
+            5 => Self::pass_fixed::<5>(z, y, beta),
+            6 => Self::pass_fixed::<6>(z, y, beta),
+            7 => Self::pass_fixed::<7>(z, y, beta),
+            8 => Self::pass_fixed::<8>(z, y, beta),
+            9 => Self::pass_fixed::<9>(z, y, beta),
+            _ => Self::pass_dyn(p, z, y, beta),
         }
     }
 
@@ -229,14 +264,14 @@ impl Design {
         (lli, r, pi * qi, miss < PERFECT_FIT_EPS)
     }
 
-    fn pass_fixed<const P: usize>(&self, beta: &[f64]) -> Pass {
+    fn pass_fixed<const P: usize>(z: &[f64], y: &[u8], beta: &[f64]) -> Pass {
         let mut b = [0.0; P];
         b.copy_from_slice(&beta[..P]);
         let mut grad = [0.0; P];
         let mut info = [[0.0; P]; P];
         let mut ll = 0.0;
         let mut n_perfect = 0usize;
-        for (row, &yi) in self.z.chunks_exact(P).zip(&self.y) {
+        for (row, &yi) in z.chunks_exact(P).zip(y) {
             let row: &[f64; P] = row.try_into().expect("chunks_exact(P)");
             let mut eta = 0.0;
             for j in 0..P {
@@ -268,13 +303,12 @@ impl Design {
         }
     }
 
-    fn pass_dyn(&self, beta: &[f64]) -> Pass {
-        let p = self.p;
+    fn pass_dyn(p: usize, z: &[f64], y: &[u8], beta: &[f64]) -> Pass {
         let mut grad = vec![0.0; p];
         let mut info = vec![0.0; p * p];
         let mut ll = 0.0;
         let mut n_perfect = 0usize;
-        for (row, &yi) in self.z.chunks_exact(p).zip(&self.y) {
+        for (row, &yi) in z.chunks_exact(p).zip(y) {
             let mut eta = 0.0;
             for j in 0..p {
                 eta += row[j] * beta[j];
@@ -1176,10 +1210,27 @@ mod tests {
             y: y.iter().map(|&v| v as u8).collect(),
         };
         let beta = [0.001, -0.002, 0.01, 0.02, -0.5];
-        let (a, b) = (design.pass(&beta), design.pass_dyn(&beta));
+        let (a, b) = (
+            design.pass(&beta),
+            Design::pass_dyn(design.p, &design.z, &design.y, &beta),
+        );
         assert_eq!((a.ll, a.n_perfect), (b.ll, b.n_perfect));
         assert_eq!(a.grad, b.grad);
         assert_eq!(a.info, b.info);
+        // Over several blocks the parallel pass sums block by block: the same sums to
+        // rounding, whatever the thread count.
+        let reps = 3 * BLOCK_ROWS / y.len() + 2;
+        let big = Design {
+            n: reps * design.n,
+            p,
+            z: design.z.repeat(reps),
+            y: design.y.repeat(reps),
+        };
+        let (a, b) = (big.pass(&beta), Design::pass_dyn(p, &big.z, &big.y, &beta));
+        assert!((a.ll - b.ll).abs() <= 1e-12 * b.ll.abs());
+        for (u, v) in a.grad.iter().zip(&b.grad).chain(a.info.iter().zip(&b.info)) {
+            assert!((u - v).abs() <= 1e-11 * v.abs().max(1.0), "{u} vs {v}");
+        }
         // 9 predictors (10 coefficients) take the dynamic path: same fit as statsmodels'
         // 4-predictor one plus 5 noise columns must still converge.
         let mut x9 = x.clone();
