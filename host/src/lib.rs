@@ -5,6 +5,13 @@
 //! estimator from `vestib-firmware`) -> CSV, summary and [`plot`]s. [`synth`] and
 //! [`kinematics`] make recordings from known motion, with ground truth. [`cli`] and
 //! [`commands`] are the `vestib` binary.
+//!
+//! A physical-activity study travels: raw files ([`actigraph`], [`axivity`]) ->
+//! counts ([`pa_commands`], firmware `activity`) -> epochs, wear and intensity minutes
+//! ([`study_epochs`]) -> with DHI answers ([`dhi`]) and participant information the
+//! joined analysis ([`study_report`]) on the statistics of [`stats`], printed as SPSS
+//! does ([`table`], [`stats_commands`]). [`synth_cohort`] makes a cohort with a known
+//! effect.
 
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
