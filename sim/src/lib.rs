@@ -14,6 +14,7 @@ pub mod constants;
 pub mod cupula;
 pub mod geometry;
 pub mod integrate;
+pub mod live;
 pub mod motion;
 pub mod otoconia;
 pub mod scene;

@@ -138,47 +138,179 @@ impl fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
-struct CanalModel {
-    id: CanalId,
+pub(crate) struct CanalModel {
+    pub(crate) id: CanalId,
     system: SecondOrderSystem,
     arc_normal: V3,
-    x: State2,
+    pub(crate) x: State2,
     /// The same cupula driven by the head alone (no otoconia).
-    x_head_only: State2,
+    pub(crate) x_head_only: State2,
     /// Volume of the canal's lumen: no state can displace more.
     lumen_volume_m3: f64,
+}
+
+/// The state of a run between steps: the canals' cupulae and the otoconia. One
+/// [`Stepper::step`] advances everything from one head state to the next; [`simulate`]
+/// drives it from a scripted motion, [`crate::live::LiveCanals`] from samples as they
+/// arrive.
+pub(crate) struct Stepper {
+    pub(crate) lab: Labyrinth,
+    integrator: Box<dyn Integrator>,
+    pub(crate) canals: Vec<CanalModel>,
+    pub(crate) otoconia: Vec<Otoconium>,
+    cupula: CupulaParams,
+    fluid: Fluid,
+    dt_s: f64,
+    has_otoconia: bool,
+}
+
+/// The head over one step: its state at both ends and the middle, and the angular
+/// acceleration just inside both ends (so that a jump at a step boundary is resolved).
+pub(crate) struct StepDrive<'a> {
+    /// Step start and end times, s.
+    pub(crate) t0_s: f64,
+    pub(crate) t1_s: f64,
+    pub(crate) start: &'a HeadState,
+    pub(crate) mid: &'a HeadState,
+    pub(crate) end: &'a HeadState,
+    pub(crate) alpha_in0: V3,
+    pub(crate) alpha_in1: V3,
+}
+
+impl Stepper {
+    pub(crate) fn new(setup: &SimulationSetup) -> Result<Self, SimError> {
+        validate(setup)?;
+        let system = setup.cupula.system();
+        let canals = setup
+            .canals
+            .iter()
+            .map(|&id| CanalModel {
+                id,
+                system,
+                arc_normal: id.arc_normal(),
+                x: [0.0, 0.0],
+                x_head_only: [0.0, 0.0],
+                lumen_volume_m3: PI * setup.dims.duct_radius_m.powi(2) * setup.dims.length_m(),
+            })
+            .collect();
+        let otoconia: Vec<Otoconium> = setup
+            .otoconia
+            .iter()
+            .enumerate()
+            .map(|(i, o)| Otoconium::new(i, o.params, o.start, o.attached))
+            .collect();
+        Ok(Self {
+            lab: Labyrinth::new(setup.dims),
+            integrator: setup.integrator.build(),
+            canals,
+            has_otoconia: !otoconia.is_empty(),
+            otoconia,
+            cupula: setup.cupula,
+            fluid: setup.fluid,
+            dt_s: setup.dt_s,
+        })
+    }
+
+    pub(crate) fn integrator_name(&self) -> &'static str {
+        self.integrator.name()
+    }
+
+    /// Equivalent head velocity per m^3 of excitation, rad/s: in the mid band
+    /// R V' ~ -rho 2 pi R^2 alpha, so V ~ -rho 2 pi R^2 omega / R_v.
+    pub(crate) fn velocity_per_volume(&self) -> f64 {
+        self.cupula.resistance() / self.cupula.rotation_drive_pa(-1.0)
+    }
+
+    /// One step from `d.start` to `d.end`; otoconia events go to `events`.
+    pub(crate) fn step(&mut self, d: &StepDrive, events: &mut Vec<Event>) -> Result<(), SimError> {
+        let (t0, t1) = (d.t0_s, d.t1_s);
+        let h = t1 - t0;
+        // Otoconia: effective gravity is minus the specific force.
+        let g_mid = neg(d.mid.specific_force_mps2);
+        let p_before = particle_pressures(
+            &self.canals,
+            &self.otoconia,
+            &self.lab,
+            &self.fluid,
+            neg(d.start.specific_force_mps2),
+        );
+        if self.has_otoconia {
+            let flows: Vec<(CanalId, f64)> = self.canals.iter().map(|c| (c.id, c.x[1])).collect();
+            let flow = |id: CanalId| flows.iter().find(|(c, _)| *c == id).map_or(0.0, |f| f.1);
+            let env = Surroundings {
+                lab: &self.lab,
+                fluid: &self.fluid,
+                g_eff: g_mid,
+                flow_m3_s: &flow,
+            };
+            for o in self.otoconia.iter_mut() {
+                o.advance(t0, h, &env, events);
+            }
+        }
+        let p_after = particle_pressures(
+            &self.canals,
+            &self.otoconia,
+            &self.lab,
+            &self.fluid,
+            neg(d.end.specific_force_mps2),
+        );
+        // Cupulae. The head's drive: alpha through the three samples (quadratic), plus
+        // a constant that makes its integral over the step equal the change in the
+        // head's angular velocity, so an acceleration pulse shorter than the step
+        // (an ideal velocity step) still delivers its whole impulse.
+        let simpson = |a0: f64, am: f64, a1: f64| (a0 + 4.0 * am + a1) / 6.0;
+        let cupula = &self.cupula;
+        let integrator = &self.integrator;
+        for (i, c) in self.canals.iter_mut().enumerate() {
+            let (p0, p1) = (p_before[i], p_after[i]);
+            let m = c.arc_normal;
+            let (a0, am, a1) = (
+                dot(d.alpha_in0, m),
+                dot(d.mid.alpha_rad_s2, m),
+                dot(d.alpha_in1, m),
+            );
+            let mean = (dot(d.end.omega_rad_s, m) - dot(d.start.omega_rad_s, m)) / h;
+            let correction = mean - simpson(a0, am, a1);
+            let u = |tau: f64| {
+                let x = ((tau - t0) / h).clamp(0.0, 1.0);
+                let alpha = a0 * 2.0 * (x - 0.5) * (x - 1.0) - am * 4.0 * x * (x - 1.0)
+                    + a1 * 2.0 * x * (x - 0.5);
+                cupula.rotation_drive_pa(alpha + correction) + p0 + (p1 - p0) * x
+            };
+            c.x = integrator.step(&c.system, c.x, t0, h, &u);
+            if self.has_otoconia {
+                let u_head =
+                    |tau: f64| u(tau) - (p0 + (p1 - p0) * ((tau - t0) / h).clamp(0.0, 1.0));
+                c.x_head_only = integrator.step(&c.system, c.x_head_only, t0, h, &u_head);
+            } else {
+                c.x_head_only = c.x;
+            }
+            let bad =
+                !(c.x[0].is_finite() && c.x[1].is_finite()) || c.x[0].abs() > c.lumen_volume_m3;
+            if bad {
+                return Err(SimError::Unstable {
+                    t_s: t1,
+                    canal: c.id,
+                    dt_s: self.dt_s,
+                    integrator: integrator.name(),
+                    stable_limit_s: integrator.max_stable_dt(&c.system),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Runs the setup against a head motion.
 pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimOutput, SimError> {
     let start = std::time::Instant::now();
-    validate(setup)?;
-    let lab = Labyrinth::new(setup.dims);
-    let integrator: Box<dyn Integrator> = setup.integrator.build();
-    let system = setup.cupula.system();
-    let mut canals: Vec<CanalModel> = setup
-        .canals
-        .iter()
-        .map(|&id| CanalModel {
-            id,
-            system,
-            arc_normal: id.arc_normal(),
-            x: [0.0, 0.0],
-            x_head_only: [0.0, 0.0],
-            lumen_volume_m3: PI * setup.dims.duct_radius_m.powi(2) * setup.dims.length_m(),
-        })
-        .collect();
-    let mut otoconia: Vec<Otoconium> = setup
-        .otoconia
-        .iter()
-        .enumerate()
-        .map(|(i, o)| Otoconium::new(i, o.params, o.start, o.attached))
-        .collect();
+    let mut stepper = Stepper::new(setup)?;
     let n_steps = (setup.duration_s / setup.dt_s).ceil().max(1.0) as usize;
     let every = ((setup.output_every_s / setup.dt_s).round() as usize).max(1);
     let mut out = SimOutput {
         t_s: Vec::with_capacity(n_steps / every + 2),
-        canals: canals
+        canals: stepper
+            .canals
             .iter()
             .map(|c| CanalTrace {
                 canal: c.id,
@@ -188,7 +320,8 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
                 equivalent_velocity_dps: Vec::new(),
             })
             .collect(),
-        otoconia: otoconia
+        otoconia: stepper
+            .otoconia
             .iter()
             .map(|o| OtoconiumTrace {
                 id: o.id,
@@ -202,22 +335,19 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
         head_speed_dps: Vec::new(),
         steps: n_steps,
         dt_s: setup.dt_s,
-        integrator: integrator.name(),
+        integrator: stepper.integrator_name(),
         wall_time_s: 0.0,
         apex_per_volume_m_per_m3: setup.cupula.apex_deflection_m(1.0),
         equivalent_dps_per_m3: 0.0,
     };
-    // Equivalent head velocity per volume: in the mid band R V' ~ -rho 2 pi R^2 alpha,
-    // so V ~ -rho 2 pi R^2 omega / R_v.
-    let velocity_per_volume = setup.cupula.resistance() / setup.cupula.rotation_drive_pa(-1.0);
+    let velocity_per_volume = stepper.velocity_per_volume();
     out.equivalent_dps_per_m3 = velocity_per_volume.to_degrees();
-    let has_otoconia = !otoconia.is_empty();
     let mut head = motion.state(0.0);
     record(
         &mut out,
-        &canals,
-        &otoconia,
-        &lab,
+        &stepper.canals,
+        &stepper.otoconia,
+        &stepper.lab,
         &head,
         velocity_per_volume,
     );
@@ -231,86 +361,23 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
         // jumps at a step boundary (a ramp's start and end) is then represented
         // exactly, and the integrators keep their order.
         let inside = 1e-7 * h;
-        let alpha_in0 = motion.state(t0 + inside).alpha_rad_s2;
-        let alpha_in1 = motion.state(t1 - inside).alpha_rad_s2;
-        // Otoconia: effective gravity is minus the specific force.
-        let g_mid = neg(mid.specific_force_mps2);
-        let p_before = particle_pressures(
-            &canals,
-            &otoconia,
-            &lab,
-            &setup.fluid,
-            neg(head.specific_force_mps2),
-        );
-        if !otoconia.is_empty() {
-            let flows: Vec<(CanalId, f64)> = canals.iter().map(|c| (c.id, c.x[1])).collect();
-            let flow = |id: CanalId| flows.iter().find(|(c, _)| *c == id).map_or(0.0, |f| f.1);
-            let env = Surroundings {
-                lab: &lab,
-                fluid: &setup.fluid,
-                g_eff: g_mid,
-                flow_m3_s: &flow,
-            };
-            for o in otoconia.iter_mut() {
-                o.advance(t0, h, &env, &mut out.events);
-            }
-        }
-        let p_after = particle_pressures(
-            &canals,
-            &otoconia,
-            &lab,
-            &setup.fluid,
-            neg(end.specific_force_mps2),
-        );
-        // Cupulae. The head's drive: alpha through the three samples (quadratic), plus
-        // a constant that makes its integral over the step equal the change in the
-        // head's angular velocity, so an acceleration pulse shorter than the step
-        // (an ideal velocity step) still delivers its whole impulse.
-        let simpson = |a0: f64, am: f64, a1: f64| (a0 + 4.0 * am + a1) / 6.0;
-        for (i, c) in canals.iter_mut().enumerate() {
-            let (p0, p1) = (p_before[i], p_after[i]);
-            let m = c.arc_normal;
-            let (a0, am, a1) = (
-                dot(alpha_in0, m),
-                dot(mid.alpha_rad_s2, m),
-                dot(alpha_in1, m),
-            );
-            let mean = (dot(end.omega_rad_s, m) - dot(head.omega_rad_s, m)) / h;
-            let correction = mean - simpson(a0, am, a1);
-            let cupula = &setup.cupula;
-            let u = |tau: f64| {
-                let x = ((tau - t0) / h).clamp(0.0, 1.0);
-                let alpha = a0 * 2.0 * (x - 0.5) * (x - 1.0) - am * 4.0 * x * (x - 1.0)
-                    + a1 * 2.0 * x * (x - 0.5);
-                cupula.rotation_drive_pa(alpha + correction) + p0 + (p1 - p0) * x
-            };
-            c.x = integrator.step(&c.system, c.x, t0, h, &u);
-            if has_otoconia {
-                let u_head =
-                    |tau: f64| u(tau) - (p0 + (p1 - p0) * ((tau - t0) / h).clamp(0.0, 1.0));
-                c.x_head_only = integrator.step(&c.system, c.x_head_only, t0, h, &u_head);
-            } else {
-                c.x_head_only = c.x;
-            }
-            let bad =
-                !(c.x[0].is_finite() && c.x[1].is_finite()) || c.x[0].abs() > c.lumen_volume_m3;
-            if bad {
-                return Err(SimError::Unstable {
-                    t_s: t1,
-                    canal: c.id,
-                    dt_s: setup.dt_s,
-                    integrator: integrator.name(),
-                    stable_limit_s: integrator.max_stable_dt(&c.system),
-                });
-            }
-        }
+        let drive = StepDrive {
+            t0_s: t0,
+            t1_s: t1,
+            start: &head,
+            mid: &mid,
+            end: &end,
+            alpha_in0: motion.state(t0 + inside).alpha_rad_s2,
+            alpha_in1: motion.state(t1 - inside).alpha_rad_s2,
+        };
+        stepper.step(&drive, &mut out.events)?;
         head = end;
         if (k + 1) % every == 0 || k + 1 == n_steps {
             record(
                 &mut out,
-                &canals,
-                &otoconia,
-                &lab,
+                &stepper.canals,
+                &stepper.otoconia,
+                &stepper.lab,
                 &head,
                 velocity_per_volume,
             );
