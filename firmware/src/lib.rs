@@ -9,6 +9,8 @@
 //! 3. [`motion`]: head-motion estimators behind one trait: tilt, planar pendulum, gyro
 //!    fusion.
 //!
+//! Samples arrive over serial through [`wire`]: COBS/CRC-32C binary frames or CSV lines.
+//!
 //! ## Conventions
 //!
 //! - **Units**: SI inside (m/s^2, rad, rad/s, s); time stamps are `f64` seconds.
@@ -49,6 +51,7 @@ pub mod math;
 pub mod motion;
 pub mod quat;
 pub mod sample;
+pub mod wire;
 
 pub use calibrate::{AccUnit, Calibration, GyroUnit, STANDARD_GRAVITY_MPS2};
 pub use frame::{AxisRemap, SignedAxis};
