@@ -60,6 +60,191 @@ pub enum Command {
     /// The PA/dizziness study report of the thesis (Contribution VI) from `vestib
     /// epochs` participants.csv, DHI answers and participant information.
     Study(StudyArgs),
+    /// List the serial ports of this machine: path, type (USB, PCI, Bluetooth,
+    /// unknown) and, for USB, VID:PID, manufacturer, product and serial number.
+    #[command(
+        long_about = "List the serial ports of this machine. On Linux the list comes \
+                      from sysfs (/sys/class/tty), read directly (vestib is built without \
+                      libudev): path, type (USB, PCI, Bluetooth or unknown), and for USB \
+                      adapters VID:PID, manufacturer, product and serial number, with the \
+                      kernel driver. Legacy ttyS* placeholders of the 8250 driver (no UART \
+                      behind them) are left out; pseudo-terminals are never listed."
+    )]
+    Ports(PortsArgs),
+    /// Read a head-worn sensor streaming over a serial port, live: head pitch and roll
+    /// (and, with --scene, each cupula), counters of what arrived damaged, and
+    /// optionally a vestib recording of every intact sample.
+    #[command(
+        long_about = "Read a head-worn sensor over a serial port, live. Each intact \
+                      sample (a vestib frame with a good CRC, or a complete CSV line \
+                      `t,ax,ay,az[,gx,gy,gz]`) goes through the head-motion pipeline \
+                      (calibration, then Mahony fusion with a gyroscope or accelerometer tilt \
+                      without, as `vestib motion --method auto`) and, with --scene, the \
+                      canal simulator. Damaged frames, stray text lines and over-long records \
+                      are counted and skipped; frames repeated or out of order are dropped by \
+                      sequence number and gaps in the numbering counted. On a terminal the \
+                      view redraws in place up to 5 times a second; otherwise a status line \
+                      goes to stderr every 5 s. If the port goes away (read error, hang-up), \
+                      vestib reopens it every 0.5 s until --reconnect-timeout-s. It ends on \
+                      Ctrl-C, after --max-samples intact samples, or after --idle-timeout-s \
+                      without one, and prints the counters.\n\n\
+                      Units: frames carry their own; CSV lines do not, so say them with \
+                      --acc-unit and --gyro-unit (default g and deg/s). g and m/s2 need no \
+                      calibration; V and counts need --acc-offset and --acc-sensitivity."
+    )]
+    Stream(StreamArgs),
+    /// Play a recording out of a serial port or a pseudo-terminal as a sensor would
+    /// (vestib frames or CSV lines), at its own pace or faster, optionally damaged,
+    /// interrupted and written down (--truth), to test `vestib stream` without
+    /// hardware.
+    #[command(long_about = "Play a recording out of a serial port, or out of a \
+                      pseudo-terminal pair that vestib creates (--pty), as a sensor would: \
+                      vestib frames (sequence number from 0, device time from the sample \
+                      time, units from the recording) or CSV lines `t,ax,ay,az[,gx,gy,gz]` \
+                      after a header line. Paced at the recording's own timing, --rate-x \
+                      times faster. It can damage the stream (--corrupt), add stray text \
+                      lines (--stray-every), repeat frames (--repeat-every), drop the \
+                      connection and come back (--disconnect-after-s), and write what it sent \
+                      with which samples arrived intact (--truth), to test `vestib stream` \
+                      without hardware. With --pty the slave path is the first line printed \
+                      on stdout. A report (samples sent, bytes, bytes corrupted and dropped, \
+                      stray lines) is printed at the end.")]
+    Emulate(EmulateArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct PortsArgs {
+    /// Print the list as JSON (path, kind, vid, pid, manufacturer, product,
+    /// serial_number, driver, bus; unknown fields are null).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct StreamArgs {
+    /// The serial port (e.g. /dev/ttyUSB0, /dev/ttyACM0, COM3), a pseudo-terminal
+    /// (/dev/pts/N) or a symlink to one (`vestib emulate --link`).
+    pub port: String,
+    /// Baud rate (ignored by USB CDC devices and pseudo-terminals).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// What the device sends: `frame` (vestib's COBS frames with CRC-32C, sequence
+    /// number and device time) or `csv` (text lines `t,ax,ay,az[,gx,gy,gz]`, t in s).
+    #[arg(long, value_enum, default_value_t = crate::serial::Protocol::Frame)]
+    pub protocol: crate::serial::Protocol,
+    /// Unit of the accelerometer values: g, m/s2, V or counts (V and counts need
+    /// --acc-offset and --acc-sensitivity). Default: the frame's own unit; g for CSV.
+    #[arg(long, value_name = "UNIT", value_parser = parse_acc_unit)]
+    pub acc_unit: Option<vestib_firmware::AccUnit>,
+    /// Unit of the gyroscope values: deg/s or rad/s. Default: the frame's own unit;
+    /// deg/s for CSV.
+    #[arg(long, value_name = "UNIT", value_parser = parse_gyro_unit)]
+    pub gyro_unit: Option<vestib_firmware::GyroUnit>,
+    /// Per-axis raw reading at 0 g, in the accelerometer unit (V or counts).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
+    pub acc_offset: Option<[f64; 3]>,
+    /// Per-axis raw change per g, in the accelerometer unit per g (e.g. V/g).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
+    pub acc_sensitivity: Option<[f64; 3]>,
+    /// Sensor axes onto the head frame (x nasal, y left, z up), e.g. `+x,-z,+y`.
+    /// Default: identity.
+    #[arg(long, value_name = "REMAP", allow_hyphen_values = true)]
+    pub placement: Option<String>,
+    /// Write every intact sample, as it arrives, into this vestib recording (device
+    /// time in s, values as received, exactly); flushed every second, so a killed run
+    /// loses at most the last second. `vestib replay FILE` reads it.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Also run this scene's canals (cupula and otoconia; its motion is replaced by
+    /// the stream) live, and show each cupula's displaced volume, pL.
+    #[arg(long, value_name = "SCENE.toml")]
+    pub scene: Option<PathBuf>,
+    /// Stop after this many intact samples. Default: no limit.
+    #[arg(long, value_name = "N")]
+    pub max_samples: Option<u64>,
+    /// Stop after this many seconds without an intact sample. Default: never.
+    #[arg(long, value_name = "S")]
+    pub idle_timeout_s: Option<f64>,
+    /// When the port goes away, try to reopen it every 0.5 s for this many seconds,
+    /// then give up (exit status 1, counters printed, recording kept).
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    pub reconnect_timeout_s: f64,
+    /// Print the final counters as JSON (and no live view; status lines go to stderr).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct EmulateArgs {
+    /// The serial port to write to (e.g. a USB adapter looped to another). Not with
+    /// --pty.
+    pub port: Option<String>,
+    /// The recording to play (any layout `vestib motion` reads), or with `--protocol
+    /// raw` any file, sent byte for byte.
+    #[arg(long, value_name = "FILE")]
+    pub recording: PathBuf,
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// What to send: `frame` (vestib COBS frames), `csv` (text lines) or `raw` (the
+    /// file's bytes as they are, e.g. a capture, at --baud / 10 bytes per second).
+    #[arg(long, value_enum, default_value_t = crate::serial::EmulateProtocol::Frame)]
+    pub protocol: crate::serial::EmulateProtocol,
+    /// Baud rate of --port (and the pace of `--protocol raw`).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Speed-up over the recording's own timing: 1 = real time, 10 = ten times faster,
+    /// 0 = as fast as the reader takes it.
+    #[arg(long, value_name = "K", default_value_t = 1.0)]
+    pub rate_x: f64,
+    /// Damage, probability P: each byte has a bit flipped with probability P and is
+    /// dropped with probability P/2; before each sample a stray text line is inserted
+    /// with probability P.
+    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    pub corrupt: f64,
+    /// Seed of the damage (the same seed damages the same bytes).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Create a pseudo-terminal pair and write to its master; the slave path (what
+    /// `vestib stream` opens) is printed as the first line on stdout.
+    #[arg(long)]
+    pub pty: bool,
+    /// With --pty: also make PATH a symlink to the slave, replaced atomically when a
+    /// reconnect makes a new pair, and removed at the end.
+    #[arg(long, value_name = "PATH")]
+    pub link: Option<PathBuf>,
+    /// Drop the connection after this many seconds (with --pty both ends are closed,
+    /// so the reader sees a hang-up and what it had not read yet is lost).
+    #[arg(long, value_name = "T")]
+    pub disconnect_after_s: Option<f64>,
+    /// Seconds between dropping the connection and coming back (a new pair with
+    /// --pty), then playing on from the next sample.
+    #[arg(long, value_name = "D", default_value_t = 1.0)]
+    pub reconnect_after_s: f64,
+    /// How many times to drop the connection, each --disconnect-after-s after the
+    /// last (re)connection.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub disconnects: u32,
+    /// Insert a stray text line (a device's log message) before every Nth sample.
+    #[arg(long, value_name = "N")]
+    pub stray_every: Option<u64>,
+    /// Send every Nth sample's frame twice (duplicates the reader must drop).
+    #[arg(long, value_name = "N")]
+    pub repeat_every: Option<u64>,
+    /// CSV: no header line at the start (and after each reconnect).
+    #[arg(long)]
+    pub no_header: bool,
+    /// Write every sample sent to this CSV: seq, t_s, values as sent, and whether it
+    /// can arrive intact (none of its bytes, nor the delimiter before it, damaged) or
+    /// was lost in a dropped connection.
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// At the end, wait up to this many seconds for the reader to take what is still
+    /// buffered before closing.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    pub linger_s: f64,
+    /// Print the final report as JSON (one object, after the slave path with --pty).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which analysis `vestib stats` runs.

@@ -12,6 +12,8 @@
 //! joined analysis ([`study_report`]) on the statistics of [`stats`], printed as SPSS
 //! does ([`table`], [`stats_commands`]). [`synth_cohort`] makes a cohort with a known
 //! effect.
+//!
+//! A live sensor: [`serial`] port -> frames or CSV lines -> the same pipeline per sample.
 
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
@@ -27,6 +29,7 @@ pub mod motion;
 pub mod pa_commands;
 pub mod plot;
 pub mod recording;
+pub mod serial;
 pub mod sim_commands;
 pub mod sim_output;
 pub mod stats;

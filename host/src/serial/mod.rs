@@ -1,0 +1,197 @@
+//! Live sensors over a serial port. A sample travels:
+//!
+//! serial bytes -> [`decode`] (vestib frames: COBS + CRC-32C, or CSV lines; damaged
+//! records counted and skipped) -> [`seq`] (repeated or reordered frames dropped, gaps
+//! counted) -> [`live`] (calibration and one head-motion estimator per sample, and with
+//! a scene the canals stepped as samples arrive) -> [`view`] (terminal or status line)
+//! and [`record`] (a vestib recording, written as samples arrive).
+//!
+//! [`stream`] is `vestib stream`, the loop that reads the port, reopens it when it goes
+//! away, and stops on Ctrl-C, a sample count or silence. [`emulate`] is `vestib
+//! emulate`, a sensor played from a recording into a port or a pseudo-terminal, with
+//! damage and disconnections on request and the truth of what it sent. [`ports`] is
+//! `vestib ports`.
+
+pub mod decode;
+pub mod emulate;
+pub mod live;
+pub mod ports;
+pub mod record;
+pub mod seq;
+pub mod stream;
+pub mod view;
+
+use std::fmt::Write as _;
+use vestib_firmware::{AccUnit, GyroUnit};
+
+/// What a device sends (`vestib stream --protocol`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Protocol {
+    /// vestib's binary frames (firmware `wire::frame`): COBS-delimited, CRC-32C,
+    /// with sequence number, device time (us) and units in every frame.
+    Frame,
+    /// Text lines `t,ax,ay,az[,gx,gy,gz]` (firmware `wire::csv_line`), t in s; header
+    /// and stray lines are skipped.
+    Csv,
+}
+
+impl Protocol {
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Frame => "frame",
+            Protocol::Csv => "csv",
+        }
+    }
+}
+
+/// What `vestib emulate` sends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum EmulateProtocol {
+    /// vestib's binary frames, one per sample.
+    Frame,
+    /// A header line, then one text line `t,ax,ay,az[,gx,gy,gz]` per sample.
+    Csv,
+    /// The file's bytes as they are (e.g. a capture of a serial session).
+    Raw,
+}
+
+/// Three values as they arrived: `f32` from a frame, `f64` from a CSV line. Kept in
+/// their own type so that a recording writes them back with the shortest text that
+/// reads back to the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Triple {
+    F32([f32; 3]),
+    F64([f64; 3]),
+}
+
+impl Triple {
+    /// The values as `f32`, as the firmware stages take them.
+    pub fn to_f32(self) -> [f32; 3] {
+        match self {
+            Triple::F32(v) => v,
+            Triple::F64(v) => v.map(|x| x as f32),
+        }
+    }
+
+    /// Appends `,x,y,z` with Rust's shortest round-trip formatting of the original
+    /// type.
+    pub fn write_csv(self, out: &mut String) {
+        // Writing into a String cannot fail.
+        let _ = match self {
+            Triple::F32(v) => write!(out, ",{},{},{}", v[0], v[1], v[2]),
+            Triple::F64(v) => write!(out, ",{},{},{}", v[0], v[1], v[2]),
+        };
+    }
+
+    /// Bit-exact equality (NaN equals NaN with the same bits, -0 differs from 0).
+    pub fn bit_eq(self, other: Triple) -> bool {
+        match (self, other) {
+            (Triple::F32(a), Triple::F32(b)) => (0..3).all(|i| a[i].to_bits() == b[i].to_bits()),
+            (Triple::F64(a), Triple::F64(b)) => (0..3).all(|i| a[i].to_bits() == b[i].to_bits()),
+            _ => false,
+        }
+    }
+}
+
+/// One intact sample as it came off the wire, in the device's units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WireSample {
+    /// The frame's sequence number; CSV lines have none.
+    pub seq: Option<u32>,
+    /// Device time, s (a frame's `t_us` / 1e6, or a CSV line's `t`).
+    pub t_s: f64,
+    pub acc_unit: AccUnit,
+    pub acc: Triple,
+    pub gyro: Option<(GyroUnit, Triple)>,
+}
+
+impl WireSample {
+    /// What columns and units a recording of this sample needs.
+    pub fn layout(&self) -> Layout {
+        Layout {
+            acc_unit: self.acc_unit,
+            gyro_unit: self.gyro.map(|(u, _)| u),
+        }
+    }
+}
+
+/// Units and columns of a stream: a recording holds samples of one layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub acc_unit: AccUnit,
+    /// `None` without a gyroscope.
+    pub gyro_unit: Option<GyroUnit>,
+}
+
+/// Whether Ctrl-C was pressed (SIGINT) or the process was asked to end (SIGTERM).
+/// [`install_sigint`] sets up the handler.
+pub fn interrupted() -> bool {
+    sigint::STOP.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Makes Ctrl-C (and SIGTERM) set a flag that [`interrupted`] reads, instead of killing
+/// the process, so that `stream` and `emulate` can end cleanly (flush, report, remove
+/// links).
+pub fn install_sigint() {
+    sigint::install();
+}
+
+#[cfg(unix)]
+mod sigint {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    pub static STOP: AtomicBool = AtomicBool::new(false);
+
+    /// `SIGINT` and `SIGTERM`: the same numbers on every Unix.
+    const SIGINT: i32 = 2;
+    const SIGTERM: i32 = 15;
+
+    extern "C" {
+        // From the C library that std links; `sighandler_t` is a pointer-sized integer.
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+
+    extern "C" fn on_sigint(_signum: i32) {
+        // Only an atomic store: async-signal-safe.
+        STOP.store(true, Ordering::Relaxed);
+    }
+
+    pub fn install() {
+        let handler: extern "C" fn(i32) = on_sigint;
+        // SAFETY: `signal` is the C library's; the handler only stores to an atomic,
+        // which is async-signal-safe, and lives for the whole program.
+        unsafe {
+            signal(SIGINT, handler as usize);
+            signal(SIGTERM, handler as usize);
+        }
+    }
+}
+
+#[cfg(not(unix))]
+mod sigint {
+    use std::sync::atomic::AtomicBool;
+
+    pub static STOP: AtomicBool = AtomicBool::new(false);
+
+    /// Without a handler Ctrl-C ends the process; the recording was flushed within the
+    /// last second.
+    pub fn install() {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triples_print_shortest_round_trip() {
+        let mut s = String::new();
+        Triple::F32([0.1, -0.0, 1.0e-7]).write_csv(&mut s);
+        Triple::F64([0.1, 1.0 / 3.0, -2.5]).write_csv(&mut s);
+        assert_eq!(s, ",0.1,-0,0.0000001,0.1,0.3333333333333333,-2.5");
+        // The f32 text read as f64 and narrowed is the same f32.
+        let back: f64 = "0.0000001".parse().expect("number");
+        assert_eq!((back as f32).to_bits(), 1.0e-7f32.to_bits());
+        assert!(Triple::F32([0.0; 3]).bit_eq(Triple::F32([0.0; 3])));
+        assert!(!Triple::F32([0.0; 3]).bit_eq(Triple::F32([-0.0, 0.0, 0.0])));
+    }
+}
