@@ -60,6 +60,11 @@ pub enum Command {
     /// The PA/dizziness study report of the thesis (Contribution VI) from `vestib
     /// epochs` participants.csv, DHI answers and participant information.
     Study(StudyArgs),
+    /// Write a WAV tone at a computed cupula resonance (a cupula scene's modes.json), for
+    /// research on the thesis' sound-therapy hypothesis for cupulolithiasis. A research
+    /// tool, not a treatment: untested on people; the sound level at the ear is not
+    /// controlled by the file.
+    Tone(ToneArgs),
     /// List the serial ports of this machine: path, type (USB, PCI, Bluetooth,
     /// unknown) and, for USB, VID:PID, manufacturer, product and serial number.
     #[command(
@@ -734,4 +739,26 @@ pub struct SynthCohortArgs {
     /// Output folder: epochs/, dhi.csv, info.csv, truth.csv.
     #[arg(long, default_value = "cohort")]
     pub out_dir: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct ToneArgs {
+    /// A cupula scene's modes.json (from `vestib simulate`).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Which mode (1-based). Default: the result's target mode.
+    #[arg(long)]
+    pub mode: Option<usize>,
+    /// Or the frequency itself, Hz.
+    #[arg(long)]
+    pub frequency_hz: Option<f64>,
+    /// Duration, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Peak amplitude, fraction of full scale.
+    #[arg(long, default_value_t = 0.5)]
+    pub amplitude: f64,
+    /// Output WAV file.
+    #[arg(long, default_value = "tone.wav")]
+    pub out: PathBuf,
 }

@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Command::Dhi(a) => vestib::dhi_command::run(a),
         Command::Stats(a) => vestib::stats_commands::run(a),
         Command::Study(a) => vestib::study_report::run(a),
+        Command::Tone(a) => vestib::tone::run(a),
         Command::Ports(a) => vestib::serial::ports::run(a),
         Command::Stream(a) => vestib::serial::stream::run(a),
         Command::Emulate(a) => vestib::serial::emulate::run(a),

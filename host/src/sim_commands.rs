@@ -48,6 +48,9 @@ fn report(out: &SimOutput, summary: &Summary, title: &str, dir: &Path, json: boo
 }
 
 pub fn simulate(a: &SimulateArgs) -> CmdResult {
+    if crate::modal_commands::is_modal_scene(&a.scene) {
+        return crate::modal_commands::run(&a.scene, a.out.as_deref(), a.json);
+    }
     let mut scene = Scene::from_file(&a.scene).map_err(|e| e.to_string())?;
     if let Some(dt) = a.dt_s {
         scene.dt_s = dt;
@@ -246,6 +249,10 @@ pub fn replay(a: &ReplayArgs) -> CmdResult {
 }
 
 pub fn convergence(a: &ConvergenceArgs) -> CmdResult {
+    if crate::modal_commands::is_modal_scene(&a.scene) {
+        // A free-vibration scene: error against run time over its meshes, per method.
+        return crate::modal_commands::run(&a.scene, a.out.as_deref(), false);
+    }
     if a.vary != "dt" {
         return Err(format!(
             "--vary {}: only `dt` can be varied for lumped scenes",

@@ -15,6 +15,8 @@ pub mod cupula;
 pub mod geometry;
 pub mod integrate;
 pub mod live;
+/// Cupula free vibration: FEM modal analysis (thesis Contributions IV-V).
+pub mod modal;
 pub mod motion;
 pub mod otoconia;
 pub mod scene;

@@ -1,0 +1,445 @@
+//! `vestib simulate` of a free-vibration scene (a TOML file with a `[modal]` table):
+//! the cupula (or a verification cantilever) meshed at the thesis' refinement levels,
+//! each declared method assembling `K` and `M` ([`vestib_sim::modal`]), the lowest
+//! modes by shift-invert Lanczos, and the outputs of [`crate::modal_output`]: the
+//! frequency table (thesis Tables 1-2 layout), error against run time over the meshes,
+//! `modes.json` (for `vestib tone`), and the finest mesh's mode shapes as `.vtu`.
+//!
+//! Scene format:
+//!
+//! ```toml
+//! [scene]
+//! name = "cupula-2d"
+//! description = "..."
+//!
+//! [modal]
+//! geometry = "cupula-2d"   # cupula-2d | cupula-3d | cantilever-2d
+//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), rpim
+//! levels = [1, 2, 3, 4]    # M1..M4
+//! modes = 6
+//! target_mode = 1          # the mode `vestib tone` plays by default
+//! endolymph = false        # 2D: the cupula in an endolymph-filled chamber
+//! otoconia = 0             # attached otoconia on the cupula (2D)
+//! otoconium_size_um = 50
+//! ```
+
+use crate::commands::CmdResult;
+use crate::modal_output::{
+    cross_comparison, frequency_table, write_modes_json, write_modes_vtu, ModalRow,
+};
+use crate::vtk::CellKind;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vestib_sim::modal::eigen::EigenOptions;
+use vestib_sim::modal::fem::{Discretization, Fem, QuadIntegration};
+use vestib_sim::modal::geometry::{self, CupulaGeometry};
+use vestib_sim::modal::material::Material;
+use vestib_sim::modal::mesh::{self, Mesh2, Mesh3};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneHead {
+    name: String,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModalSpec {
+    geometry: String,
+    #[serde(default = "default_methods")]
+    methods: Vec<String>,
+    #[serde(default = "default_levels")]
+    levels: Vec<usize>,
+    #[serde(default = "default_modes")]
+    modes: usize,
+    #[serde(default = "one")]
+    target_mode: usize,
+    #[serde(default)]
+    endolymph: bool,
+    #[serde(default)]
+    otoconia: usize,
+    #[serde(default = "default_otoconium_um")]
+    otoconium_size_um: f64,
+}
+
+fn default_methods() -> Vec<String> {
+    vec!["fem".into()]
+}
+fn default_levels() -> Vec<usize> {
+    vec![1, 2, 3, 4]
+}
+fn default_modes() -> usize {
+    6
+}
+fn one() -> usize {
+    1
+}
+fn default_otoconium_um() -> f64 {
+    50.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModalScene {
+    scene: SceneHead,
+    modal: ModalSpec,
+}
+
+/// Whether a scene file is a free-vibration scene (has a `[modal]` table).
+pub fn is_modal_scene(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key("modal"))
+}
+
+/// A mesh of either dimension.
+enum AnyMesh {
+    D2(Mesh2),
+    D3(Mesh3),
+}
+
+impl AnyMesh {
+    fn nodes(&self) -> usize {
+        match self {
+            AnyMesh::D2(m) => m.nodes.len(),
+            AnyMesh::D3(m) => m.nodes.len(),
+        }
+    }
+    fn elements(&self) -> usize {
+        match self {
+            AnyMesh::D2(m) => m.quads.len(),
+            AnyMesh::D3(m) => m.tets.len(),
+        }
+    }
+}
+
+/// The plane-strain verification cantilever: 1 mm x 0.1 mm of cupula material,
+/// clamped at x = 0; levels 20 x 2 ... 160 x 16 quads.
+const CANTILEVER_L_M: f64 = 1e-3;
+const CANTILEVER_H_M: f64 = 1e-4;
+
+fn build_mesh(spec: &ModalSpec, level: usize) -> Result<(AnyMesh, Vec<Material>), String> {
+    if !(1..=4).contains(&level) {
+        return Err(format!("level {level}: the levels are 1-4 (M1-M4)"));
+    }
+    let g = CupulaGeometry::default();
+    let mut mats = vec![Material::cupula()];
+    let mesh = match spec.geometry.as_str() {
+        "cupula-2d" => {
+            let (nx, ny) = geometry::CUPULA_2D_LEVELS[level - 1];
+            let mut m = if spec.endolymph {
+                let (ex, ey, side) = geometry::CUPULA_2D_ENDOLYMPH_LEVEL;
+                let f = level as f64 / 2.0;
+                mats.push(Material::endolymph_soft_solid());
+                let scale = |n: usize| ((n as f64 * f).round() as usize).max(2);
+                geometry::cupula_2d_with_endolymph(
+                    &g,
+                    4.0 * g.thickness_m,
+                    scale(ex),
+                    scale(ey),
+                    scale(side),
+                )
+            } else {
+                geometry::cupula_2d(&g, nx, ny)
+            };
+            if spec.otoconia > 0 {
+                let region = mats.len() as u8;
+                mats.push(Material::otoconia());
+                let inc =
+                    geometry::otoconia_on_cupula(&g, spec.otoconia, spec.otoconium_size_um * 1e-6);
+                let changed = geometry::add_inclusions(&mut m, &inc, region);
+                if changed == 0 {
+                    return Err(format!(
+                        "M{level}: the otoconia ({} um) are smaller than the mesh's elements; use a finer level or larger otoconia",
+                        spec.otoconium_size_um
+                    ));
+                }
+            }
+            AnyMesh::D2(m)
+        }
+        "cupula-3d" => {
+            let (nx, ny, nz) = geometry::CUPULA_3D_LEVELS[level - 1];
+            AnyMesh::D3(geometry::cupula_3d(&g, nx, ny, nz))
+        }
+        "cantilever-2d" => {
+            let nx = 10 * (1 << level);
+            AnyMesh::D2(mesh::rectangle(CANTILEVER_L_M, CANTILEVER_H_M, nx, nx / 10))
+        }
+        other => {
+            return Err(format!(
+                "[modal] geometry = \"{other}\": use cupula-2d, cupula-3d or cantilever-2d"
+            ))
+        }
+    };
+    Ok((mesh, mats))
+}
+
+fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
+    match name {
+        "fem" => Ok(Box::new(Fem::default())),
+        "fem-sri" => Ok(Box::new(Fem {
+            quad_integration: QuadIntegration::SelectiveReduced,
+        })),
+        "rpim" => Ok(Box::new(vestib_sim::modal::rpim::Rpim::default())),
+        other => Err(format!(
+            "[modal] methods: `{other}` is not a method; use fem, fem-sri or rpim"
+        )),
+    }
+}
+
+/// One solved run: the row, and the mesh and mode shapes (all nodes, 3 components).
+struct Solved {
+    row: ModalRow,
+    mesh: AnyMesh,
+    shapes: Vec<Vec<[f64; 3]>>,
+}
+
+fn solve(spec: &ModalSpec, m_name: &str, level: usize) -> Result<Solved, String> {
+    let (mesh, mats) = build_mesh(spec, level)?;
+    let disc = method(m_name)?;
+    let t = Instant::now();
+    let opts = EigenOptions::default();
+    let (sys, modes, dim) = match &mesh {
+        AnyMesh::D2(m) => {
+            let (s, md) = vestib_sim::modal::modes_2d(disc.as_ref(), m, &mats, spec.modes, opts)
+                .map_err(|e| format!("{} on M{level}: {e}", disc.name()))?;
+            (s, md, 2)
+        }
+        AnyMesh::D3(m) => {
+            let (s, md) = vestib_sim::modal::modes_3d(disc.as_ref(), m, &mats, spec.modes, opts)
+                .map_err(|e| format!("{} on M{level}: {e}", disc.name()))?;
+            (s, md, 3)
+        }
+    };
+    let wall_s = t.elapsed().as_secs_f64();
+    let shapes = modes
+        .vectors
+        .iter()
+        .map(|v| {
+            let all = sys.dofs.expand(v);
+            all.chunks(dim)
+                .map(|c| [c[0], c[1], if dim == 3 { c[2] } else { 0.0 }])
+                .collect()
+        })
+        .collect();
+    Ok(Solved {
+        row: ModalRow {
+            method: disc.name(),
+            mesh: format!("M{level}"),
+            nodes: mesh.nodes(),
+            elements: mesh.elements(),
+            frequencies_hz: modes.freqs_hz.clone(),
+            wall_s,
+        },
+        mesh,
+        shapes,
+    })
+}
+
+fn vtu_of(path: &Path, s: &Solved, scale_m: f64) -> Result<(), String> {
+    type Cells = Vec<(CellKind, Vec<usize>)>;
+    let (points, cells, region): (Vec<[f64; 3]>, Cells, Vec<f64>) = match &s.mesh {
+        AnyMesh::D2(m) => (
+            m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+            m.quads
+                .iter()
+                .map(|q| (CellKind::Quad, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+        ),
+        AnyMesh::D3(m) => (
+            m.nodes.clone(),
+            m.tets
+                .iter()
+                .map(|q| (CellKind::Tetra, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+        ),
+    };
+    write_modes_vtu(path, &points, &cells, &region, &s.shapes, scale_m)
+}
+
+/// Runs a modal scene; writes into `out_dir`.
+pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
+    let text = std::fs::read_to_string(scene_path)
+        .map_err(|e| format!("{}: cannot read: {e}", scene_path.display()))?;
+    let scene: ModalScene =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", scene_path.display()))?;
+    let spec = &scene.modal;
+    if spec.modes == 0 || spec.target_mode == 0 || spec.target_mode > spec.modes {
+        return Err(format!(
+            "{}: [modal] needs modes >= 1 and 1 <= target_mode <= modes",
+            scene_path.display()
+        ));
+    }
+    let out_dir: PathBuf = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.scene.name)));
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("{}: cannot create: {e}", out_dir.display()))?;
+    let mut solved: Vec<Solved> = Vec::new();
+    for m in &spec.methods {
+        for &level in &spec.levels {
+            let s = solve(spec, m, level)?;
+            eprintln!(
+                "{} M{level}: {} nodes, f1 = {:.3} Hz, {:.3} s",
+                s.row.method,
+                s.row.nodes,
+                s.row.frequencies_hz.first().copied().unwrap_or(f64::NAN),
+                s.row.wall_s
+            );
+            solved.push(s);
+        }
+    }
+    let rows: Vec<ModalRow> = solved.iter().map(|s| s.row.clone()).collect();
+    let title = format!("{}: natural frequencies (Hz)", scene.scene.name);
+    let table = frequency_table(&title, &rows);
+    table.write_csv(&out_dir.join("frequencies.csv"))?;
+
+    // Error against run time: each run's target-mode frequency against the finest
+    // mesh of the first method.
+    let k = spec.target_mode - 1;
+    let reference = solved
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.row.method == solved[0].row.method)
+        .max_by_key(|(_, s)| s.row.nodes)
+        .map(|(i, _)| i)
+        .unwrap_or(0);
+    let f_ref = rows[reference]
+        .frequencies_hz
+        .get(k)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let mut conv = crate::table::TextTable::new(
+        &format!(
+            "Error against run time (mode {}; reference {} {} = {:.4} Hz)",
+            spec.target_mode, rows[reference].method, rows[reference].mesh, f_ref
+        ),
+        &[
+            "Method",
+            "Mesh",
+            "Nodes",
+            "f (Hz)",
+            "Relative error",
+            "Time (s)",
+        ],
+    );
+    for r in &rows {
+        let f = r.frequencies_hz.get(k).copied().unwrap_or(f64::NAN);
+        conv.row(vec![
+            r.method.clone(),
+            r.mesh.clone(),
+            r.nodes.to_string(),
+            format!("{f:.4}"),
+            format!("{:.3e}", (f - f_ref).abs() / f_ref),
+            format!("{:.3}", r.wall_s),
+        ]);
+    }
+    conv.write_csv(&out_dir.join("convergence.csv"))?;
+
+    // Cross-comparison of mode shapes between methods on the same (finest) mesh.
+    let mut cross = Vec::new();
+    let finest = spec.levels.iter().max().copied().unwrap_or(1);
+    let on_finest: Vec<&Solved> = solved
+        .iter()
+        .filter(|s| s.row.mesh == format!("M{finest}"))
+        .collect();
+    for a in &on_finest {
+        for b in &on_finest {
+            if a.row.method < b.row.method {
+                for m in 0..a.shapes.len().min(b.shapes.len()) {
+                    if let Some(x) = cross_comparison(&a.shapes[m], &b.shapes[m]) {
+                        cross.push(format!(
+                            "mode {}: {} vs {}: mean |xi| = {x:.4}",
+                            m + 1,
+                            a.row.method,
+                            b.row.method
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    write_modes_json(
+        &out_dir.join("modes.json"),
+        &scene.scene.name,
+        &rows,
+        reference,
+        spec.target_mode,
+    )?;
+    for s in solved.iter().filter(|s| s.row.mesh == format!("M{finest}")) {
+        let name: String = s
+            .row
+            .method
+            .to_lowercase()
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect::<String>()
+            .split('-')
+            .filter(|p| !p.is_empty())
+            .collect::<Vec<_>>()
+            .join("-");
+        vtu_of(&out_dir.join(format!("modes-{name}.vtu")), s, 1e-4)?;
+    }
+
+    let mut notes = Vec::new();
+    if spec.geometry == "cupula-2d" && !spec.endolymph && spec.otoconia == 0 {
+        let g = CupulaGeometry::default();
+        let s = geometry::scale_for_frequency(f_ref, 52.0);
+        notes.push(format!(
+            "The first mode is 52 Hz (the thesis' target) for this shape scaled by {s:.3}: height {:.3} mm, thickness {:.3}-{:.3} mm (frequencies scale as 1/length).",
+            s * g.height_m * 1e3,
+            s * g.thickness_m * 1e3,
+            s * g.top_thickness_m * 1e3
+        ));
+    }
+    if spec.geometry == "cantilever-2d" {
+        // Euler-Bernoulli with E' = E / (1 - nu^2) (plane strain), per unit thickness.
+        let mat = Material::cupula();
+        let e = mat.youngs_pa / (1.0 - mat.poisson * mat.poisson);
+        let (l, h) = (CANTILEVER_L_M, CANTILEVER_H_M);
+        let w =
+            1.875104f64.powi(2) / (l * l) * (e * h * h * h / 12.0 / (mat.density_kg_m3 * h)).sqrt();
+        notes.push(format!(
+            "Euler-Bernoulli first mode (plane strain E'): {:.4} Hz; the finest FEM is {:+.2} % from it (Timoshenko shear and Poisson effects lower it by 1-3 % at H/L = 0.1).",
+            w / (2.0 * std::f64::consts::PI),
+            100.0 * (f_ref / (w / (2.0 * std::f64::consts::PI)) - 1.0)
+        ));
+    }
+    if json {
+        let v = serde_json::json!({
+            "scene": scene.scene.name,
+            "runs": rows,
+            "target_mode": spec.target_mode,
+            "reference": {"method": rows[reference].method, "mesh": rows[reference].mesh, "frequency_hz": f_ref},
+            "cross_comparison": cross,
+            "notes": notes,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!("{}", scene.scene.description);
+        print!("{}", table.render());
+        println!();
+        print!("{}", conv.render());
+        for c in &cross {
+            println!("cross-comparison {c}");
+        }
+        for n in &notes {
+            println!("{n}");
+        }
+        println!(
+            "wrote {0}/frequencies.csv, convergence.csv, modes.json and modes-*.vtu (ParaView: Warp By Vector on mode_k)",
+            out_dir.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,137 @@
+//! Free-vibration scenes through `vestib simulate`, and `vestib tone` from their
+//! result. The references are analytic (Euler-Bernoulli with the plane-strain modulus)
+//! and the methods' agreement on the same mesh; the FEM matrices themselves are checked
+//! against scikit-fem in `vestib-sim`'s modal tests.
+
+use serde_json::Value;
+use vestib_tests::{run_vestib, workspace_root};
+
+fn simulate_json(scene: &str, out: &std::path::Path) -> Value {
+    let path = workspace_root().join("sim/scenes").join(scene);
+    let o = run_vestib(
+        out,
+        &["simulate", path.to_str().unwrap(), "--out", "out", "--json"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn f1(v: &Value, method: &str, mesh: &str) -> f64 {
+    v["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["method"].as_str().unwrap().starts_with(method) && r["mesh"] == mesh)
+        .unwrap_or_else(|| panic!("{method} {mesh} in {v}"))["frequencies_hz"][0]
+        .as_f64()
+        .unwrap()
+}
+
+#[test]
+fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = simulate_json("cantilever-2d.toml", dir.path());
+    // Euler-Bernoulli, plane strain: w = 1.875104^2 / L^2 sqrt(E' H^2 / (12 rho)),
+    // L = 1 mm, H = 0.1 mm, E = 5 Pa, nu = 0.49, rho = 1000 kg/m^3.
+    let e = 5.0 / (1.0 - 0.49f64 * 0.49);
+    let w = 1.875104f64.powi(2) / 1e-6 * (e * 1e-8 / 12.0 / 1000.0).sqrt();
+    let eb = w / (2.0 * std::f64::consts::PI);
+    let sri = f1(&v, "FEM (Q4 selective", "M4");
+    let rpim = f1(&v, "RPIM", "M4");
+    let full = f1(&v, "FEM (Q4 plane strain", "M4");
+    // Shear (Timoshenko) lowers the first mode below Euler-Bernoulli, by < 3 %.
+    assert!(sri < eb && sri > 0.97 * eb, "SRI {sri} vs EB {eb}");
+    // RPIM converges to the same value from above.
+    let rpim_m2 = f1(&v, "RPIM", "M2");
+    assert!(
+        rpim_m2 > rpim && (rpim - sri).abs() < 0.01 * sri,
+        "RPIM {rpim_m2} -> {rpim} vs {sri}"
+    );
+    // Fully integrated Q4 locks at nu = 0.49: stiffer, converging slowly from above.
+    assert!(full > sri * 1.02, "full Q4 {full} vs SRI {sri}");
+    // modes.json feeds `vestib tone`.
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "tone",
+            "--from",
+            "out/modes.json",
+            "--seconds",
+            "0.5",
+            "--out",
+            "t.wav",
+        ],
+    );
+    // The cantilever's first mode (~1.3 Hz) is not audible: a clear refusal.
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("outside the audible range"), "{e}");
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "tone",
+            "--frequency-hz",
+            "52",
+            "--seconds",
+            "0.5",
+            "--out",
+            "t.wav",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let wav = std::fs::read(dir.path().join("t.wav")).unwrap();
+    assert_eq!(&wav[..4], b"RIFF");
+    assert_eq!(u32::from_le_bytes(wav[24..28].try_into().unwrap()), 48_000);
+    assert_eq!(wav.len(), 44 + 2 * 24_000);
+    let vtu = std::fs::read_to_string(dir.path().join("out/modes-rpim-1.vtu")).unwrap();
+    assert!(vtu.contains("NumberOfPoints=\"2737\"") && vtu.contains("Name=\"mode_1\""));
+}
+
+#[test]
+fn cupula_2d_methods_agree_and_the_52_hz_scale_is_stated() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = simulate_json("cupula-2d.toml", dir.path());
+    let sri = f1(&v, "FEM (Q4 selective", "M4");
+    let rpim = f1(&v, "RPIM", "M4");
+    assert!((rpim - sri).abs() < 0.01 * sri, "RPIM {rpim} vs FEM {sri}");
+    // Converging: M3 -> M4 moves less than M1 -> M2.
+    let d12 = (f1(&v, "FEM (Q4 selective", "M1") - f1(&v, "FEM (Q4 selective", "M2")).abs();
+    let d34 = (f1(&v, "FEM (Q4 selective", "M3") - sri).abs();
+    assert!(d34 < d12, "{d12} {d34}");
+    let notes = v["notes"].as_array().unwrap();
+    assert!(
+        notes.iter().any(|n| n.as_str().unwrap().contains("52 Hz")),
+        "{v}"
+    );
+    let modes: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out/modes.json")).unwrap())
+            .unwrap();
+    assert_eq!(modes["target_mode"], 1);
+    assert!((modes["modes"][0]["frequency_hz"].as_f64().unwrap() - sri).abs() < 1e-12);
+}
+
+#[test]
+fn bad_modal_scenes_are_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[modal]\ngeometry = \"sphere\"\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("geometry = \"sphere\": use cupula-2d, cupula-3d or cantilever-2d"),
+        "{e}"
+    );
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[modal]\ngeometry = \"cupula-2d\"\nmethods = [\"bem\"]\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("`bem` is not a method"), "{e}");
+}
