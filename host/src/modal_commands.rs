@@ -242,25 +242,29 @@ fn solve(spec: &ModalSpec, m_name: &str, level: usize) -> Result<Solved, String>
 
 fn vtu_of(path: &Path, s: &Solved, scale_m: f64) -> Result<(), String> {
     type Cells = Vec<(CellKind, Vec<usize>)>;
-    let (points, cells, region): (Vec<[f64; 3]>, Cells, Vec<f64>) = match &s.mesh {
-        AnyMesh::D2(m) => (
-            m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
-            m.quads
-                .iter()
-                .map(|q| (CellKind::Quad, q.to_vec()))
-                .collect(),
-            m.region.iter().map(|&r| r as f64).collect(),
-        ),
-        AnyMesh::D3(m) => (
-            m.nodes.clone(),
-            m.tets
-                .iter()
-                .map(|q| (CellKind::Tetra, q.to_vec()))
-                .collect(),
-            m.region.iter().map(|&r| r as f64).collect(),
-        ),
-    };
-    write_modes_vtu(path, &points, &cells, &region, &s.shapes, scale_m)
+    let flags = |c: &[bool]| c.iter().map(|&b| f64::from(u8::from(b))).collect::<Vec<f64>>();
+    let (points, cells, region, clamped): (Vec<[f64; 3]>, Cells, Vec<f64>, Vec<f64>) =
+        match &s.mesh {
+            AnyMesh::D2(m) => (
+                m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+                m.quads
+                    .iter()
+                    .map(|q| (CellKind::Quad, q.to_vec()))
+                    .collect(),
+                m.region.iter().map(|&r| r as f64).collect(),
+                flags(&m.clamped),
+            ),
+            AnyMesh::D3(m) => (
+                m.nodes.clone(),
+                m.tets
+                    .iter()
+                    .map(|q| (CellKind::Tetra, q.to_vec()))
+                    .collect(),
+                m.region.iter().map(|&r| r as f64).collect(),
+                flags(&m.clamped),
+            ),
+        };
+    write_modes_vtu(path, &points, &cells, &region, &clamped, &s.shapes, scale_m)
 }
 
 /// Runs a modal scene; writes into `out_dir`.

@@ -99,6 +99,7 @@ pub fn write_modes_vtu(
     points: &[[f64; 3]],
     cells: &[(CellKind, Vec<usize>)],
     region: &[f64],
+    clamped: &[f64],
     modes: &[Vec<[f64; 3]>],
     scale_m: f64,
 ) -> Result<(), String> {
@@ -121,7 +122,7 @@ pub fn write_modes_vtu(
         points: points.to_vec(),
         cells: cells.to_vec(),
         point_vectors,
-        point_scalars: Vec::new(),
+        point_scalars: vec![("clamped".into(), clamped.to_vec())],
         cell_scalars: vec![("region".into(), region.to_vec())],
     }
     .write(path)
