@@ -14,7 +14,8 @@
 //!
 //! [modal]
 //! geometry = "cupula-2d"   # cupula-2d | cupula-3d | cantilever-2d
-//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), rpim
+//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), rpim,
+//!                          # rpim-linear, rpim-quadratic (RPIM 1, 2, 3 of the thesis)
 //! levels = [1, 2, 3, 4]    # M1..M4
 //! modes = 6
 //! target_mode = 1          # the mode `vestib tone` plays by default
@@ -185,8 +186,22 @@ fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
             quad_integration: QuadIntegration::SelectiveReduced,
         })),
         "rpim" => Ok(Box::new(vestib_sim::modal::rpim::Rpim::default())),
+        "rpim-linear" | "rpim-quadratic" => {
+            use vestib_sim::modal::rpim::{PolyBasis, Rpim, RpimParams};
+            let basis = if name == "rpim-linear" {
+                PolyBasis::Linear
+            } else {
+                PolyBasis::Quadratic
+            };
+            Ok(Box::new(Rpim {
+                params: RpimParams {
+                    basis,
+                    ..RpimParams::default()
+                },
+            }))
+        }
         other => Err(format!(
-            "[modal] methods: `{other}` is not a method; use fem, fem-sri or rpim"
+            "[modal] methods: `{other}` is not a method; use fem, fem-sri, rpim (constant basis, \"RPIM 1\"), rpim-linear or rpim-quadratic"
         )),
     }
 }
@@ -242,28 +257,32 @@ fn solve(spec: &ModalSpec, m_name: &str, level: usize) -> Result<Solved, String>
 
 fn vtu_of(path: &Path, s: &Solved, scale_m: f64) -> Result<(), String> {
     type Cells = Vec<(CellKind, Vec<usize>)>;
-    let flags = |c: &[bool]| c.iter().map(|&b| f64::from(u8::from(b))).collect::<Vec<f64>>();
-    let (points, cells, region, clamped): (Vec<[f64; 3]>, Cells, Vec<f64>, Vec<f64>) =
-        match &s.mesh {
-            AnyMesh::D2(m) => (
-                m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
-                m.quads
-                    .iter()
-                    .map(|q| (CellKind::Quad, q.to_vec()))
-                    .collect(),
-                m.region.iter().map(|&r| r as f64).collect(),
-                flags(&m.clamped),
-            ),
-            AnyMesh::D3(m) => (
-                m.nodes.clone(),
-                m.tets
-                    .iter()
-                    .map(|q| (CellKind::Tetra, q.to_vec()))
-                    .collect(),
-                m.region.iter().map(|&r| r as f64).collect(),
-                flags(&m.clamped),
-            ),
-        };
+    let flags = |c: &[bool]| {
+        c.iter()
+            .map(|&b| f64::from(u8::from(b)))
+            .collect::<Vec<f64>>()
+    };
+    let (points, cells, region, clamped): (Vec<[f64; 3]>, Cells, Vec<f64>, Vec<f64>) = match &s.mesh
+    {
+        AnyMesh::D2(m) => (
+            m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+            m.quads
+                .iter()
+                .map(|q| (CellKind::Quad, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+            flags(&m.clamped),
+        ),
+        AnyMesh::D3(m) => (
+            m.nodes.clone(),
+            m.tets
+                .iter()
+                .map(|q| (CellKind::Tetra, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+            flags(&m.clamped),
+        ),
+    };
     write_modes_vtu(path, &points, &cells, &region, &clamped, &s.shapes, scale_m)
 }
 
