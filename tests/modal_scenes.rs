@@ -135,3 +135,29 @@ fn bad_modal_scenes_are_explained() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("`bem` is not a method"), "{e}");
 }
+
+/// In 3D the first mode moves the cupula across the ampulla; the second is the one
+/// tangent to the canal, as the thesis reports (its Table 2 target mode).
+#[test]
+fn the_3d_mode_tangent_to_the_canal_is_the_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("c3.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"c3\"\n[modal]\ngeometry = \"cupula-3d\"\nmethods = [\"fem\"]\nlevels = [1]\nmodes = 4\ntarget_mode = 2\n",
+    )
+    .unwrap();
+    let o = run_vestib(
+        dir.path(),
+        &["simulate", p.to_str().unwrap(), "--out", "out", "--json"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let share: Vec<f64> = v["along_canal_share"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_f64().unwrap())
+        .collect();
+    assert!(share[0] < 0.1 && share[1] > 0.9, "{share:?}");
+}

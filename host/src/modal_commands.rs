@@ -412,6 +412,38 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
     }
 
     let mut notes = Vec::new();
+    // Which mode moves the cupula along the canal (x, the canal axis at the cupula):
+    // the share of the squared nodal displacement in x, per mode of the reference run.
+    let x_share: Vec<f64> = solved[reference]
+        .shapes
+        .iter()
+        .map(|m| {
+            let (x, all) = m.iter().fold((0.0, 0.0), |(x, a), u| {
+                (x + u[0] * u[0], a + u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+            });
+            if all > 0.0 {
+                x / all
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    if let Some(k) = x_share.iter().position(|&s| s > 0.5) {
+        notes.push(format!(
+            "Mode {} ({:.3} Hz, {} {}) is the first whose motion is mostly along the canal (x share {:.2}): the mode tangent to the canal. x shares of modes 1-{}: {}.",
+            k + 1,
+            rows[reference].frequencies_hz[k],
+            rows[reference].method,
+            rows[reference].mesh,
+            x_share[k],
+            x_share.len(),
+            x_share
+                .iter()
+                .map(|s| format!("{s:.2}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     if spec.geometry == "cupula-2d" && !spec.endolymph && spec.otoconia == 0 {
         let g = CupulaGeometry::default();
         let s = geometry::scale_for_frequency(f_ref, 52.0);
@@ -442,6 +474,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             "target_mode": spec.target_mode,
             "reference": {"method": rows[reference].method, "mesh": rows[reference].mesh, "frequency_hz": f_ref},
             "cross_comparison": cross,
+            "along_canal_share": x_share,
             "notes": notes,
         });
         println!(
