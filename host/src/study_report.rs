@@ -416,7 +416,7 @@ pub fn run(a: &StudyArgs) -> CmdResult {
     if a.permutations.is_some() {
         spt.headers.push("P (permutation)".into());
     }
-    for ((x, r, p), (_, label)) in sp.iter().zip(INTENSITIES) {
+    for ((_, r, p), (_, label)) in sp.iter().zip(INTENSITIES) {
         let mut cells = vec![
             label.to_string(),
             spss(r.r, 3),
@@ -426,7 +426,6 @@ pub fn run(a: &StudyArgs) -> CmdResult {
         if let Some(p) = p {
             cells.push(spss(p.p, 3));
         }
-        let _ = x;
         spt.row(cells);
     }
     spt.note("Two-sided p from t = r sqrt((n - 2) / (1 - r^2)), n - 2 df (as SPSS).");

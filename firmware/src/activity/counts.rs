@@ -477,31 +477,10 @@ impl ActivityCounter {
                 t[l] = trim(y[l]);
             }
         }
-        let blocks_per_epoch = self.params.blocks_per_epoch();
         for t in trimmed.iter() {
-            for a in 0..3 {
-                self.block_sum[a] += t[a];
+            if let Some(e) = self.add_trimmed([t[0], t[1], t[2]]) {
+                sink(e);
             }
-            self.block_len += 1;
-            if self.block_len < 3 {
-                continue;
-            }
-            for a in 0..3 {
-                self.epoch_sum[a] += self.block_sum[a] / 3;
-            }
-            self.block_sum = [0; 3];
-            self.block_len = 0;
-            self.epoch_len += 1;
-            if self.epoch_len < blocks_per_epoch {
-                continue;
-            }
-            sink(EpochCounts {
-                index: self.epoch_index,
-                counts: self.epoch_sum,
-            });
-            self.epoch_sum = [0; 3];
-            self.epoch_len = 0;
-            self.epoch_index += 1;
         }
     }
 
@@ -533,8 +512,15 @@ impl ActivityCounter {
     /// Steps 2-6 for one 30 Hz sample (already rounded to 3 decimals).
     fn push_30hz(&mut self, x: [f64; 3]) -> Option<EpochCounts> {
         let y = self.band_pass.filter(x);
+        self.add_trimmed(y.map(trim))
+    }
+
+    /// Steps 5-6 for one trimmed 30 Hz sample: the 10 Hz block (floor of the mean of
+    /// 3) and the epoch sum; returns the epoch this sample completes.
+    #[inline(always)]
+    fn add_trimmed(&mut self, t: [u32; 3]) -> Option<EpochCounts> {
         for a in 0..3 {
-            self.block_sum[a] += trim(y[a]);
+            self.block_sum[a] += t[a];
         }
         self.block_len += 1;
         if self.block_len < 3 {
