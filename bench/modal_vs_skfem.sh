@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The 3D cupula at M4 (2128 nodes, 9828 tetrahedra), lowest 10 modes: vestib's FEM and
-# RPIM (`vestib simulate`, release) against scikit-fem + SciPy's shift-invert `eigsh` on
+# The 3D cupula at M4 (2128 nodes, 9828 tetrahedra), lowest 10 modes: vestib's FEM,
+# RPIM and NNRPIM v1/v2 (`vestib simulate`, release) against scikit-fem + SciPy's shift-invert `eigsh` on
 # the same mesh in the same run. See BENCHMARKS.md, "Cupula free vibration".
 #
 #   bench/modal_vs_skfem.sh
@@ -31,7 +31,7 @@ name = "cupula-3d-m4"
 description = "3D cupula, M4, lowest 10 modes"
 [modal]
 geometry = "cupula-3d"
-methods = ["fem", "rpim"]
+methods = ["fem", "rpim", "nnrpim-v1", "nnrpim-v2"]
 levels = [4]
 modes = 10
 target_mode = 2
@@ -76,7 +76,9 @@ rs = [json.load(open(f"{work}/run{i + 1}.json"))["runs"] for i in range(runs)]
 def med(method):
     return float(np.median([next(r["wall_s"] for r in run if r["method"].startswith(method)) for run in rs]))
 fem = np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith("FEM")))
-rpim = np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith("RPIM")))
+def freqs_of(method):
+    return np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith(method)))
+rpim = freqs_of("RPIM")
 d = np.max(np.abs(fem - freqs) / freqs)
 if d > 1e-8:
     sys.exit(f"MISMATCH: vestib FEM vs scikit-fem max relative difference {d:.2e}\n{fem}\n{freqs}")
@@ -89,4 +91,7 @@ print("|---|---:|---:|---:|---:|---:|")
 print(f"| scikit-fem assembly + SciPy eigsh (sigma = 0) | {sk:.3f} | 1.00 | {freqs[0]:.3f} | {freqs[1]:.3f} | {freqs[9]:.3f} |")
 print(f"| vestib FEM (Tet4, sparse Cholesky + Lanczos) | {med('FEM'):.3f} | {med('FEM') / sk:.2f} | {fem[0]:.3f} | {fem[1]:.3f} | {fem[9]:.3f} |")
 print(f"| vestib RPIM 1 (27-node supports) | {med('RPIM'):.3f} | {med('RPIM') / sk:.2f} | {rpim[0]:.3f} | {rpim[1]:.3f} | {rpim[9]:.3f} |")
+for name, label in [("NNRPIM v1", "first-degree natural neighbours"), ("NNRPIM v2", "second-degree")]:
+    f = freqs_of(name)
+    print(f"| vestib {name} ({label}, Voronoi sub-cells) | {med(name):.3f} | {med(name) / sk:.2f} | {f[0]:.3f} | {f[1]:.3f} | {f[9]:.3f} |")
 PY

@@ -47,6 +47,16 @@ fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
         rpim_m2 > rpim && (rpim - sri).abs() < 0.01 * sri,
         "RPIM {rpim_m2} -> {rpim} vs {sri}"
     );
+    // NNRPIM converges to the same value from above: v2 (second-degree influence
+    // cells) within 1 % of the SRI FEM on M4 at nu = 0.49; v1, which locks more at
+    // this near-incompressible nu, within 6 %.
+    let v2 = f1(&v, "NNRPIM v2", "M4");
+    assert!(v2 > sri && v2 < 1.01 * sri, "NNRPIM v2 {v2} vs {sri}");
+    let (v1_m2, v1) = (f1(&v, "NNRPIM v1", "M2"), f1(&v, "NNRPIM v1", "M4"));
+    assert!(
+        v1_m2 > v1 && v1 > sri && v1 < 1.06 * sri,
+        "NNRPIM v1 {v1_m2} -> {v1}"
+    );
     // Fully integrated Q4 locks at nu = 0.49: stiffer, converging slowly from above.
     assert!(full > sri * 1.02, "full Q4 {full} vs SRI {sri}");
     // modes.json feeds `vestib tone`.
@@ -94,6 +104,12 @@ fn cupula_2d_methods_agree_and_the_52_hz_scale_is_stated() {
     let sri = f1(&v, "FEM (Q4 selective", "M4");
     let rpim = f1(&v, "RPIM", "M4");
     assert!((rpim - sri).abs() < 0.01 * sri, "RPIM {rpim} vs FEM {sri}");
+    // NNRPIM with first- and second-degree influence cells agrees too (the thesis'
+    // Table 1 finds all methods within ~2 % on M4).
+    for nn in ["NNRPIM v1", "NNRPIM v2"] {
+        let f = f1(&v, nn, "M4");
+        assert!((f - sri).abs() < 0.01 * sri, "{nn} {f} vs FEM {sri}");
+    }
     // Converging: M3 -> M4 moves less than M1 -> M2.
     let d12 = (f1(&v, "FEM (Q4 selective", "M1") - f1(&v, "FEM (Q4 selective", "M2")).abs();
     let d34 = (f1(&v, "FEM (Q4 selective", "M3") - sri).abs();

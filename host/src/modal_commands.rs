@@ -15,7 +15,9 @@
 //! [modal]
 //! geometry = "cupula-2d"   # cupula-2d | cupula-3d | cantilever-2d
 //! methods = ["fem"]        # fem, fem-sri (selective reduced integration), rpim,
-//!                          # rpim-linear, rpim-quadratic (RPIM 1, 2, 3 of the thesis)
+//!                          # rpim-linear, rpim-quadratic (RPIM 1, 2, 3 of the thesis),
+//!                          # nnrpim-v1, nnrpim-v2 (first / second-degree natural
+//!                          # neighbour influence cells)
 //! levels = [1, 2, 3, 4]    # M1..M4
 //! modes = 6
 //! target_mode = 1          # the mode `vestib tone` plays by default
@@ -26,7 +28,7 @@
 
 use crate::commands::CmdResult;
 use crate::modal_output::{
-    cross_comparison, frequency_table, write_modes_json, write_modes_vtu, ModalRow,
+    cross_compare, cross_table, frequency_table, write_modes_json, write_modes_vtu, ModalRow,
 };
 use crate::vtk::CellKind;
 use serde::Deserialize;
@@ -200,8 +202,22 @@ fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
                 },
             }))
         }
+        "nnrpim" | "nnrpim-v1" | "nnrpim-v2" => {
+            use vestib_sim::modal::nnrpim::{InfluenceCell, Nnrpim, NnrpimParams};
+            let influence = if name == "nnrpim-v2" {
+                InfluenceCell::Second
+            } else {
+                InfluenceCell::First
+            };
+            Ok(Box::new(Nnrpim {
+                params: NnrpimParams {
+                    influence,
+                    ..NnrpimParams::default()
+                },
+            }))
+        }
         other => Err(format!(
-            "[modal] methods: `{other}` is not a method; use fem, fem-sri, rpim (constant basis, \"RPIM 1\"), rpim-linear or rpim-quadratic"
+            "[modal] methods: `{other}` is not a method; use fem, fem-sri, rpim (constant basis, \"RPIM 1\"), rpim-linear, rpim-quadratic, nnrpim-v1 (first-degree natural neighbours; also `nnrpim`) or nnrpim-v2 (second degree)"
         )),
     }
 }
@@ -365,29 +381,26 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
     }
     conv.write_csv(&out_dir.join("convergence.csv"))?;
 
-    // Cross-comparison of mode shapes between methods on the same (finest) mesh.
+    // Cross-comparison of mode shapes between methods on the same (finest) mesh, each
+    // mode against the best-matching (MAC) mode of the other method.
     let mut cross = Vec::new();
     let finest = spec.levels.iter().max().copied().unwrap_or(1);
     let on_finest: Vec<&Solved> = solved
         .iter()
         .filter(|s| s.row.mesh == format!("M{finest}"))
         .collect();
-    for a in &on_finest {
-        for b in &on_finest {
-            if a.row.method < b.row.method {
-                for m in 0..a.shapes.len().min(b.shapes.len()) {
-                    if let Some(x) = cross_comparison(&a.shapes[m], &b.shapes[m]) {
-                        cross.push(format!(
-                            "mode {}: {} vs {}: mean |xi| = {x:.4}",
-                            m + 1,
-                            a.row.method,
-                            b.row.method
-                        ));
-                    }
-                }
-            }
+    for (ia, a) in on_finest.iter().enumerate() {
+        for b in &on_finest[ia + 1..] {
+            cross.extend(cross_compare(
+                &a.row.method,
+                &a.shapes,
+                &b.row.method,
+                &b.shapes,
+            ));
         }
     }
+    let cross_t = cross_table(&cross);
+    cross_t.write_csv(&out_dir.join("cross_comparison.csv"))?;
 
     write_modes_json(
         &out_dir.join("modes.json"),
@@ -486,14 +499,13 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
         print!("{}", table.render());
         println!();
         print!("{}", conv.render());
-        for c in &cross {
-            println!("cross-comparison {c}");
-        }
+        println!();
+        print!("{}", cross_t.render());
         for n in &notes {
             println!("{n}");
         }
         println!(
-            "wrote {0}/frequencies.csv, convergence.csv, modes.json and modes-*.vtu (ParaView: Warp By Vector on mode_k)",
+            "wrote {0}/frequencies.csv, convergence.csv, cross_comparison.csv, modes.json and modes-*.vtu (ParaView: Warp By Vector on mode_k)",
             out_dir.display()
         );
     }

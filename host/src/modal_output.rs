@@ -161,6 +161,99 @@ pub fn cross_comparison(a: &[[f64; 3]], b: &[[f64; 3]]) -> Option<f64> {
     (n > 0).then(|| sum / n as f64)
 }
 
+/// Modal assurance criterion of two mode shapes, `(a . b)^2 / ((a . a)(b . b))`: 1 for
+/// the same shape (up to scale and sign), 0 for orthogonal ones.
+pub fn mac(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let dot = |x: &[[f64; 3]], y: &[[f64; 3]]| -> f64 {
+        x.iter()
+            .zip(y)
+            .map(|(u, v)| u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+            .sum()
+    };
+    let (ab, aa, bb) = (dot(a, b), dot(a, a), dot(b, b));
+    if aa == 0.0 || bb == 0.0 {
+        return 0.0;
+    }
+    ab * ab / (aa * bb)
+}
+
+/// Mode `mode` (1-based) of method `a` against the mode of method `b` that matches it
+/// best (largest MAC), with the thesis' mean |xi| (eq. 29-30).
+#[derive(Clone, Debug, Serialize)]
+pub struct CrossComparison {
+    pub a: String,
+    pub b: String,
+    pub mode: usize,
+    /// The matching mode of `b` (1-based); differs from `mode` when the methods order
+    /// close modes differently.
+    pub paired_mode: usize,
+    pub mac: f64,
+    pub mean_xi: f64,
+}
+
+/// Cross-compares every mode of `a` with its best match among the modes of `b`.
+pub fn cross_compare(
+    a_name: &str,
+    a: &[Vec<[f64; 3]>],
+    b_name: &str,
+    b: &[Vec<[f64; 3]>],
+) -> Vec<CrossComparison> {
+    a.iter()
+        .enumerate()
+        .filter_map(|(m, sa)| {
+            let (j, best) = b
+                .iter()
+                .enumerate()
+                .map(|(j, sb)| (j, mac(sa, sb)))
+                .max_by(|x, y| x.1.total_cmp(&y.1))?;
+            let xi = cross_comparison(sa, &b[j])?;
+            Some(CrossComparison {
+                a: a_name.into(),
+                b: b_name.into(),
+                mode: m + 1,
+                paired_mode: j + 1,
+                mac: best,
+                mean_xi: xi,
+            })
+        })
+        .collect()
+}
+
+/// The cross-comparisons as a table: one row per pair of methods, one column per mode;
+/// a cell reads `0.0123` or, when the best-matching mode of the second method has
+/// another number, `0.0123 (m4)`.
+pub fn cross_table(items: &[CrossComparison]) -> TextTable {
+    let n_modes = items.iter().map(|c| c.mode).max().unwrap_or(0);
+    let mut headers = vec!["Method A".to_string(), "Method B".to_string()];
+    headers.extend((1..=n_modes).map(|k| format!("Mode {k}")));
+    let mut t = TextTable {
+        title: "Cross-comparison of mode shapes on the finest mesh (thesis eq. 29-30): mean |xi|, modes paired by MAC".into(),
+        headers,
+        ..TextTable::default()
+    };
+    let mut pairs: Vec<(&str, &str)> = items.iter().map(|c| (c.a.as_str(), c.b.as_str())).collect();
+    pairs.dedup();
+    for (a, b) in pairs {
+        let mut cells = vec![a.to_string(), b.to_string()];
+        for k in 1..=n_modes {
+            cells.push(
+                items
+                    .iter()
+                    .find(|c| c.a == a && c.b == b && c.mode == k)
+                    .map_or(String::new(), |c| {
+                        if c.paired_mode == c.mode {
+                            format!("{:.4}", c.mean_xi)
+                        } else {
+                            format!("{:.4} (m{})", c.mean_xi, c.paired_mode)
+                        }
+                    }),
+            );
+        }
+        t.row(cells);
+    }
+    t
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +288,25 @@ mod tests {
         let b = vec![[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
         // a normalised: 0.5, 1; b: 1, 1 -> (0.5 + 0) / 2.
         assert_eq!(cross_comparison(&a, &b), Some(0.25));
+        // MAC pairs swapped modes: b's second mode is a's first.
+        let m1 = vec![[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        let m2 = vec![[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]];
+        assert_eq!(
+            mac(
+                &m1,
+                &m1.iter().map(|u| u.map(|c| -3.0 * c)).collect::<Vec<_>>()
+            ),
+            1.0
+        );
+        assert_eq!(mac(&m1, &m2), 0.0);
+        let cc = cross_compare("A", &[m1.clone(), m2.clone()], "B", &[m2, m1]);
+        assert_eq!((cc[0].paired_mode, cc[1].paired_mode), (2, 1));
+        assert_eq!((cc[0].mean_xi, cc[0].mac), (0.0, 1.0));
+        let t = cross_table(&cc).render();
+        assert!(
+            t.contains("0.0000 (m2)") && t.contains("0.0000 (m1)"),
+            "{t}"
+        );
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("m.json");
         write_modes_json(&p, "s", &rows, 0, 1).unwrap();

@@ -14,8 +14,10 @@ pub mod fem;
 pub mod geometry;
 pub mod material;
 pub mod mesh;
+pub mod nnrpim;
 pub mod rpim;
 pub mod sparse;
+pub mod voronoi;
 
 #[cfg(test)]
 mod tests;

@@ -34,6 +34,7 @@
 // Index loops over small fixed-size arrays read more clearly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
+use rayon::prelude::*;
 use std::fmt;
 
 /// Polynomial terms appended to the RBF basis.
@@ -326,16 +327,16 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
 // ---------------------------------------------------------------------------------------
 
 #[derive(Clone, Debug, Default)]
-struct DenseLu {
-    n: usize,
-    a: Vec<f64>, // row-major, L (unit, below diagonal) and U
+pub(super) struct DenseLu {
+    pub(super) n: usize,
+    pub(super) a: Vec<f64>, // row-major, L (unit, below diagonal) and U
     piv: Vec<usize>,
 }
 
 impl DenseLu {
     /// Factors the row-major `n x n` matrix held in `self.a`; `false` on a zero or
     /// non-finite pivot.
-    fn factor(&mut self) -> bool {
+    pub(super) fn factor(&mut self) -> bool {
         let n = self.n;
         self.piv.clear();
         let a = &mut self.a;
@@ -373,7 +374,7 @@ impl DenseLu {
     }
 
     /// Solves `A x = b` in place.
-    fn solve(&self, b: &mut [f64]) {
+    pub(super) fn solve(&self, b: &mut [f64]) {
         let n = self.n;
         let a = &self.a;
         for k in 0..n {
@@ -422,7 +423,7 @@ impl DenseLu {
 
     /// Hager/Higham estimate of `||A^-1||_1` (LAPACK `dlacon` strategy), using `x`, `y`
     /// as scratch of length `n`.
-    fn inv_norm1_estimate(&self, x: &mut Vec<f64>, y: &mut Vec<f64>) -> f64 {
+    pub(super) fn inv_norm1_estimate(&self, x: &mut Vec<f64>, y: &mut Vec<f64>) -> f64 {
         let n = self.n;
         let norm1 = |v: &[f64]| v.iter().map(|t| t.abs()).sum::<f64>();
         let sign = |t: f64| if t >= 0.0 { 1.0 } else { -1.0 };
@@ -509,7 +510,7 @@ pub struct ShapeEvaluator<'a, const D: usize> {
     s2: Vec<f64>,
 }
 
-fn poly_eval<const D: usize>(basis: PolyBasis, xi: &[f64; D], out: &mut [f64]) {
+pub(super) fn poly_eval<const D: usize>(basis: PolyBasis, xi: &[f64; D], out: &mut [f64]) {
     out[0] = 1.0;
     if basis == PolyBasis::Constant {
         return;
@@ -732,14 +733,14 @@ pub fn shape_functions<const D: usize>(
 // ---------------------------------------------------------------------------------------
 
 /// Lame parameters `(lambda, mu)` of an isotropic material (3D / plane strain).
-fn lame(e: f64, nu: f64) -> (f64, f64) {
+pub(super) fn lame(e: f64, nu: f64) -> (f64, f64) {
     (
         e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
         e / (2.0 * (1.0 + nu)),
     )
 }
 
-fn check_materials(
+pub(super) fn check_materials(
     cell_material: &[usize],
     n_cells: usize,
     materials: &[(f64, f64, f64)],
@@ -797,10 +798,40 @@ fn assemble_points<const D: usize>(
         phi.extend_from_slice(&sf.phi);
         grad.extend_from_slice(&sf.grad);
     }
+    let start: Vec<usize> = (0..=np).map(|q| q * ns).collect();
+    let wm: Vec<(f64, usize)> = points.iter().map(|&(_, w, m)| (w, m)).collect();
+    Ok(assemble_shapes(
+        nodes.len(),
+        &wm,
+        &start,
+        &sup,
+        &phi,
+        &grad,
+        materials,
+    ))
+}
+
+/// Assembles `K = sum_q w_q B_q^T D B_q` and the consistent `M = sum_q w_q rho Phi_q^T
+/// Phi_q` from shape functions already evaluated at the integration points: point `q`
+/// has weight and material `wm[q]` and its support nodes, values and gradients in
+/// `sup`, `phi`, `grad` at `start[q]..start[q + 1]` (shared by RPIM and NNRPIM).
+pub(super) fn assemble_shapes<const D: usize>(
+    nn: usize,
+    wm: &[(f64, usize)],
+    start_q: &[usize],
+    sup: &[usize],
+    phi: &[f64],
+    grad: &[[f64; D]],
+    materials: &[(f64, f64, f64)],
+) -> (Triplets, Triplets) {
+    // Point of each flat support entry.
+    let mut point_of = vec![0usize; sup.len()];
+    for q in 0..wm.len() {
+        point_of[start_q[q]..start_q[q + 1]].fill(q);
+    }
     // Pass 2: node -> (point, local index) incidence in CSR form.
-    let nn = nodes.len();
     let mut start = vec![0usize; nn + 1];
-    for &i in &sup {
+    for &i in sup {
         start[i + 1] += 1;
     }
     for i in 0..nn {
@@ -819,59 +850,76 @@ fn assemble_points<const D: usize>(
             (l, mu, rho)
         })
         .collect();
-    // Pass 3: row by row with a sparse accumulator over column nodes.
-    let mut slot = vec![usize::MAX; nn];
-    let mut touched: Vec<usize> = Vec::new();
-    let mut kacc: Vec<[[f64; D]; D]> = Vec::new();
-    let mut macc: Vec<f64> = Vec::new();
-    let mut kt = Vec::new();
-    let mut mt = Vec::new();
-    for i in 0..nn {
-        for &flat in &inc[start[i]..start[i + 1]] {
-            let q = flat / ns;
-            let (_, w, mi) = points[q];
-            let (lam, mu, rho) = mat[mi];
-            let ga = grad[flat];
-            let wpa = w * rho * phi[flat];
-            for b in q * ns..(q + 1) * ns {
-                let j = sup[b];
-                if slot[j] == usize::MAX {
-                    slot[j] = touched.len();
-                    touched.push(j);
-                    kacc.push([[0.0; D]; D]);
-                    macc.push(0.0);
-                }
-                let s = slot[j];
-                let gb = grad[b];
-                let dot: f64 = (0..D).map(|k| ga[k] * gb[k]).sum();
-                let blk = &mut kacc[s];
-                // B_a^T D B_b for isotropic D: lam a_r b_s + mu a_s b_r + mu delta_rs a.b
-                for r in 0..D {
-                    for t in 0..D {
-                        blk[r][t] += w * (lam * ga[r] * gb[t] + mu * ga[t] * gb[r]);
+    // Pass 3: row by row with a sparse accumulator over column nodes; blocks of rows
+    // in parallel, concatenated in row order (deterministic).
+    let block = nn.div_ceil(4 * rayon::current_num_threads().max(1)).max(1);
+    let parts: Vec<(Triplets, Triplets)> = (0..nn.div_ceil(block))
+        .into_par_iter()
+        .map(|b| {
+            let rows = b * block..((b + 1) * block).min(nn);
+            let mut slot = vec![usize::MAX; nn];
+            let mut touched: Vec<usize> = Vec::new();
+            let mut kacc: Vec<[[f64; D]; D]> = Vec::new();
+            let mut macc: Vec<f64> = Vec::new();
+            let mut kt = Vec::new();
+            let mut mt = Vec::new();
+            for i in rows {
+                for &flat in &inc[start[i]..start[i + 1]] {
+                    let q = point_of[flat];
+                    let (w, mi) = wm[q];
+                    let (lam, mu, rho) = mat[mi];
+                    let ga = grad[flat];
+                    let wpa = w * rho * phi[flat];
+                    for b in start_q[q]..start_q[q + 1] {
+                        let j = sup[b];
+                        if slot[j] == usize::MAX {
+                            slot[j] = touched.len();
+                            touched.push(j);
+                            kacc.push([[0.0; D]; D]);
+                            macc.push(0.0);
+                        }
+                        let s = slot[j];
+                        let gb = grad[b];
+                        let dot: f64 = (0..D).map(|k| ga[k] * gb[k]).sum();
+                        let blk = &mut kacc[s];
+                        // B_a^T D B_b for isotropic D: lam a_r b_s + mu a_s b_r + mu
+                        // delta_rs a.b
+                        for r in 0..D {
+                            for t in 0..D {
+                                blk[r][t] += w * (lam * ga[r] * gb[t] + mu * ga[t] * gb[r]);
+                            }
+                            blk[r][r] += w * mu * dot;
+                        }
+                        macc[s] += wpa * phi[b];
                     }
-                    blk[r][r] += w * mu * dot;
                 }
-                macc[s] += wpa * phi[b];
-            }
-        }
-        let mut order: Vec<usize> = (0..touched.len()).collect();
-        order.sort_unstable_by_key(|&s| touched[s]);
-        for s in order {
-            let j = touched[s];
-            for r in 0..D {
-                for t in 0..D {
-                    kt.push((D * i + r, D * j + t, kacc[s][r][t]));
+                let mut order: Vec<usize> = (0..touched.len()).collect();
+                order.sort_unstable_by_key(|&s| touched[s]);
+                for s in order {
+                    let j = touched[s];
+                    for r in 0..D {
+                        for t in 0..D {
+                            kt.push((D * i + r, D * j + t, kacc[s][r][t]));
+                        }
+                        mt.push((D * i + r, D * j + r, macc[s]));
+                    }
+                    slot[j] = usize::MAX;
                 }
-                mt.push((D * i + r, D * j + r, macc[s]));
+                touched.clear();
+                kacc.clear();
+                macc.clear();
             }
-            slot[j] = usize::MAX;
-        }
-        touched.clear();
-        kacc.clear();
-        macc.clear();
+            (kt, mt)
+        })
+        .collect();
+    let nk = parts.iter().map(|p| p.0.len()).sum();
+    let nmm = parts.iter().map(|p| p.1.len()).sum();
+    let (mut kt, mut mt) = (Vec::with_capacity(nk), Vec::with_capacity(nmm));
+    for (k, m) in parts {
+        kt.extend(k);
+        mt.extend(m);
     }
-    Ok((kt, mt))
+    (kt, mt)
 }
 
 /// 2D plane-strain RPIM stiffness and consistent mass over all DOFs
@@ -1641,9 +1689,8 @@ mod tests {
     }
 
     #[test]
-    fn assembly_3d_performance() {
+    fn assembly_3d_is_symmetric_with_rigid_translations_in_the_null_space() {
         let (nodes, tets) = grid_3d([18, 11, 11], [1.7, 1.0, 1.0]);
-        let t0 = std::time::Instant::now();
         let (k, m) = assemble_3d(
             &nodes,
             &tets,
@@ -1652,16 +1699,35 @@ mod tests {
             &RpimParams::default(),
         )
         .unwrap();
-        let dt = t0.elapsed().as_secs_f64();
-        println!(
-            "3D assembly: {} nodes, {} tets, {} K / {} M triplets in {dt:.3} s",
-            nodes.len(),
-            tets.len(),
-            k.len(),
-            m.len()
-        );
-        if !cfg!(debug_assertions) {
-            assert!(dt < 5.0, "{dt} s");
+        let n = 3 * nodes.len();
+        let entries: std::collections::HashMap<(usize, usize), f64> =
+            k.iter().map(|&(r, c, v)| ((r, c), v)).collect();
+        let kmax = k.iter().map(|t| t.2.abs()).fold(0.0, f64::max);
+        for (&(r, c), &v) in &entries {
+            let t = entries.get(&(c, r)).copied().unwrap_or(0.0);
+            assert!(
+                (v - t).abs() <= 1e-9 * kmax,
+                "K[{r},{c}] = {v} but K[{c},{r}] = {t}"
+            );
+        }
+        // A uniform translation strains nothing: K u = 0 (the constant basis reproduces
+        // constants exactly); the mass of a translation is the total mass 1.7 m^3 x 1.
+        for comp in 0..3 {
+            let mut ku = vec![0.0; n];
+            let mut mass = 0.0;
+            for &(r, c, v) in &k {
+                if c % 3 == comp {
+                    ku[r] += v;
+                }
+            }
+            for &(r, c, v) in &m {
+                if c % 3 == comp && r % 3 == comp {
+                    mass += v;
+                }
+            }
+            let worst = ku.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-9 * kmax, "component {comp}: |K u| = {worst}");
+            assert!((mass - 1.7).abs() < 1e-9, "mass {mass}");
         }
     }
 }
