@@ -24,6 +24,7 @@ pub const ORANGE_: RGBColor = RGBColor(255, 127, 14);
 pub const GREEN_: RGBColor = RGBColor(44, 160, 44);
 pub const RED_: RGBColor = RGBColor(214, 39, 40);
 
+/// Registers the embedded DejaVu Sans as `sans-serif` (once per process).
 pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
@@ -37,28 +38,43 @@ pub fn register_font() {
     });
 }
 
-/// Draws stacked panels sharing the time axis into `path` (`.png` or `.svg`).
-pub fn plot_panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), String> {
-    register_font();
+/// The image format of a plot file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotFormat {
+    Png,
+    Svg,
+}
+
+/// The format of `path` by its extension (`.png` or `.svg`, any case).
+pub fn plot_format(path: &Path) -> Result<PlotFormat, String> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let size = (1000, 300 * panels.len() as u32 + 60);
     match ext.as_str() {
-        "png" => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(root, title, panels)
-        }
-        "svg" => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(root, title, panels)
-        }
+        "png" => Ok(PlotFormat::Png),
+        "svg" => Ok(PlotFormat::Svg),
         _ => Err(format!(
             "{}: unknown plot format `{ext}`; use a .png or .svg file name",
             path.display()
         )),
+    }
+}
+
+/// Draws stacked panels sharing the time axis into `path` (`.png` or `.svg`).
+pub fn plot_panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), String> {
+    register_font();
+    let size = (1000, 300 * panels.len() as u32 + 60);
+    match plot_format(path)? {
+        PlotFormat::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(root, title, panels)
+        }
+        PlotFormat::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(root, title, panels)
+        }
     }
 }
 
@@ -152,27 +168,18 @@ pub struct ScatterPanel<'a> {
 /// Draws scatter panels side by side into `path` (`.png` or `.svg`).
 pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<(), String> {
     register_font();
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
     let size = (520 * panels.len().max(1) as u32, 480);
-    match ext.as_str() {
-        "png" => draw_scatter(
+    match plot_format(path)? {
+        PlotFormat::Png => draw_scatter(
             BitMapBackend::new(path, size).into_drawing_area(),
             title,
             panels,
         ),
-        "svg" => draw_scatter(
+        PlotFormat::Svg => draw_scatter(
             SVGBackend::new(path, size).into_drawing_area(),
             title,
             panels,
         ),
-        _ => Err(format!(
-            "{}: unknown plot format `{ext}`; use a .png or .svg file name",
-            path.display()
-        )),
     }
 }
 
