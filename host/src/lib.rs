@@ -27,6 +27,7 @@ pub mod dhi_command;
 pub mod kinematics;
 pub mod modal_commands;
 pub mod modal_output;
+pub mod modal_plot;
 pub mod motion;
 pub mod pa_commands;
 pub mod plot;
