@@ -85,6 +85,9 @@ fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
     assert_eq!(wav.len(), 44 + 2 * 24_000);
     let vtu = std::fs::read_to_string(dir.path().join("out/modes-rpim-1.vtu")).unwrap();
     assert!(vtu.contains("NumberOfPoints=\"2737\"") && vtu.contains("Name=\"mode_1\""));
+    // The mode-shape figure next to it.
+    let png = std::fs::read(dir.path().join("out/modes-rpim-1.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
 
 #[test]

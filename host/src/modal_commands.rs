@@ -409,6 +409,19 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             .collect::<Vec<_>>()
             .join("-");
         vtu_of(&out_dir.join(format!("modes-{name}.vtu")), s, 1e-4)?;
+        crate::modal_plot::plot_modes(
+            &out_dir.join(format!("modes-{name}.png")),
+            &format!(
+                "{}, {} ({} nodes): mode shapes",
+                s.row.method, s.row.mesh, s.row.nodes
+            ),
+            match &s.mesh {
+                AnyMesh::D2(m) => crate::modal_plot::ModeMesh::D2(m),
+                AnyMesh::D3(m) => crate::modal_plot::ModeMesh::D3(m),
+            },
+            &s.shapes,
+            &s.row.frequencies_hz,
+        )?;
     }
 
     let mut notes = Vec::new();
@@ -493,7 +506,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             println!("{n}");
         }
         println!(
-            "wrote {0}/frequencies.csv, convergence.csv, modes.json and modes-*.vtu (ParaView: Warp By Vector on mode_k)",
+            "wrote {0}/frequencies.csv, convergence.csv, modes.json, modes-*.vtu (ParaView: Warp By Vector on mode_k) and modes-*.png (mode-shape figures)",
             out_dir.display()
         );
     }
