@@ -250,6 +250,56 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
         idx
     }
 
+    /// All nodes within `radius` of `x` as `(squared distance, node)`, sorted by
+    /// distance and then by node index. `out` is cleared first.
+    pub fn within(&self, x: &[f64; D], radius: f64, out: &mut Vec<(f64, usize)>) {
+        out.clear();
+        if self.nodes.is_empty() || !(radius >= 0.0) {
+            return;
+        }
+        let r2 = radius * radius;
+        let mut lo = [0usize; D];
+        let mut hi = [0usize; D];
+        for k in 0..D {
+            let a = ((x[k] - radius - self.lo[k]) / self.h).floor();
+            let b = ((x[k] + radius - self.lo[k]) / self.h).floor();
+            lo[k] = if a.is_nan() || a < 0.0 {
+                0
+            } else {
+                (a as usize).min(self.dims[k] - 1)
+            };
+            hi[k] = if b.is_nan() || b < 0.0 {
+                0
+            } else {
+                (b as usize).min(self.dims[k] - 1)
+            };
+        }
+        let mut c = lo;
+        'cells: loop {
+            let li = self.linear(&c);
+            for &i in &self.cell_nodes[self.cell_start[li]..self.cell_start[li + 1]] {
+                let y = &self.nodes[i];
+                let d2: f64 = (0..D).map(|k| (y[k] - x[k]) * (y[k] - x[k])).sum();
+                if d2 <= r2 {
+                    out.push((d2, i));
+                }
+            }
+            let mut k = 0;
+            loop {
+                if k == D {
+                    break 'cells;
+                }
+                if c[k] < hi[k] {
+                    c[k] += 1;
+                    break;
+                }
+                c[k] = lo[k];
+                k += 1;
+            }
+        }
+        out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    }
+
     /// The `n` nodes nearest to `x` as `(squared distance, node)`, sorted by distance and
     /// then by node index (deterministic tie-break). `out` is cleared first; fewer than
     /// `n` entries are returned only if there are fewer nodes.

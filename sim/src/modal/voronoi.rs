@@ -183,17 +183,10 @@ fn gather<const D: usize>(
         .iter()
         .map(|c| dist2(c, &g).sqrt())
         .fold(0.0, f64::max);
-    let total = grid.nodes().len();
-    let mut k = 8 * D * D;
-    loop {
-        grid.nearest(&g, k, scratch);
-        let d_min = scratch.first().map_or(0.0, |e| e.0.sqrt());
-        let kth = scratch.last().map_or(0.0, |e| e.0.sqrt());
-        if scratch.len() >= total || kth > d_min + 4.0 * r {
-            break;
-        }
-        k *= 2;
-    }
+    grid.nearest(&g, 1, scratch);
+    let d_min = scratch.first().map_or(0.0, |e| e.0.sqrt());
+    // Slightly beyond the bound so that round-off cannot drop a node on it.
+    grid.within(&g, (d_min + 4.0 * r) * (1.0 + 1e-9), scratch);
     out.near.clear();
     out.near
         .extend(scratch.iter().map(|&(d2, i)| (d2.sqrt(), i)));
