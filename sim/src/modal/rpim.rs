@@ -254,7 +254,7 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
     /// distance and then by node index. `out` is cleared first.
     pub fn within(&self, x: &[f64; D], radius: f64, out: &mut Vec<(f64, usize)>) {
         out.clear();
-        if self.nodes.is_empty() || !(radius >= 0.0) {
+        if self.nodes.is_empty() || radius.is_nan() || radius < 0.0 {
             return;
         }
         let r2 = radius * radius;
