@@ -4,7 +4,9 @@
 //! otoconia), plane strain in 2D, solid in 3D.
 //!
 //! Data flow: a mesh ([`mesh`], [`geometry`]) and materials ([`material`]) -> a
-//! [`fem::Discretization`] assembles `K`, `M` triplets over all DOFs -> [`assemble_free`]
+//! [`fem::Discretization`] (FEM [`fem::Fem`], RPIM [`rpim::Rpim`], NNRPIM
+//! [`nnrpim::Nnrpim`] on the restricted Voronoi diagram of [`voronoi`]) assembles `K`,
+//! `M` triplets over all DOFs -> [`assemble_free`]
 //! removes the clamped DOFs (nodal methods with the Kronecker delta property) and builds
 //! sparse matrices ([`sparse`]) -> [`eigen::lowest_modes`] -> [`FreeDofs::expand`] puts
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
