@@ -8,7 +8,13 @@
 //! centre point (Hughes 1980, "Generalization of selective integration procedures to
 //! anisotropic and nonlinear media", IJNME 15), which removes the volumetric locking.
 //! Tet4: constant strain, `B` in closed form, `M_ij = rho V / 20 (1 + delta_ij)` per
-//! component.
+//! component. The standard Tet4 locks volumetrically as nu -> 0.5 (one `div u`
+//! constraint per element against about 3 DOFs per node / 5-6 elements per node);
+//! [`TetFormulation::AverageNodalPressure`] evaluates the volumetric energy with
+//! nodal-averaged volumetric strains instead (Bonet & Burton 1998, "A simple average
+//! nodal pressure tetrahedral element for incompressible and nearly incompressible
+//! dynamic explicit applications", Commun. Numer. Meth. Eng. 14:437-449), which leaves
+//! about one constraint per node.
 
 use super::material::Material;
 use super::mesh::{Mesh2, Mesh3};
@@ -44,11 +50,28 @@ pub enum QuadIntegration {
     SelectiveReduced,
 }
 
+/// Volumetric part of the Tet4 stiffness.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TetFormulation {
+    /// Constant-strain tetrahedron, `K_e = V_e B^T D B` (locks as nu -> 0.5). Default.
+    #[default]
+    Standard,
+    /// Average nodal pressure (Bonet & Burton 1998), linear elastic: `D` is split into
+    /// a deviatoric part (`mu`, integrated per element as usual) and a volumetric part
+    /// (bulk modulus `kappa = lambda + 2 mu / 3`) whose energy is `1/2 sum_a kappa_a
+    /// V_a theta_a^2` with the nodal volumetric strain `theta_a = sum_{e ∋ a} (V_e / 4)
+    /// div u_e / V_a`, `V_a = sum_{e ∋ a} V_e / 4`. At material interfaces the average
+    /// runs only over the elements of one region: one `theta` per (node, region).
+    AverageNodalPressure,
+}
+
 /// The finite element method: Q4 plane strain in 2D, Tet4 in 3D.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Fem {
-    /// Q4 stiffness quadrature. Default [`QuadIntegration::Full`].
+    /// Q4 stiffness quadrature (2D only). Default [`QuadIntegration::Full`].
     pub quad_integration: QuadIntegration,
+    /// Tet4 volumetric formulation (3D only). Default [`TetFormulation::Standard`].
+    pub tet_formulation: TetFormulation,
 }
 
 /// Element stiffness (8x8) and scalar mass (4x4) of a Q4.
@@ -183,9 +206,15 @@ impl Fem {
 
 impl Discretization for Fem {
     fn name(&self) -> String {
-        match self.quad_integration {
-            QuadIntegration::Full => "FEM (Q4 plane strain / Tet4)".to_string(),
-            QuadIntegration::SelectiveReduced => "FEM (Q4 selective reduced / Tet4)".to_string(),
+        let q4 = match self.quad_integration {
+            QuadIntegration::Full => "Q4 plane strain",
+            QuadIntegration::SelectiveReduced => "Q4 selective reduced",
+        };
+        match self.tet_formulation {
+            TetFormulation::Standard => format!("FEM ({q4} / Tet4)"),
+            TetFormulation::AverageNodalPressure => {
+                format!("FEM-ANP ({q4} / Tet4 average nodal pressure)")
+            }
         }
     }
 
@@ -236,8 +265,11 @@ impl Discretization for Fem {
             mesh.tets.len(),
             mesh.region.len(),
         )?;
+        let anp = self.tet_formulation == TetFormulation::AverageNodalPressure;
         let mut kt = Vec::with_capacity(144 * mesh.tets.len());
         let mut mt = Vec::with_capacity(48 * mesh.tets.len());
+        // ANP: per element, its gradients, volume and bulk modulus.
+        let mut vol_parts: Vec<([[f64; 3]; 4], f64, f64)> = Vec::new();
         for (e, tet) in mesh.tets.iter().enumerate() {
             let mat = material(mats, &mesh.region, e)?;
             let mut x = [[0.0; 3]; 4];
@@ -257,6 +289,15 @@ impl Discretization for Fem {
                 });
             }
             let (lam, mu) = (mat.lame_lambda_pa(), mat.shear_modulus_pa());
+            // D = kappa m m^T + mu (diag(2, 2, 2, 1, 1, 1) - 2/3 m m^T): ANP keeps the
+            // deviatoric part here (lambda -> -2 mu / 3) and adds kappa below.
+            let lam_elem = if anp {
+                let kappa = lam + 2.0 * mu / 3.0;
+                vol_parts.push((grad, vol, kappa));
+                -2.0 * mu / 3.0
+            } else {
+                lam
+            };
             for a in 0..4 {
                 for b in 0..4 {
                     let ga = grad[a];
@@ -266,7 +307,7 @@ impl Discretization for Fem {
                         for c in 0..3 {
                             // B_a^T D B_b, D isotropic: lambda ga_r gb_c + mu (ga_c gb_r + delta_rc ga.gb).
                             let delta = if r == c { gdot } else { 0.0 };
-                            let k = lam * ga[r] * gb[c] + mu * (ga[c] * gb[r] + delta);
+                            let k = lam_elem * ga[r] * gb[c] + mu * (ga[c] * gb[r] + delta);
                             kt.push((3 * tet[a] + r, 3 * tet[b] + c, vol * k));
                         }
                         let m = mat.density_kg_m3 * vol / 20.0 * if a == b { 2.0 } else { 1.0 };
@@ -275,7 +316,72 @@ impl Discretization for Fem {
                 }
             }
         }
+        if anp {
+            anp_volumetric(mesh, &vol_parts, &mut kt);
+        }
         Ok((kt, mt))
+    }
+}
+
+/// Adds the ANP volumetric stiffness `sum_(a, r) kappa_r V_ar b_ar b_ar^T` to `kt`:
+/// `b_ar` is the sparse row with `theta_ar = b_ar . u`, the volume-weighted mean of `div
+/// u_e` over the elements `e` of region `r` that contain node `a`, `V_ar = sum V_e / 4`.
+/// Written as `(kappa_r / V_ar) w w^T` with `w = sum_e (V_e / 4) grad(div)_e`.
+/// `parts[e] = (gradients, volume, kappa)` of element `e`.
+fn anp_volumetric(mesh: &Mesh3, parts: &[([[f64; 3]; 4], f64, f64)], kt: &mut Triplets) {
+    let n = mesh.nodes.len();
+    // Elements of each node, CSR.
+    let mut start = vec![0usize; n + 1];
+    for tet in &mesh.tets {
+        for &a in tet {
+            start[a + 1] += 1;
+        }
+    }
+    for a in 0..n {
+        start[a + 1] += start[a];
+    }
+    let mut fill = start.clone();
+    let mut elems = vec![0usize; start[n]];
+    for (e, tet) in mesh.tets.iter().enumerate() {
+        for &a in tet {
+            elems[fill[a]] = e;
+            fill[a] += 1;
+        }
+    }
+    let mut group: Vec<usize> = Vec::new();
+    let mut w: Vec<(usize, f64)> = Vec::new();
+    for a in 0..n {
+        group.clear();
+        group.extend_from_slice(&elems[start[a]..start[a + 1]]);
+        group.sort_unstable_by_key(|&e| (mesh.region[e], e));
+        for same in group.chunk_by(|&e, &f| mesh.region[e] == mesh.region[f]) {
+            w.clear();
+            let mut v_a = 0.0;
+            let kappa = parts[same[0]].2;
+            for &e in same {
+                let (grad, vol, _) = &parts[e];
+                v_a += vol / 4.0;
+                for (&node, g) in mesh.tets[e].iter().zip(grad) {
+                    for (c, gc) in g.iter().enumerate() {
+                        w.push((3 * node + c, vol / 4.0 * gc));
+                    }
+                }
+            }
+            w.sort_unstable_by_key(|t| t.0);
+            let mut merged: Vec<(usize, f64)> = Vec::with_capacity(w.len());
+            for &(d, v) in &w {
+                match merged.last_mut() {
+                    Some(t) if t.0 == d => t.1 += v,
+                    _ => merged.push((d, v)),
+                }
+            }
+            let s = kappa / v_a;
+            for &(i, wi) in &merged {
+                for &(j, wj) in &merged {
+                    kt.push((i, j, s * wi * wj));
+                }
+            }
+        }
     }
 }
 

@@ -291,6 +291,7 @@ fn selective_reduced_integration_removes_volumetric_locking() {
         nu,
         Fem {
             quad_integration: QuadIntegration::SelectiveReduced,
+            ..Fem::default()
         },
         1,
     )
@@ -309,6 +310,7 @@ fn selective_reduced_integration_removes_volumetric_locking() {
         0.49,
         Fem {
             quad_integration: QuadIntegration::SelectiveReduced,
+            ..Fem::default()
         },
         1,
     )
@@ -542,4 +544,254 @@ fn cupula_3d_coarse_level_is_accurate() {
         modes.residuals
     );
     check_m_orthonormal(&sys.m, &modes);
+}
+
+// ---------------------------------------------------------------------------------
+// Average nodal pressure tetrahedron (Bonet & Burton 1998).
+
+use super::fem::TetFormulation;
+use super::mesh::{mapped_tets, Mesh3};
+use super::sparse::norm;
+
+fn anp() -> Fem {
+    Fem {
+        tet_formulation: TetFormulation::AverageNodalPressure,
+        ..Fem::default()
+    }
+}
+
+fn box_modes(fem: &Fem, l: [f64; 3], n: [usize; 3], mat: Material, k: usize) -> Modes {
+    let mesh = box_mesh(l[0], l[1], l[2], n[0], n[1], n[2]);
+    modes_3d(fem, &mesh, &[mat], k, EigenOptions::default())
+        .unwrap()
+        .1
+}
+
+/// Timoshenko cantilever (clamped-free), first bending mode, Hz: the root `b` of Huang's
+/// frequency equation (T. C. Huang 1961, "The effect of rotatory inertia and of shear
+/// deformation on the frequency and normal mode equations of uniform beams with simple
+/// end conditions", J. Appl. Mech. 28:579-584)
+/// `2 + [b^2 (r^2 - s^2)^2 + 2] cosh(b a) cos(b c) - b (r^2 + s^2) / sqrt(1 - b^2 r^2 s^2)
+/// sinh(b a) sin(b c) = 0`, `a, c = sqrt((-+(r^2 + s^2) + sqrt((r^2 - s^2)^2 + 4 / b^2)) /
+/// 2)`, `b^2 = rho A w^2 L^4 / (E I)`, `r^2 = I / (A L^2)`, `s^2 = E I / (k A G L^2)`;
+/// square section `h x h`, Cowper's shear coefficient `k = 10 (1 + nu) / (12 + 11 nu)`.
+/// (Checked against a 2000-element 1D Timoshenko FE model: agreement to 2e-7; with `r =
+/// s = 0` the equation is Euler-Bernoulli's `1 + cosh cos = 0`.)
+fn timoshenko_cantilever_hz(mat: &Material, l: f64, h: f64) -> f64 {
+    let nu = mat.poisson;
+    let (a, i) = (h * h, h.powi(4) / 12.0);
+    let kc = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu);
+    let r2 = i / (a * l * l);
+    let s2 = mat.youngs_pa * i / (kc * a * mat.shear_modulus_pa() * l * l);
+    let f = |b: f64| {
+        let q = ((r2 - s2).powi(2) + 4.0 / (b * b)).sqrt();
+        let (al, be) = ((0.5 * (q - r2 - s2)).sqrt(), (0.5 * (q + r2 + s2)).sqrt());
+        2.0 + (b * b * (r2 - s2).powi(2) + 2.0) * (b * al).cosh() * (b * be).cos()
+            - b * (r2 + s2) / (1.0 - b * b * r2 * s2).sqrt() * (b * al).sinh() * (b * be).sin()
+    };
+    // Bisection on [2, 3.6] (Euler-Bernoulli: b = 1.875104^2 = 3.516).
+    let (mut lo, mut hi) = (2.0, 3.6);
+    assert!(f(lo) > 0.0 && f(hi) < 0.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let w = lo * (mat.youngs_pa * i / (mat.density_kg_m3 * a * l.powi(4))).sqrt();
+    w / (2.0 * PI)
+}
+
+/// Euler-Bernoulli cantilever in 3D (modulus E), square section `h x h`, Hz.
+fn euler_bernoulli_3d_hz(mat: &Material, l: f64, h: f64) -> f64 {
+    let (a, i) = (h * h, h.powi(4) / 12.0);
+    1.875104f64.powi(2) / (l * l) * (mat.youngs_pa * i / (mat.density_kg_m3 * a)).sqrt()
+        / (2.0 * PI)
+}
+
+#[test]
+fn anp_removes_volumetric_locking_of_a_3d_cantilever() {
+    // 10 x 1 x 1 mm of cupula gel clamped at x = 0, 80 x 8 x 8 hexes of 6 tets (6561
+    // nodes). Reference: Timoshenko (Huang's equation), which is 0.8 % below
+    // Euler-Bernoulli at H/L = 0.1.
+    let (l, h) = (10e-3, 1e-3);
+    let n = [80, 8, 8];
+    let mut anp_f = Vec::new();
+    for nu in [0.49, 0.4999] {
+        let mat = Material {
+            poisson: nu,
+            ..Material::cupula()
+        };
+        let eb = euler_bernoulli_3d_hz(&mat, l, h);
+        let timo = timoshenko_cantilever_hz(&mat, l, h);
+        let std = box_modes(&Fem::default(), [l, h, h], n, mat, 1).freqs_hz[0];
+        let a = box_modes(&anp(), [l, h, h], n, mat, 1).freqs_hz[0];
+        println!(
+            "nu = {nu}: EB {eb:.5} Hz, Timoshenko {timo:.5} Hz ({:+.2} % vs EB); Tet4 {std:.5} Hz ({:+.1} % vs Timoshenko), ANP {a:.5} Hz ({:+.2} %)",
+            100.0 * (timo / eb - 1.0),
+            100.0 * (std / timo - 1.0),
+            100.0 * (a / timo - 1.0)
+        );
+        assert!(timo < eb && timo > 0.98 * eb, "{timo} vs {eb}");
+        // Tet4 converges from above (bending is still stiff on 8 layers): ANP within 4 %.
+        assert!(a > timo && a < 1.04 * timo, "ANP {a} vs Timoshenko {timo}");
+        // Standard Tet4 locks: measured +20 % at nu = 0.49, +380 % at nu = 0.4999.
+        let lock = if nu == 0.49 { 1.15 } else { 3.0 };
+        assert!(std > lock * timo, "Tet4 {std} vs Timoshenko {timo}");
+        anp_f.push(a);
+    }
+    // Locking-free: ANP hardly notices nu -> 0.5.
+    assert!(rel(anp_f[1], anp_f[0]) < 0.01, "{anp_f:?}");
+}
+
+#[test]
+fn anp_and_standard_tet4_converge_to_the_same_frequency_at_nu_0_3() {
+    // A stubby cantilever box 1 x 0.5 x 0.4 m, E = 1000 Pa, nu = 0.3: no locking, so
+    // both formulations must converge to the same first two frequencies. The reference
+    // is each formulation's Richardson extrapolation (observed order) from 3 levels.
+    let mat = cantilever_material(0.3);
+    let l = [1.0, 0.5, 0.4];
+    let levels = [[4, 2, 2], [8, 4, 4], [16, 8, 8], [32, 16, 16]];
+    let mut fs: Vec<[Vec<f64>; 2]> = Vec::new();
+    for n in levels {
+        let s = box_modes(&Fem::default(), l, n, mat, 2).freqs_hz;
+        let a = box_modes(&anp(), l, n, mat, 2).freqs_hz;
+        println!("{n:?}: Tet4 {s:?} Hz, ANP {a:?} Hz");
+        fs.push([s, a]);
+    }
+    for mode in 0..2 {
+        let mut ext = [0.0; 2];
+        for (k, e) in ext.iter_mut().enumerate() {
+            let (f0, f1, f2) = (fs[1][k][mode], fs[2][k][mode], fs[3][k][mode]);
+            let ratio = (f0 - f1) / (f1 - f2);
+            assert!(
+                ratio > 1.5,
+                "mode {mode} form {k}: not converging {f0} {f1} {f2}"
+            );
+            *e = f2 - (f1 - f2) / (ratio - 1.0);
+        }
+        let gaps: Vec<f64> = fs.iter().map(|f| rel(f[1][mode], f[0][mode])).collect();
+        println!(
+            "mode {}: extrapolated Tet4 {:.5} Hz, ANP {:.5} Hz (differ {:.2e}); Tet4-ANP gap per level {gaps:?}",
+            mode + 1,
+            ext[0],
+            ext[1],
+            rel(ext[1], ext[0])
+        );
+        assert!(rel(ext[1], ext[0]) < 3e-3, "{ext:?}");
+        assert!(gaps.windows(2).all(|g| g[1] < 0.6 * g[0]), "{gaps:?}");
+    }
+}
+
+/// A distorted 3 x 3 x 3-hex cube with two regions (x < 0.5: region 0).
+fn distorted_two_region_cube() -> Mesh3 {
+    let mut mesh = mapped_tets(3, 3, 3, |u, v, w| {
+        let bump = |t: f64| t * (1.0 - t);
+        [
+            u + 0.3 * bump(v) * bump(w) + 0.1 * v,
+            0.8 * v + 0.25 * bump(u) * bump(w),
+            1.2 * w + 0.2 * bump(u) * bump(v) - 0.1 * u,
+        ]
+    });
+    for (e, tet) in mesh.tets.iter().enumerate() {
+        let cx: f64 = tet.iter().map(|&n| mesh.nodes[n][0]).sum::<f64>() / 4.0;
+        mesh.region[e] = u8::from(cx >= 0.55);
+    }
+    mesh
+}
+
+fn tet_volume(mesh: &Mesh3, e: usize) -> f64 {
+    let x = |a: usize| mesh.nodes[mesh.tets[e][a]];
+    let d = |a: usize| [x(a)[0] - x(0)[0], x(a)[1] - x(0)[1], x(a)[2] - x(0)[2]];
+    let (a, b, c) = (d(1), d(2), d(3));
+    (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0]))
+        .abs()
+        / 6.0
+}
+
+#[test]
+fn anp_passes_the_patch_test() {
+    let mesh = distorted_two_region_cube();
+    let mats = [cantilever_material(0.3), cantilever_material(0.4999)];
+    let n = mesh.n_nodes();
+    let (kt, _) = anp().assemble_3d(&mesh, &mats).unwrap();
+    let k = SparseMat::from_triplets(3 * n, &kt).unwrap();
+    let field = |f: &dyn Fn([f64; 3]) -> [f64; 3]| -> Vec<f64> {
+        mesh.nodes.iter().flat_map(|&p| f(p)).collect()
+    };
+    let scale = k.norm_inf();
+    // Rigid motions: K u = 0.
+    let rigid: [&dyn Fn([f64; 3]) -> [f64; 3]; 4] = [
+        &|_| [1.0, -2.0, 0.5],
+        &|p| [-p[1], p[0], 0.0],
+        &|p| [p[2], 0.0, -p[0]],
+        &|p| [0.0, -p[2], p[1]],
+    ];
+    for (i, f) in rigid.iter().enumerate() {
+        let u = field(f);
+        let ku = k.mul_vec(&u);
+        let r = norm(&ku) / (scale * norm(&u));
+        println!("rigid motion {i}: |K u| / (|K| |u|) = {r:.2e}");
+        assert!(r < 1e-13, "rigid motion {i}: {r}");
+    }
+    // Linear field u = A x: constant strain eps = sym(A); strain energy per region
+    // 1/2 V (lambda tr(eps)^2 + 2 mu eps:eps).
+    let a = [
+        [1e-3, 2e-4, -5e-4],
+        [3e-4, -7e-4, 1e-4],
+        [-2e-4, 6e-4, 4e-4],
+    ];
+    let u = field(&|p| {
+        let mut r = [0.0; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i] += a[i][j] * p[j];
+            }
+        }
+        r
+    });
+    let eps = |i: usize, j: usize| 0.5 * (a[i][j] + a[j][i]);
+    let tr = eps(0, 0) + eps(1, 1) + eps(2, 2);
+    let eps2: f64 = (0..3)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .map(|(i, j)| eps(i, j).powi(2))
+        .sum();
+    let mut vol = [0.0; 2];
+    for e in 0..mesh.tets.len() {
+        vol[mesh.region[e] as usize] += tet_volume(&mesh, e);
+    }
+    assert!(vol[0] > 0.1 && vol[1] > 0.1, "{vol:?}");
+    let exact: f64 = (0..2)
+        .map(|r| {
+            let (lam, mu) = (mats[r].lame_lambda_pa(), mats[r].shear_modulus_pa());
+            0.5 * vol[r] * (lam * tr * tr + 2.0 * mu * eps2)
+        })
+        .sum();
+    let energy = 0.5 * k.inner(&u, &u);
+    println!(
+        "linear field: energy {energy:.12e}, analytic {exact:.12e}, rel {:.2e}",
+        rel(energy, exact)
+    );
+    assert!(rel(energy, exact) < 1e-12, "{energy} vs {exact}");
+    // Constant stress in one material: no force at interior nodes (single region).
+    let one = [cantilever_material(0.4999); 2];
+    let (kt1, _) = anp().assemble_3d(&mesh, &one).unwrap();
+    let k1 = SparseMat::from_triplets(3 * n, &kt1).unwrap();
+    let f = k1.mul_vec(&u);
+    let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for node in 0..n {
+        // Interior grid points (4 x 4 x 4 nodes, x fastest): off the cube's faces.
+        let (i, j, kk) = (node % 4, (node / 4) % 4, node / 16);
+        if [i, j, kk].iter().all(|&c| c != 0 && c != 3) {
+            for c in 0..3 {
+                worst = worst.max(f[3 * node + c].abs());
+            }
+        }
+    }
+    println!("constant stress: max interior force {worst:.2e} (max boundary {fmax:.2e})");
+    assert!(worst < 1e-12 * fmax, "{worst} vs {fmax}");
 }
