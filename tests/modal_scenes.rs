@@ -134,10 +134,13 @@ fn bad_modal_scenes_are_explained() {
     let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("`bem` is not a method"), "{e}");
+    assert!(e.contains("fem-anp"), "{e}");
 }
 
-/// In 3D the first mode moves the cupula across the ampulla; the second is the one
-/// tangent to the canal, as the thesis reports (its Table 2 target mode).
+/// In 3D the first mode of the standard (volumetrically locking) Tet4 moves the cupula
+/// across the ampulla; the second is the one tangent to the canal, as the thesis reports
+/// (its Table 2 target mode). The locking-free methods order them the other way round
+/// (next test).
 #[test]
 fn the_3d_mode_tangent_to_the_canal_is_the_second() {
     let dir = tempfile::tempdir().unwrap();
@@ -160,4 +163,31 @@ fn the_3d_mode_tangent_to_the_canal_is_the_second() {
         .map(|s| s.as_f64().unwrap())
         .collect();
     assert!(share[0] < 0.1 && share[1] > 0.9, "{share:?}");
+}
+
+/// The average nodal pressure Tet4 (`fem-anp`) does not lock at nu = 0.49: it is
+/// softer than the standard Tet4 on the same mesh (M4: 16.88 against 19.38 Hz; RPIM
+/// 16.48 Hz; a 3x finer ANP mesh 16.22 Hz), and like RPIM its first mode is the one
+/// tangent to the canal.
+#[test]
+fn fem_anp_unlocks_the_3d_cupula() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("c3.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"c3\"\n[modal]\ngeometry = \"cupula-3d\"\nmethods = [\"fem-anp\", \"fem\"]\nlevels = [1]\nmodes = 4\ntarget_mode = 1\n",
+    )
+    .unwrap();
+    let o = run_vestib(
+        dir.path(),
+        &["simulate", p.to_str().unwrap(), "--out", "out", "--json"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let anp = f1(&v, "FEM-ANP", "M1");
+    let tet4 = f1(&v, "FEM (", "M1");
+    // M1: ANP 17.92 Hz, Tet4 19.88 Hz.
+    assert!(anp < 0.95 * tet4, "ANP {anp} vs Tet4 {tet4}");
+    let share = v["along_canal_share"][0].as_f64().unwrap();
+    assert!(share > 0.9, "{v}");
 }

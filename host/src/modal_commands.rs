@@ -14,8 +14,10 @@
 //!
 //! [modal]
 //! geometry = "cupula-2d"   # cupula-2d | cupula-3d | cantilever-2d
-//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), rpim,
-//!                          # rpim-linear, rpim-quadratic (RPIM 1, 2, 3 of the thesis)
+//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), fem-anp
+//!                          # (Q4 SRI in 2D, average nodal pressure Tet4 in 3D: both
+//!                          # free of volumetric locking), rpim, rpim-linear,
+//!                          # rpim-quadratic (RPIM 1, 2, 3 of the thesis)
 //! levels = [1, 2, 3, 4]    # M1..M4
 //! modes = 6
 //! target_mode = 1          # the mode `vestib tone` plays by default
@@ -33,7 +35,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use vestib_sim::modal::eigen::EigenOptions;
-use vestib_sim::modal::fem::{Discretization, Fem, QuadIntegration};
+use vestib_sim::modal::fem::{Discretization, Fem, QuadIntegration, TetFormulation};
 use vestib_sim::modal::geometry::{self, CupulaGeometry};
 use vestib_sim::modal::material::Material;
 use vestib_sim::modal::mesh::{self, Mesh2, Mesh3};
@@ -184,6 +186,11 @@ fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
         "fem" => Ok(Box::new(Fem::default())),
         "fem-sri" => Ok(Box::new(Fem {
             quad_integration: QuadIntegration::SelectiveReduced,
+            ..Fem::default()
+        })),
+        "fem-anp" => Ok(Box::new(Fem {
+            quad_integration: QuadIntegration::SelectiveReduced,
+            tet_formulation: TetFormulation::AverageNodalPressure,
         })),
         "rpim" => Ok(Box::new(vestib_sim::modal::rpim::Rpim::default())),
         "rpim-linear" | "rpim-quadratic" => {
@@ -201,7 +208,7 @@ fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
             }))
         }
         other => Err(format!(
-            "[modal] methods: `{other}` is not a method; use fem, fem-sri, rpim (constant basis, \"RPIM 1\"), rpim-linear or rpim-quadratic"
+            "[modal] methods: `{other}` is not a method; use fem, fem-sri, fem-anp, rpim (constant basis, \"RPIM 1\"), rpim-linear or rpim-quadratic"
         )),
     }
 }
