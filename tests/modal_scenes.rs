@@ -191,3 +191,51 @@ fn fem_anp_unlocks_the_3d_cupula() {
     let share = v["along_canal_share"][0].as_f64().unwrap();
     assert!(share > 0.9, "{v}");
 }
+
+/// With endolymph (a very soft solid in a clamped chamber) the lowest modes are modes
+/// of the endolymph: their kinetic energy is almost all outside the cupula (M1: shares
+/// <= 0.003 for modes 1-6, 7.3-10.3 Hz, against 16.7 Hz for the cupula alone).
+#[test]
+fn endolymph_scene_reports_the_cupula_energy_share() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("e.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"e\"\n[modal]\ngeometry = \"cupula-2d\"\nendolymph = true\nmethods = [\"fem-sri\"]\nlevels = [1]\nmodes = 6\n",
+    )
+    .unwrap();
+    let o = run_vestib(
+        dir.path(),
+        &["simulate", p.to_str().unwrap(), "--out", "out", "--json"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let share: Vec<f64> = v["cupula_energy_share"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{v}"))
+        .iter()
+        .map(|s| s.as_f64().unwrap())
+        .collect();
+    assert_eq!(share.len(), 6);
+    assert!(share.iter().all(|&s| (0.0..0.05).contains(&s)), "{share:?}");
+    let notes = v["notes"].as_array().unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("modes of the soft endolymph")),
+        "{v}"
+    );
+    // Without endolymph there is no share.
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"e\"\n[modal]\ngeometry = \"cupula-2d\"\nmethods = [\"fem-sri\"]\nlevels = [1]\nmodes = 2\n",
+    )
+    .unwrap();
+    let o = run_vestib(
+        dir.path(),
+        &["simulate", p.to_str().unwrap(), "--out", "out", "--json"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["cupula_energy_share"].is_null(), "{v}");
+}

@@ -21,7 +21,8 @@
 //! levels = [1, 2, 3, 4]    # M1..M4
 //! modes = 6
 //! target_mode = 1          # the mode `vestib tone` plays by default
-//! endolymph = false        # 2D: the cupula in an endolymph-filled chamber
+//! endolymph = false        # 2D: the cupula in an endolymph-filled chamber (the notes
+//!                          # give each mode's share of kinetic energy in the cupula)
 //! otoconia = 0             # attached otoconia on the cupula (2D)
 //! otoconium_size_um = 50
 //! ```
@@ -217,7 +218,55 @@ fn method(name: &str) -> Result<Box<dyn Discretization>, String> {
 struct Solved {
     row: ModalRow,
     mesh: AnyMesh,
+    mats: Vec<Material>,
     shapes: Vec<Vec<[f64; 3]>>,
+}
+
+/// Region of the endolymph in [`build_mesh`]'s 2D meshes with `endolymph = true`.
+const ENDOLYMPH_REGION: u8 = 1;
+
+/// Per mode, the share of its kinetic energy outside the endolymph (the cupula and any
+/// attached otoconia): `u^T M_c u / u^T M u` with `M` the consistent FEM mass of the
+/// whole mesh and `M_c` that of the non-endolymph elements, `u` the mode's nodal
+/// values (for every method, so RPIM modes are weighed with the FEM mass too).
+fn cupula_energy_share(
+    mesh: &Mesh2,
+    mats: &[Material],
+    shapes: &[Vec<[f64; 3]>],
+) -> Result<Vec<f64>, String> {
+    let cupula = Mesh2 {
+        quads: (mesh.quads.iter().zip(&mesh.region))
+            .filter(|(_, &r)| r != ENDOLYMPH_REGION)
+            .map(|(q, _)| *q)
+            .collect(),
+        region: (mesh.region.iter().copied())
+            .filter(|&r| r != ENDOLYMPH_REGION)
+            .collect(),
+        ..mesh.clone()
+    };
+    let mass = |m: &Mesh2| {
+        Fem::default()
+            .assemble_2d(m, mats)
+            .map(|(_, mt)| mt)
+            .map_err(|e| format!("cupula energy share: {e}"))
+    };
+    let (m_all, m_cup) = (mass(mesh)?, mass(&cupula)?);
+    let energy = |mt: &[(usize, usize, f64)], u: &[[f64; 3]]| -> f64 {
+        mt.iter()
+            .map(|&(i, j, v)| u[i / 2][i % 2] * v * u[j / 2][j % 2])
+            .sum()
+    };
+    Ok(shapes
+        .iter()
+        .map(|u| {
+            let all = energy(&m_all, u);
+            if all > 0.0 {
+                energy(&m_cup, u) / all
+            } else {
+                0.0
+            }
+        })
+        .collect())
 }
 
 fn solve(spec: &ModalSpec, m_name: &str, level: usize) -> Result<Solved, String> {
@@ -258,6 +307,7 @@ fn solve(spec: &ModalSpec, m_name: &str, level: usize) -> Result<Solved, String>
             wall_s,
         },
         mesh,
+        mats,
         shapes,
     })
 }
@@ -451,6 +501,35 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
                 .join(", ")
         ));
     }
+    // With endolymph the lowest modes can be modes of the soft endolymph: the share of
+    // each mode's kinetic energy in the cupula tells which modes move the cupula.
+    let mut cupula_share: Option<Vec<f64>> = None;
+    if let (true, AnyMesh::D2(m)) = (spec.endolymph, &solved[reference].mesh) {
+        let share = cupula_energy_share(m, &solved[reference].mats, &solved[reference].shapes)?;
+        let r = &rows[reference];
+        let list = share
+            .iter()
+            .map(|s| format!("{s:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        notes.push(match share.iter().position(|&s| s >= 0.5) {
+            Some(k) => format!(
+                "Mode {} ({:.3} Hz, {} {}) is the lowest whose kinetic energy is mostly in the cupula (share {:.3}): the cupula mode. Cupula energy shares of modes 1-{}: {list}.",
+                k + 1, r.frequencies_hz[k], r.method, r.mesh, share[k], share.len()
+            ),
+            None => {
+                let (k, s) = share
+                    .iter()
+                    .enumerate()
+                    .fold((0, 0.0), |b, (k, &s)| if s > b.1 { (k, s) } else { b });
+                format!(
+                    "No mode among the lowest {} ({} {}) has most of its kinetic energy in the cupula: they are modes of the soft endolymph (largest cupula share {s:.3}, mode {} at {:.3} Hz), and the cupula's own motion is spread over many of them (sim/examples/endolymph_modes.rs). Cupula energy shares of modes 1-{}: {list}.",
+                    share.len(), r.method, r.mesh, k + 1, r.frequencies_hz[k], share.len()
+                )
+            }
+        });
+        cupula_share = Some(share);
+    }
     if spec.geometry == "cupula-2d" && !spec.endolymph && spec.otoconia == 0 {
         let g = CupulaGeometry::default();
         let s = geometry::scale_for_frequency(f_ref, 52.0);
@@ -482,6 +561,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             "reference": {"method": rows[reference].method, "mesh": rows[reference].mesh, "frequency_hz": f_ref},
             "cross_comparison": cross,
             "along_canal_share": x_share,
+            "cupula_energy_share": cupula_share,
             "notes": notes,
         });
         println!(
