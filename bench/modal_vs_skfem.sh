@@ -31,7 +31,7 @@ name = "cupula-3d-m4"
 description = "3D cupula, M4, lowest 10 modes"
 [modal]
 geometry = "cupula-3d"
-methods = ["fem", "rpim", "nnrpim-v1", "nnrpim-v2"]
+methods = ["fem", "fem-anp", "rpim", "nnrpim-v1", "nnrpim-v2"]
 levels = [4]
 modes = 10
 target_mode = 2
@@ -74,8 +74,8 @@ for _ in range(runs):
     freqs = np.sqrt(w2) / (2 * np.pi)
 rs = [json.load(open(f"{work}/run{i + 1}.json"))["runs"] for i in range(runs)]
 def med(method):
-    return float(np.median([next(r["wall_s"] for r in run if r["method"].startswith(method)) for run in rs]))
-fem = np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith("FEM")))
+    return float(np.median([next(r["wall_s"] for r in run if r["method"].startswith(method + " ") or r["method"] == method) for run in rs]))
+fem = np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith("FEM (")))
 def freqs_of(method):
     return np.array(next(r["frequencies_hz"] for r in rs[0] if r["method"].startswith(method)))
 rpim = freqs_of("RPIM")
@@ -90,6 +90,8 @@ print("| solver | median wall (s) | ratio to scikit-fem | f1 (Hz) | f2 (Hz) | f1
 print("|---|---:|---:|---:|---:|---:|")
 print(f"| scikit-fem assembly + SciPy eigsh (sigma = 0) | {sk:.3f} | 1.00 | {freqs[0]:.3f} | {freqs[1]:.3f} | {freqs[9]:.3f} |")
 print(f"| vestib FEM (Tet4, sparse Cholesky + Lanczos) | {med('FEM'):.3f} | {med('FEM') / sk:.2f} | {fem[0]:.3f} | {fem[1]:.3f} | {fem[9]:.3f} |")
+anp = freqs_of("FEM-ANP")
+print(f"| vestib FEM-ANP (average nodal pressure Tet4) | {med('FEM-ANP'):.3f} | {med('FEM-ANP') / sk:.2f} | {anp[0]:.3f} | {anp[1]:.3f} | {anp[9]:.3f} |")
 print(f"| vestib RPIM 1 (27-node supports) | {med('RPIM'):.3f} | {med('RPIM') / sk:.2f} | {rpim[0]:.3f} | {rpim[1]:.3f} | {rpim[9]:.3f} |")
 for name, label in [("NNRPIM v1", "first-degree natural neighbours"), ("NNRPIM v2", "second-degree")]:
     f = freqs_of(name)

@@ -494,6 +494,9 @@ impl Figure {
     where
         DB::ErrorType: 'static,
     {
+        // Text needs the embedded font whichever entry point draws (tests render
+        // directly).
+        register_font();
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
         root.fill(&WHITE).map_err(err)?;
         let (head, body) = root.split_vertically(TITLE_H);

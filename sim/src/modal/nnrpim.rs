@@ -724,6 +724,7 @@ mod tests {
         }];
         let sri = Fem {
             quad_integration: QuadIntegration::SelectiveReduced,
+            ..Fem::default()
         };
         let f_ref = modes_2d(
             &sri,
