@@ -422,17 +422,38 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             "Nodes",
             "f (Hz)",
             "Relative error",
+            "Observed order",
             "Time (s)",
         ],
     );
+    // Observed order between successive meshes of a method: log(e_prev / e) /
+    // log(h_prev / h), with the spacing h ~ nodes^(-1/dim).
+    let dim = if spec.geometry.ends_with("3d") {
+        3.0
+    } else {
+        2.0
+    };
+    let mut prev: Option<(&str, f64, usize)> = None;
     for r in &rows {
         let f = r.frequencies_hz.get(k).copied().unwrap_or(f64::NAN);
+        let e = (f - f_ref).abs() / f_ref;
+        let order = match prev {
+            Some((m, ep, np)) if m == r.method && e > 0.0 && ep > 0.0 && r.nodes > np => {
+                format!(
+                    "{:.2}",
+                    (ep / e).ln() / ((r.nodes as f64 / np as f64).ln() / dim)
+                )
+            }
+            _ => String::new(),
+        };
+        prev = Some((&r.method, e, r.nodes));
         conv.row(vec![
             r.method.clone(),
             r.mesh.clone(),
             r.nodes.to_string(),
             format!("{f:.4}"),
-            format!("{:.3e}", (f - f_ref).abs() / f_ref),
+            format!("{e:.3e}"),
+            order,
             format!("{:.3}", r.wall_s),
         ]);
     }
