@@ -438,6 +438,9 @@ pub struct SimulateArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+    /// SPH scenes: write the particles (velocity, density) as .vtu every N steps.
+    #[arg(long, value_name = "N")]
+    pub vtk_every: Option<usize>,
 }
 
 #[derive(Args, Debug)]

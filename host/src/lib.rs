@@ -35,6 +35,7 @@ pub mod recording;
 pub mod serial;
 pub mod sim_commands;
 pub mod sim_output;
+pub mod sph_commands;
 pub mod stats;
 pub mod stats_commands;
 pub mod study_epochs;

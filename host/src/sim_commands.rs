@@ -48,6 +48,9 @@ fn report(out: &SimOutput, summary: &Summary, title: &str, dir: &Path, json: boo
 }
 
 pub fn simulate(a: &SimulateArgs) -> CmdResult {
+    if crate::sph_commands::is_sph_scene(&a.scene) {
+        return crate::sph_commands::run(&a.scene, a.out.as_deref(), a.json, a.vtk_every);
+    }
     if crate::modal_commands::is_modal_scene(&a.scene) {
         return crate::modal_commands::run(&a.scene, a.out.as_deref(), a.json);
     }
@@ -249,6 +252,10 @@ pub fn replay(a: &ReplayArgs) -> CmdResult {
 }
 
 pub fn convergence(a: &ConvergenceArgs) -> CmdResult {
+    if crate::sph_commands::is_sph_scene(&a.scene) {
+        // An SPH scene: error against run time over its particle resolutions.
+        return crate::sph_commands::convergence(&a.scene, a.out.as_deref());
+    }
     if crate::modal_commands::is_modal_scene(&a.scene) {
         // A free-vibration scene: error against run time over its meshes, per method.
         return crate::modal_commands::run(&a.scene, a.out.as_deref(), false);

@@ -9,6 +9,7 @@ use std::path::Path;
 /// VTK cell types used here.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CellKind {
+    Vertex = 1,
     Triangle = 5,
     Quad = 9,
     Tetra = 10,
@@ -18,6 +19,7 @@ pub enum CellKind {
 impl CellKind {
     fn nodes(self) -> usize {
         match self {
+            CellKind::Vertex => 1,
             CellKind::Triangle => 3,
             CellKind::Quad | CellKind::Tetra => 4,
             CellKind::Hexahedron => 8,

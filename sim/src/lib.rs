@@ -21,4 +21,5 @@ pub mod motion;
 pub mod otoconia;
 pub mod scene;
 pub mod simulation;
+pub mod sph;
 pub mod summary;

@@ -1,0 +1,612 @@
+//! `vestib simulate` / `vestib convergence` of an SPH scene (a TOML file with an `[sph]`
+//! table): endolymph by weakly compressible SPH ([`vestib_sim::sph`]) on a case with an
+//! analytic solution, the run's error against it over time, and the outputs users
+//! expect: CSV and PNG of the measured quantity against the analytic one, the velocity
+//! profile, particle fields as VTK (`--vtk-every N`), run statistics and `--json`.
+//!
+//! Scene format:
+//!
+//! ```toml
+//! [scene]
+//! name = "sph-poiseuille-2d"
+//! description = "..."
+//!
+//! [sph]
+//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus
+//! nu_m2_s = 0.85e-6          # kinematic viscosity (endolymph)
+//! particles_across = 40      # channel width / dx, or tube diameter / dx
+//! levels = [10, 20, 40]      # resolutions of `vestib convergence`
+//! t_end_over_tau = 0.2       # end time in units of d^2/nu (channel) or
+//!                            # a^2/(5.783 nu) (torus)
+//! mach_factor = 10           # c0 = mach_factor x the largest flow speed
+//! samples = 20               # rows of the time series
+//! # poiseuille-2d:
+//! width_mm = 0.32
+//! u_max_mm_s = 1.0           # steady centreline speed; sets the body force
+//! # spinup-torus:
+//! major_radius_mm = 3.2
+//! tube_radius_mm = 0.16
+//! omega_rad_s = 1.0          # angular velocity step at t = 0
+//! ```
+
+use crate::commands::CmdResult;
+use crate::plot::{plot_panels, plot_scatter, Panel, ScatterPanel, Series, BLUE_, ORANGE_};
+use crate::table::TextTable;
+use crate::vtk::{CellKind, Grid};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vestib_sim::sph::poiseuille::Channel;
+use vestib_sim::sph::torus::{rotating_frame, Torus};
+use vestib_sim::sph::Sph;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneHead {
+    name: String,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SphSpec {
+    case: String,
+    #[serde(default = "default_nu")]
+    nu_m2_s: f64,
+    particles_across: usize,
+    #[serde(default)]
+    levels: Vec<usize>,
+    t_end_over_tau: f64,
+    #[serde(default = "default_mach")]
+    mach_factor: f64,
+    #[serde(default = "default_samples")]
+    samples: usize,
+    width_mm: Option<f64>,
+    u_max_mm_s: Option<f64>,
+    major_radius_mm: Option<f64>,
+    tube_radius_mm: Option<f64>,
+    omega_rad_s: Option<f64>,
+}
+
+fn default_nu() -> f64 {
+    vestib_sim::constants::ENDOLYMPH_VISCOSITY_PA_S / vestib_sim::constants::ENDOLYMPH_DENSITY_KG_M3
+}
+fn default_mach() -> f64 {
+    10.0
+}
+fn default_samples() -> usize {
+    20
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SphScene {
+    scene: SceneHead,
+    sph: SphSpec,
+}
+
+/// Whether a scene file is an SPH scene (has an `[sph]` table).
+pub fn is_sph_scene(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key("sph"))
+}
+
+/// The two validation cases.
+enum Case {
+    Channel(Channel),
+    Torus { torus: Torus, omega_rad_s: f64 },
+}
+
+fn need(v: Option<f64>, key: &str, case: &str) -> Result<f64, String> {
+    match v {
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Some(x) => Err(format!("[sph] {key} = {x}: must be positive")),
+        None => Err(format!("[sph] case = \"{case}\" needs {key}")),
+    }
+}
+
+impl Case {
+    fn from_spec(s: &SphSpec) -> Result<Case, String> {
+        match s.case.as_str() {
+            "poiseuille-2d" => {
+                let d = need(s.width_mm, "width_mm", &s.case)? * 1e-3;
+                let u = need(s.u_max_mm_s, "u_max_mm_s", &s.case)? * 1e-3;
+                Ok(Case::Channel(Channel {
+                    width_m: d,
+                    length_m: d,
+                    force_mps2: 8.0 * s.nu_m2_s * u / (d * d),
+                    nu_m2_s: s.nu_m2_s,
+                }))
+            }
+            "spinup-torus" => Ok(Case::Torus {
+                torus: Torus {
+                    major_radius_m: need(s.major_radius_mm, "major_radius_mm", &s.case)? * 1e-3,
+                    tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
+                },
+                omega_rad_s: need(s.omega_rad_s, "omega_rad_s", &s.case)?,
+            }),
+            other => Err(format!(
+                "[sph] case = \"{other}\": use poiseuille-2d or spinup-torus (the canal with \
+                 ampulla and the otoconium cases are not implemented yet)"
+            )),
+        }
+    }
+
+    /// Time scale of the case, s.
+    fn tau_s(&self, nu: f64) -> f64 {
+        match self {
+            Case::Channel(c) => c.width_m * c.width_m / nu,
+            Case::Torus { torus, .. } => torus.tube_radius_m.powi(2) / (5.783 * nu),
+        }
+    }
+}
+
+/// One run's results.
+#[derive(Clone, Debug, serde::Serialize)]
+struct RunResult {
+    particles_across: usize,
+    fluid_particles: usize,
+    wall_particles: usize,
+    steps: usize,
+    wall_s: f64,
+    particle_updates_per_s: f64,
+    /// Poiseuille: relative L2 velocity error at the end; torus: largest discharge error
+    /// over the samples relative to |Q(0)|.
+    error: f64,
+    max_density_error: f64,
+    max_particles_outside: usize,
+    /// `(t, measured, analytic)`: centreline velocity (m/s) or discharge (m^3/s).
+    series: Vec<(f64, f64, f64)>,
+    /// `(position, measured, analytic)` across the channel or the section S1 at the end.
+    profile: Vec<(f64, f64, f64)>,
+    /// Particle snapshots written.
+    vtk_files: usize,
+}
+
+/// Fluid and wall particles as a `.vtu` point cloud: velocity, density, and a `wall`
+/// flag (ParaView: Point Gaussian representation).
+fn particles_vtu<const D: usize>(path: &Path, sph: &Sph<D>) -> Result<(), String> {
+    let pad =
+        |x: &[f64; D]| -> [f64; 3] { std::array::from_fn(|k| if k < D { x[k] } else { 0.0 }) };
+    let mut g = Grid::default();
+    let (mut vel, mut rho, mut kind) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, x) in sph.x.iter().enumerate() {
+        g.points.push(pad(x));
+        vel.push(pad(&sph.v[i]));
+        rho.push(sph.rho[i]);
+        kind.push(0.0);
+    }
+    for (w, x) in sph.wall_x.iter().enumerate() {
+        g.points.push(pad(x));
+        vel.push(pad(&sph.wall_v[w]));
+        rho.push(sph.params.rho0_kg_m3);
+        kind.push(1.0);
+    }
+    g.cells = (0..g.points.len())
+        .map(|i| (CellKind::Vertex, vec![i]))
+        .collect();
+    g.point_vectors = vec![("velocity".into(), vel)];
+    g.point_scalars = vec![("density".into(), rho), ("wall".into(), kind)];
+    g.write(path)
+}
+
+/// Writes particles every `every` steps from inside a run's callback, keeping the first
+/// error.
+struct VtkWriter<'a> {
+    every: usize,
+    dir: &'a Path,
+    count: usize,
+    error: Option<String>,
+}
+
+impl VtkWriter<'_> {
+    fn maybe<const D: usize>(&mut self, sph: &Sph<D>) {
+        if self.every == 0 || sph.stats.steps % self.every != 0 || self.error.is_some() {
+            return;
+        }
+        let path = self
+            .dir
+            .join(format!("particles-{:06}.vtu", sph.stats.steps));
+        match particles_vtu(&path, sph) {
+            Ok(()) => self.count += 1,
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    fn finish(self) -> Result<usize, String> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(self.count),
+        }
+    }
+}
+
+fn bar(len: u64, quiet: bool) -> ProgressBar {
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template("{bar:40} {percent}% simulated time, {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    if quiet {
+        b.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    b
+}
+
+/// Runs one resolution; writes VTK every `vtk_every` steps into `vtk_dir`.
+fn run_case(
+    spec: &SphSpec,
+    case: &Case,
+    n: usize,
+    vtk: Option<(usize, &Path)>,
+    quiet: bool,
+) -> Result<RunResult, String> {
+    let tau = case.tau_s(spec.nu_m2_s);
+    let t_end = spec.t_end_over_tau * tau;
+    let samples = spec.samples.max(1);
+    let pb = bar(1000, quiet);
+    let mut series = Vec::new();
+    let mut outside = 0usize;
+    let mut writer = VtkWriter {
+        every: vtk.map_or(0, |v| v.0),
+        dir: vtk.map_or(Path::new("."), |v| v.1),
+        count: 0,
+        error: None,
+    };
+    let t0 = Instant::now();
+    let result = match case {
+        Case::Channel(c) => {
+            let mut sph = c
+                .sph(n, 4, spec.mach_factor)
+                .map_err(|e| format!("SPH set-up: {e}"))?;
+            let f = c.force_mps2;
+            let body = move |_t: f64, _x: &[f64; 2], _v: &[f64; 2]| [f, 0.0];
+            let d = c.width_m;
+            for k in 1..=samples {
+                let target = t_end * k as f64 / samples as f64;
+                sph.run_until(&body, target, |s| {
+                    let out = s
+                        .x
+                        .iter()
+                        .filter(|x| x[1] < -0.5 * s.params.dx_m || x[1] > d + 0.5 * s.params.dx_m)
+                        .count();
+                    outside = outside.max(out);
+                    writer.maybe(s);
+                })
+                .map_err(|e| e.to_string())?;
+                // Centreline speed: particles in the middle row.
+                let dx = sph.params.dx_m;
+                let (mut s, mut m) = (0.0, 0usize);
+                for (x, v) in sph.x.iter().zip(&sph.v) {
+                    if (x[1] - 0.5 * d).abs() < dx {
+                        s += v[0];
+                        m += 1;
+                    }
+                }
+                series.push((sph.t_s, s / m.max(1) as f64, c.velocity(0.5 * d, sph.t_s)));
+                pb.set_position((1000.0 * target / t_end) as u64);
+                pb.set_message(format!("{} steps", sph.stats.steps));
+            }
+            let mut rows: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); n];
+            for (x, v) in sph.x.iter().zip(&sph.v) {
+                let j = ((x[1] / d * n as f64).floor().max(0.0) as usize).min(n - 1);
+                rows[j].1 += v[0];
+                rows[j].2 += 1;
+            }
+            let profile = rows
+                .iter()
+                .enumerate()
+                .map(|(j, r)| {
+                    let y = (j as f64 + 0.5) * d / n as f64;
+                    (y, r.1 / r.2.max(1) as f64, c.velocity(y, sph.t_s))
+                })
+                .collect();
+            let wall = t0.elapsed().as_secs_f64();
+            RunResult {
+                particles_across: n,
+                fluid_particles: sph.n_fluid(),
+                wall_particles: sph.wall_x.len(),
+                steps: sph.stats.steps,
+                wall_s: wall,
+                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
+                error: c.l2_error(&sph),
+                max_density_error: sph.stats.max_density_error,
+                max_particles_outside: outside,
+                series,
+                profile,
+                vtk_files: 0,
+            }
+        }
+        Case::Torus { torus, omega_rad_s } => {
+            let w = *omega_rad_s;
+            let dx = 2.0 * torus.tube_radius_m / n as f64;
+            let mut sph = torus
+                .spin_up(dx, spec.nu_m2_s, w, spec.mach_factor)
+                .map_err(|e| format!("SPH set-up: {e}"))?;
+            let body = move |_t: f64, x: &[f64; 3], v: &[f64; 3]| rotating_frame(w, 0.0, x, v);
+            let q0 = torus.spin_up_discharge(w, spec.nu_m2_s, 0.0).abs();
+            let mut worst: f64 = 0.0;
+            let discharge = |s: &Sph<3>| torus.mean_discharge(s);
+            series.push((
+                0.0,
+                discharge(&sph),
+                torus.spin_up_discharge(w, spec.nu_m2_s, 0.0),
+            ));
+            for k in 1..=samples {
+                let target = t_end * k as f64 / samples as f64;
+                sph.run_until(&body, target, |s| {
+                    outside = outside.max(torus.outside(s, 0.5 * dx));
+                    writer.maybe(s);
+                })
+                .map_err(|e| e.to_string())?;
+                let q = discharge(&sph);
+                let qa = torus.spin_up_discharge(w, spec.nu_m2_s, sph.t_s);
+                worst = worst.max((q - qa).abs() / q0);
+                series.push((sph.t_s, q, qa));
+                pb.set_position((1000.0 * target / t_end) as u64);
+                pb.set_message(format!("{} steps", sph.stats.steps));
+            }
+            // Axial velocity across S1 (phi = 0, the x > 0 half-plane) in the plane z = 0.
+            let r0 = torus.major_radius_m;
+            let mut pts: Vec<(f64, f64, f64)> = sph
+                .x
+                .iter()
+                .zip(&sph.v)
+                .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
+                .map(|(x, v)| {
+                    let r = x[0] - r0;
+                    (
+                        r,
+                        v[1],
+                        torus.spin_up_velocity(w, spec.nu_m2_s, r.abs(), sph.t_s),
+                    )
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let wall = t0.elapsed().as_secs_f64();
+            RunResult {
+                particles_across: n,
+                fluid_particles: sph.n_fluid(),
+                wall_particles: sph.wall_x.len(),
+                steps: sph.stats.steps,
+                wall_s: wall,
+                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
+                error: worst,
+                max_density_error: sph.stats.max_density_error,
+                max_particles_outside: outside,
+                series,
+                profile: pts,
+                vtk_files: 0,
+            }
+        }
+    };
+    pb.finish_and_clear();
+    let mut result = result;
+    result.vtk_files = writer.finish()?;
+    Ok(result)
+}
+
+fn write_outputs(
+    dir: &Path,
+    title: &str,
+    case: &Case,
+    r: &RunResult,
+) -> Result<Vec<String>, String> {
+    let (what, unit, scale, pos) = match case {
+        Case::Channel(_) => ("centreline velocity", "mm/s", 1e3, "y (mm)"),
+        Case::Torus { .. } => ("discharge at S1", "nl/s", 1e12, "r - R (mm)"),
+    };
+    let mut t = TextTable::new(
+        title,
+        &[
+            "t (s)",
+            &format!("SPH ({unit})"),
+            &format!("analytic ({unit})"),
+        ],
+    );
+    for &(ts, m, a) in &r.series {
+        t.row(vec![
+            format!("{ts:.6}"),
+            format!("{:.6e}", m * scale),
+            format!("{:.6e}", a * scale),
+        ]);
+    }
+    let name = match case {
+        Case::Channel(_) => "centreline",
+        Case::Torus { .. } => "discharge",
+    };
+    t.write_csv(&dir.join(format!("{name}.csv")))?;
+    let ts: Vec<f64> = r.series.iter().map(|s| s.0).collect();
+    let m: Vec<f64> = r.series.iter().map(|s| s.1 * scale).collect();
+    let a: Vec<f64> = r.series.iter().map(|s| s.2 * scale).collect();
+    let label = format!("{what} ({unit})");
+    plot_panels(
+        &dir.join(format!("{name}.png")),
+        title,
+        &[Panel {
+            y_label: &label,
+            series: vec![
+                Series {
+                    label: "SPH",
+                    t_s: &ts,
+                    y: &m,
+                    color: BLUE_,
+                },
+                Series {
+                    label: "analytic",
+                    t_s: &ts,
+                    y: &a,
+                    color: ORANGE_,
+                },
+            ],
+        }],
+    )?;
+    let mut p = TextTable::new(
+        "velocity profile at the end",
+        &[pos, "SPH (mm/s)", "analytic (mm/s)"],
+    );
+    for &(x, m, a) in &r.profile {
+        p.row(vec![
+            format!("{:.6}", x * 1e3),
+            format!("{:.6e}", m * 1e3),
+            format!("{:.6e}", a * 1e3),
+        ]);
+    }
+    p.write_csv(&dir.join("profile.csv"))?;
+    let sph_pts: Vec<(f64, f64)> = r.profile.iter().map(|q| (q.0 * 1e3, q.1 * 1e3)).collect();
+    let ana_pts: Vec<(f64, f64)> = r.profile.iter().map(|q| (q.0 * 1e3, q.2 * 1e3)).collect();
+    plot_scatter(
+        &dir.join("profile.png"),
+        &format!("{title}: velocity profile at the end"),
+        &[
+            ScatterPanel {
+                title: "SPH",
+                x_label: pos,
+                y_label: "velocity (mm/s)",
+                points: &sph_pts,
+            },
+            ScatterPanel {
+                title: "analytic",
+                x_label: pos,
+                y_label: "velocity (mm/s)",
+                points: &ana_pts,
+            },
+        ],
+    )?;
+    Ok(vec![
+        format!("{name}.csv"),
+        format!("{name}.png"),
+        "profile.csv".into(),
+        "profile.png".into(),
+    ])
+}
+
+fn load(path: &Path) -> Result<(SphScene, Case), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let scene: SphScene = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let s = &scene.sph;
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if s.particles_across < 4 || !positive(s.t_end_over_tau) || !positive(s.nu_m2_s) {
+        return Err(format!(
+            "{}: [sph] needs particles_across >= 4, t_end_over_tau > 0 and nu_m2_s > 0",
+            path.display()
+        ));
+    }
+    let case = Case::from_spec(s).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((scene, case))
+}
+
+/// `vestib simulate` of an SPH scene.
+pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>) -> CmdResult {
+    let (scene, case) = load(path)?;
+    let dir: PathBuf = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.scene.name)));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let r = run_case(
+        &scene.sph,
+        &case,
+        scene.sph.particles_across,
+        vtk_every.map(|n| (n, dir.as_path())),
+        json,
+    )?;
+    let files = write_outputs(&dir, &scene.scene.description, &case, &r)?;
+    let metric = match case {
+        Case::Channel(_) => "relative L2 velocity error at the end",
+        Case::Torus { .. } => "largest discharge error / |Q(0)|",
+    };
+    let summary = serde_json::json!({
+        "scene": scene.scene.name,
+        "case": scene.sph.case,
+        "run": r,
+        "error_metric": metric,
+        "files": files,
+    });
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| format!("{}: {e}", dir.display()))?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!("{}", scene.scene.description);
+        println!(
+            "{} fluid + {} wall particles, {} steps in {:.2} s ({:.3e} particle-updates/s)",
+            r.fluid_particles, r.wall_particles, r.steps, r.wall_s, r.particle_updates_per_s
+        );
+        println!(
+            "{metric}: {:.3} %; largest density error {:.3} %; particles outside the fluid domain: {}",
+            100.0 * r.error,
+            100.0 * r.max_density_error,
+            r.max_particles_outside
+        );
+        println!(
+            "wrote {} in {}{}",
+            files.join(", "),
+            dir.display(),
+            if vtk_every.is_some() {
+                " and particles-*.vtu (ParaView: Point Gaussian)"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}
+
+/// `vestib convergence` of an SPH scene: error against run time over its resolutions.
+pub fn convergence(path: &Path, out: Option<&Path>) -> CmdResult {
+    let (scene, case) = load(path)?;
+    let levels = if scene.sph.levels.is_empty() {
+        vec![scene.sph.particles_across]
+    } else {
+        scene.sph.levels.clone()
+    };
+    let mut t = TextTable::new(
+        &format!("{}: error against run time", scene.scene.description),
+        &[
+            "Particles across",
+            "Fluid particles",
+            "Steps",
+            "Error",
+            "Observed order",
+            "Wall (s)",
+            "Particle-updates/s",
+        ],
+    );
+    let mut prev: Option<(usize, f64)> = None;
+    for &n in &levels {
+        let r = run_case(&scene.sph, &case, n, None, false)?;
+        let order = prev
+            .filter(|(np, ep)| *np < n && *ep > 0.0 && r.error > 0.0)
+            .map_or(String::new(), |(np, ep)| {
+                format!("{:.2}", (ep / r.error).ln() / (n as f64 / np as f64).ln())
+            });
+        prev = Some((n, r.error));
+        t.row(vec![
+            n.to_string(),
+            r.fluid_particles.to_string(),
+            r.steps.to_string(),
+            format!("{:.3e}", r.error),
+            order,
+            format!("{:.3}", r.wall_s),
+            format!("{:.3e}", r.particle_updates_per_s),
+        ]);
+    }
+    print!("{}", t.render());
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        t.write_csv(&dir.join("convergence.csv"))?;
+        println!("wrote {}/convergence.csv", dir.display());
+    }
+    Ok(())
+}

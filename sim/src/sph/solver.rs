@@ -1,0 +1,522 @@
+//! Weakly compressible SPH (REFERENCE section 6): continuity equation with optional
+//! delta-SPH density diffusion (Molteni & Colagrossi 2009, Comput. Phys. Commun.
+//! 180:861), linear equation of state `p = c0^2 (rho - rho0) + p_b`, symmetric pressure
+//! gradient, Morris et al. (1997, J. Comput. Phys. 136:214) laminar viscosity, Adami, Hu
+//! & Adams (2012, J. Comput. Phys. 231:7057) dummy-particle walls (pressure extrapolated
+//! from the fluid with the body force, no-slip ghost velocity), a body force that may
+//! depend on time, position and velocity (rotating-frame Euler, centrifugal and Coriolis
+//! terms), kick-drift-kick time stepping with the adaptive step
+//! `dt = min(cfl h / (c0 + |v|max), 0.125 h^2 / nu, 0.25 sqrt(h / |a|max))`.
+//!
+//! One step, as [`Sph::step`] reads: half kick and drift with the current rates, then
+//! [`Sph::rates`] (bin particles, extrapolate walls, sum fluid interactions, check the
+//! density error), then the closing half kick.
+//!
+//! Every particle's sums run over its neighbours in the cell list's fixed order and
+//! write only that particle's rates, so the parallel (rayon) and serial modes give
+//! bit-identical results.
+
+// Index loops over small fixed-size arrays read more clearly than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
+use super::cells::{CellError, CellList};
+use super::kernel::WendlandC2;
+use rayon::prelude::*;
+
+/// SPH parameters. `Copy`; see each field for its unit and default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphParams {
+    /// Initial particle spacing `dx`, m.
+    pub dx_m: f64,
+    /// Smoothing length over spacing `h / dx`. Default 1.5: on a lattice the kernel
+    /// sums behind the viscous Laplacian are off by about 2 % at 1.3 (a bias that does
+    /// not shrink with refinement; measured on the Poiseuille start-up), 0.3 % at 1.5.
+    pub h_over_dx: f64,
+    /// Reference density `rho0`, kg/m^3. Default 1000 (endolymph).
+    pub rho0_kg_m3: f64,
+    /// Kinematic viscosity `nu`, m^2/s.
+    pub nu_m2_s: f64,
+    /// Artificial sound speed `c0`, m/s (about 10x the largest flow speed).
+    pub c0_m_s: f64,
+    /// Background pressure `p_b`, Pa. Default 0.
+    pub background_pressure_pa: f64,
+    /// delta-SPH density diffusion coefficient. Default 0.1; 0 switches it off.
+    pub density_diffusion: f64,
+    /// Regularisation `eta^2 / h^2` of the viscous and diffusive terms' `1 / (r^2 +
+    /// eta^2)`. Default 0.01 (Morris et al. 1997); it lowers the effective viscosity
+    /// by about `eta^2 / r^2` (1 % at `r = h`), so smaller values are more accurate as
+    /// long as no two particles meet.
+    pub eta2_over_h2: f64,
+    /// Acoustic CFL number. Default 0.25.
+    pub cfl: f64,
+    /// Largest relative density error `|rho / rho0 - 1|` before the run stops. Default
+    /// 0.01.
+    pub max_density_error: f64,
+    /// Rayon over particles (true) or one thread; results are identical. Default true.
+    pub parallel: bool,
+}
+
+impl SphParams {
+    /// Defaults for spacing `dx_m`, viscosity `nu_m2_s` and sound speed `c0_m_s`.
+    pub fn new(dx_m: f64, nu_m2_s: f64, c0_m_s: f64) -> Self {
+        SphParams {
+            dx_m,
+            h_over_dx: 1.5,
+            rho0_kg_m3: 1000.0,
+            nu_m2_s,
+            c0_m_s,
+            background_pressure_pa: 0.0,
+            density_diffusion: 0.1,
+            eta2_over_h2: 1e-4,
+            cfl: 0.25,
+            max_density_error: 0.01,
+            parallel: true,
+        }
+    }
+
+    /// Smoothing length `h`, m.
+    pub fn h_m(&self) -> f64 {
+        self.h_over_dx * self.dx_m
+    }
+}
+
+/// Distance from a fluid position to the nearest wall surface, m (for
+/// [`NoSlip::Morris`]).
+pub type WallDistance<const D: usize> = dyn Fn(&[f64; D]) -> f64 + Sync + Send;
+
+/// How walls impose no-slip in the viscous term.
+pub enum NoSlip<const D: usize> {
+    /// Adami et al. (2012): ghost velocity `2 v_w - v~` with `v~` the Shepard-weighted
+    /// fluid velocity at the wall particle.
+    Adami,
+    /// Morris et al. (1997): for a fluid particle at distance `d_i` from the wall surface
+    /// and a wall particle at depth `d_w` behind it, the relative velocity is
+    /// `beta (v_i - v_w)`, `beta = min(1.5, 1 + d_w / d_i)`: the fluid velocity
+    /// extrapolated linearly through the surface.
+    Morris {
+        /// Depth of each wall particle behind the wall surface, m.
+        depth_m: Vec<f64>,
+        /// Distance of a fluid position to the wall surface, m.
+        distance: Box<WallDistance<D>>,
+    },
+}
+
+/// The body force per unit mass, m/s^2, at time `t_s`, position `x` and velocity `v`.
+pub type BodyForce<'a, const D: usize> = dyn Fn(f64, &[f64; D], &[f64; D]) -> [f64; D] + Sync + 'a;
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SphError {
+    /// The density error exceeded the limit.
+    DensityError {
+        t_s: f64,
+        step: usize,
+        error: f64,
+        limit: f64,
+    },
+    /// A non-finite value appeared.
+    NonFinite {
+        t_s: f64,
+        step: usize,
+        particle: usize,
+    },
+    /// The time step fell below 1e-12 of the initial one.
+    StepCollapsed { t_s: f64, dt_s: f64 },
+    /// The neighbour grid could not be built.
+    Cells(CellError),
+    /// Inconsistent set-up.
+    Setup(String),
+}
+
+impl std::fmt::Display for SphError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SphError::DensityError {
+                t_s,
+                step,
+                error,
+                limit,
+            } => write!(
+                f,
+                "SPH stopped at t = {t_s:.6} s (step {step}): density error {:.3} % exceeds \
+                 {:.3} %; raise the sound speed c0 (compressibility ~ (v/c0)^2), lower the \
+                 driving, or refine",
+                100.0 * error,
+                100.0 * limit
+            ),
+            SphError::NonFinite {
+                t_s,
+                step,
+                particle,
+            } => write!(
+                f,
+                "SPH stopped at t = {t_s:.6} s (step {step}): particle {particle} has a \
+                 non-finite position, velocity or density; the run is unstable (lower the \
+                 CFL number or the driving)"
+            ),
+            SphError::StepCollapsed { t_s, dt_s } => write!(
+                f,
+                "SPH stopped at t = {t_s:.6} s: the time step collapsed to {dt_s:e} s (an \
+                 acceleration blew up)"
+            ),
+            SphError::Cells(e) => write!(f, "SPH neighbour grid: {e}"),
+            SphError::Setup(m) => write!(f, "SPH set-up: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for SphError {}
+
+impl From<CellError> for SphError {
+    fn from(e: CellError) -> Self {
+        SphError::Cells(e)
+    }
+}
+
+/// Run counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SphStats {
+    pub steps: usize,
+    /// Largest relative density error seen, `|rho / rho0 - 1|`.
+    pub max_density_error: f64,
+    /// Last time step, s.
+    pub dt_s: f64,
+}
+
+/// A weakly compressible SPH fluid with fixed dummy-particle walls.
+pub struct Sph<const D: usize> {
+    pub params: SphParams,
+    kernel: WendlandC2<D>,
+    /// Fluid positions, m.
+    pub x: Vec<[f64; D]>,
+    /// Fluid velocities, m/s.
+    pub v: Vec<[f64; D]>,
+    /// Fluid densities, kg/m^3.
+    pub rho: Vec<f64>,
+    /// Wall particle positions, m (fixed).
+    pub wall_x: Vec<[f64; D]>,
+    /// Prescribed wall velocities, m/s (zero for walls at rest in the frame).
+    pub wall_v: Vec<[f64; D]>,
+    /// No-slip treatment in the viscous term. Default [`NoSlip::Adami`].
+    pub no_slip: NoSlip<D>,
+    wall_p: Vec<f64>,
+    wall_rho: Vec<f64>,
+    wall_ghost_v: Vec<[f64; D]>,
+    a: Vec<[f64; D]>,
+    drho: Vec<f64>,
+    all_x: Vec<[f64; D]>,
+    cells: CellList<D>,
+    /// Particle mass `rho0 dx^D`, kg (per metre in 2D).
+    pub mass: f64,
+    /// Time, s.
+    pub t_s: f64,
+    pub stats: SphStats,
+    rates_fresh: bool,
+}
+
+#[inline]
+fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    (0..D).map(|k| a[k] * b[k]).sum()
+}
+
+impl<const D: usize> Sph<D> {
+    /// A fluid of particles `x` (velocities `v`) in the box `[lo, hi]` (periodic axes
+    /// as given), with walls `wall_x` at rest.
+    pub fn new(
+        params: SphParams,
+        x: Vec<[f64; D]>,
+        v: Vec<[f64; D]>,
+        wall_x: Vec<[f64; D]>,
+        lo: [f64; D],
+        hi: [f64; D],
+        periodic: [bool; D],
+    ) -> Result<Self, SphError> {
+        if x.len() != v.len() {
+            return Err(SphError::Setup(format!(
+                "{} positions but {} velocities",
+                x.len(),
+                v.len()
+            )));
+        }
+        let p = &params;
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        if !(ok(p.dx_m) && ok(p.h_over_dx) && ok(p.rho0_kg_m3) && ok(p.nu_m2_s) && ok(p.c0_m_s)) {
+            return Err(SphError::Setup(format!(
+                "spacing, h/dx, density, viscosity and sound speed must be positive: {p:?}"
+            )));
+        }
+        let kernel = WendlandC2::<D>::new(p.h_over_dx * p.dx_m);
+        let cells = CellList::new(lo, hi, kernel.support(), periodic)?;
+        let n = x.len();
+        let nw = wall_x.len();
+        Ok(Sph {
+            mass: p.rho0_kg_m3 * p.dx_m.powi(D as i32),
+            params,
+            kernel,
+            rho: vec![p.rho0_kg_m3; n],
+            x,
+            v,
+            wall_v: vec![[0.0; D]; nw],
+            no_slip: NoSlip::Adami,
+            wall_p: vec![0.0; nw],
+            wall_rho: vec![p.rho0_kg_m3; nw],
+            wall_ghost_v: vec![[0.0; D]; nw],
+            wall_x,
+            a: vec![[0.0; D]; n],
+            drho: vec![0.0; n],
+            all_x: Vec::new(),
+            cells,
+            t_s: 0.0,
+            stats: SphStats::default(),
+            rates_fresh: false,
+        })
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &WendlandC2<D> {
+        &self.kernel
+    }
+
+    /// Number of fluid particles.
+    pub fn n_fluid(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Fluid pressure of particle `i`, Pa.
+    pub fn pressure(&self, i: usize) -> f64 {
+        self.eos(self.rho[i])
+    }
+
+    #[inline]
+    fn eos(&self, rho: f64) -> f64 {
+        let p = &self.params;
+        p.c0_m_s * p.c0_m_s * (rho - p.rho0_kg_m3) + p.background_pressure_pa
+    }
+
+    /// Minimum-image difference `a - b` (periodic axes).
+    pub fn delta(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+        self.cells.delta(a, b)
+    }
+
+    /// Rates `dv/dt`, `drho/dt` at the current state and time `t_s`.
+    pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<(), SphError> {
+        let nf = self.x.len();
+        self.all_x.clear();
+        self.all_x.extend_from_slice(&self.x);
+        self.all_x.extend_from_slice(&self.wall_x);
+        self.cells.build(&self.all_x);
+        let t = self.t_s;
+        let support = self.kernel.support();
+        let (kernel, cells, all_x) = (&self.kernel, &self.cells, &self.all_x);
+        let (x, v, rho) = (&self.x, &self.v, &self.rho);
+        let params = self.params;
+        let c2 = params.c0_m_s * params.c0_m_s;
+        let eos = |r: f64| c2 * (r - params.rho0_kg_m3) + params.background_pressure_pa;
+
+        // Walls (Adami 2012, eqs. 22-28): Shepard-weighted fluid pressure plus the
+        // hydrostatic term of the body force; no-slip ghost velocity 2 v_w - v~.
+        let wall_x = &self.wall_x;
+        let wall_v = &self.wall_v;
+        let wall = |w: usize| -> (f64, f64, [f64; D]) {
+            let xw = &wall_x[w];
+            let g = body(t, xw, &wall_v[w]);
+            let (mut sw, mut sp, mut sr) = (0.0, 0.0, [0.0; D]);
+            let mut sv = [0.0; D];
+            cells.for_each_neighbour(xw, all_x, support, |j, d, r| {
+                if j < nf {
+                    let wgt = kernel.w(r);
+                    sw += wgt;
+                    sp += eos(rho[j]) * wgt;
+                    for k in 0..D {
+                        sr[k] += rho[j] * d[k] * wgt;
+                        sv[k] += v[j][k] * wgt;
+                    }
+                }
+            });
+            if sw <= 0.0 {
+                return (params.background_pressure_pa, params.rho0_kg_m3, wall_v[w]);
+            }
+            let p = (sp + dot(&g, &sr)) / sw;
+            let rho_w = params.rho0_kg_m3 + (p - params.background_pressure_pa) / c2;
+            let mut gv = [0.0; D];
+            for k in 0..D {
+                gv[k] = 2.0 * wall_v[w][k] - sv[k] / sw;
+            }
+            (p, rho_w, gv)
+        };
+        let nw = wall_x.len();
+        let wall_state: Vec<(f64, f64, [f64; D])> = if params.parallel {
+            (0..nw).into_par_iter().map(wall).collect()
+        } else {
+            (0..nw).map(wall).collect()
+        };
+        for (w, (p, r, gv)) in wall_state.into_iter().enumerate() {
+            self.wall_p[w] = p;
+            self.wall_rho[w] = r;
+            self.wall_ghost_v[w] = gv;
+        }
+
+        let (wall_p, wall_rho, wall_ghost_v) = (&self.wall_p, &self.wall_rho, &self.wall_ghost_v);
+        let m = self.mass;
+        let h = kernel.h();
+        let eta2 = params.eta2_over_h2 * h * h;
+        let nu4 = 4.0 * params.nu_m2_s;
+        let diff = params.density_diffusion * h * params.c0_m_s;
+        let no_slip = &self.no_slip;
+        let fluid = |i: usize| -> ([f64; D], f64) {
+            let (xi, vi, ri) = (&x[i], &v[i], rho[i]);
+            let d_i = match no_slip {
+                NoSlip::Morris { distance, .. } => distance(xi),
+                NoSlip::Adami => 0.0,
+            };
+            let pi = eos(ri);
+            let mut a = body(t, xi, vi);
+            let mut dr = 0.0;
+            cells.for_each_neighbour(xi, all_x, support, |j, d, r| {
+                if j == i {
+                    return;
+                }
+                let f = kernel.grad_factor(r);
+                let (vj_cont, vj_visc, rj, pj) = if j < nf {
+                    (v[j], v[j], rho[j], eos(rho[j]))
+                } else {
+                    let w = j - nf;
+                    (wall_v[w], wall_ghost_v[w], wall_rho[w], wall_p[w])
+                };
+                let mut vij = [0.0; D];
+                for k in 0..D {
+                    vij[k] = vi[k] - vj_cont[k];
+                }
+                // grad_i W = f d
+                dr += m * f * dot(&vij, &d);
+                if j < nf && diff > 0.0 {
+                    // delta-SPH: 2 (rho_j - rho_i) (x_j - x_i) . grad_i W / r^2 V_j
+                    dr += diff * 2.0 * (rj - ri) * (-f) * r * r / (r * r + eta2) * m / rj;
+                }
+                let pterm = -m * (pi + pj) / (ri * rj) * f;
+                let vterm = m * nu4 * f * r * r / ((ri + rj) * (r * r + eta2));
+                let vrel: [f64; D] = match no_slip {
+                    NoSlip::Morris { depth_m, .. } if j >= nf => {
+                        let beta = if d_i > 0.0 {
+                            (1.0 + depth_m[j - nf] / d_i).min(1.5)
+                        } else {
+                            1.5
+                        };
+                        std::array::from_fn(|k| beta * vij[k])
+                    }
+                    _ => std::array::from_fn(|k| vi[k] - vj_visc[k]),
+                };
+                for k in 0..D {
+                    a[k] += pterm * d[k] + vterm * vrel[k];
+                }
+            });
+            (a, dr)
+        };
+        let out: Vec<([f64; D], f64)> = if params.parallel {
+            (0..nf).into_par_iter().map(fluid).collect()
+        } else {
+            (0..nf).map(fluid).collect()
+        };
+        for (i, (a, d)) in out.into_iter().enumerate() {
+            self.a[i] = a;
+            self.drho[i] = d;
+        }
+        self.rates_fresh = true;
+        Ok(())
+    }
+
+    /// The adaptive time step for the current state and rates, s.
+    pub fn time_step(&self) -> f64 {
+        let p = &self.params;
+        let h = self.kernel.h();
+        let vmax = self.v.iter().map(|v| dot(v, v)).fold(0.0, f64::max).sqrt();
+        let amax = self.a.iter().map(|a| dot(a, a)).fold(0.0, f64::max).sqrt();
+        let mut dt = p.cfl * h / (p.c0_m_s + vmax);
+        dt = dt.min(0.125 * h * h / p.nu_m2_s);
+        if amax > 0.0 {
+            dt = dt.min(0.25 * (h / amax).sqrt());
+        }
+        dt
+    }
+
+    /// Advances by one adaptive step no longer than `max_dt_s`; returns the step taken.
+    pub fn step(&mut self, body: &BodyForce<'_, D>, max_dt_s: f64) -> Result<f64, SphError> {
+        if !self.rates_fresh {
+            self.rates(body)?;
+        }
+        let dt = self.time_step().min(max_dt_s);
+        if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
+            return Err(SphError::StepCollapsed {
+                t_s: self.t_s,
+                dt_s: dt,
+            });
+        }
+        let half = 0.5 * dt;
+        for i in 0..self.x.len() {
+            for k in 0..D {
+                self.v[i][k] += half * self.a[i][k];
+                self.x[i][k] += dt * self.v[i][k];
+            }
+            self.cells.wrap(&mut self.x[i]);
+            self.rho[i] += half * self.drho[i];
+        }
+        self.t_s += dt;
+        self.rates(body)?;
+        let mut err: f64 = 0.0;
+        let rho0 = self.params.rho0_kg_m3;
+        for i in 0..self.x.len() {
+            for k in 0..D {
+                self.v[i][k] += half * self.a[i][k];
+            }
+            self.rho[i] += half * self.drho[i];
+            let bad = !self.rho[i].is_finite()
+                || self.v[i]
+                    .iter()
+                    .chain(self.x[i].iter())
+                    .any(|c| !c.is_finite());
+            if bad {
+                return Err(SphError::NonFinite {
+                    t_s: self.t_s,
+                    step: self.stats.steps,
+                    particle: i,
+                });
+            }
+            err = err.max((self.rho[i] / rho0 - 1.0).abs());
+        }
+        self.stats.steps += 1;
+        self.stats.dt_s = dt;
+        self.stats.max_density_error = self.stats.max_density_error.max(err);
+        if err > self.params.max_density_error {
+            return Err(SphError::DensityError {
+                t_s: self.t_s,
+                step: self.stats.steps,
+                error: err,
+                limit: self.params.max_density_error,
+            });
+        }
+        // The rates were evaluated with the half-step velocities; the next step's first
+        // half kick uses them (kick-drift-kick with one evaluation per step).
+        Ok(dt)
+    }
+
+    /// Runs to `t_end_s`, calling `each(&self)` after every step.
+    pub fn run_until(
+        &mut self,
+        body: &BodyForce<'_, D>,
+        t_end_s: f64,
+        mut each: impl FnMut(&Self),
+    ) -> Result<(), SphError> {
+        let dt0 = self.time_step().max(1e-300);
+        while self.t_s < t_end_s * (1.0 - 1e-12) {
+            let dt = self.step(body, t_end_s - self.t_s)?;
+            if dt < 1e-12 * dt0 && self.t_s < t_end_s * (1.0 - 1e-9) {
+                return Err(SphError::StepCollapsed {
+                    t_s: self.t_s,
+                    dt_s: dt,
+                });
+            }
+            each(self);
+        }
+        Ok(())
+    }
+}

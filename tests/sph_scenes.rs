@@ -1,0 +1,111 @@
+//! SPH scenes through `vestib simulate` and `vestib convergence`, against the analytic
+//! Poiseuille start-up series and the thin-torus spin-up Bessel series.
+
+use serde_json::Value;
+use vestib_tests::{run_vestib, workspace_root};
+
+fn simulate(dir: &std::path::Path, scene: &std::path::Path, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "simulate",
+        scene.to_str().unwrap(),
+        "--out",
+        "out",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let o = run_vestib(dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn poiseuille_scene_meets_the_two_percent_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = workspace_root().join("sim/scenes/sph-poiseuille-2d.toml");
+    let v = simulate(dir.path(), &scene, &["--vtk-every", "500"]);
+    let run = &v["run"];
+    let e = run["error"].as_f64().unwrap();
+    assert!(e < 0.02, "L2 error {e}");
+    assert_eq!(run["max_particles_outside"], 0);
+    assert!(run["max_density_error"].as_f64().unwrap() < 0.01);
+    assert!(run["vtk_files"].as_u64().unwrap() >= 2, "{run}");
+    for f in [
+        "centreline.csv",
+        "centreline.png",
+        "profile.csv",
+        "profile.png",
+        "summary.json",
+    ] {
+        assert!(dir.path().join("out").join(f).exists(), "{f}");
+    }
+    let vtu = std::fs::read_to_string(dir.path().join("out/particles-000500.vtu")).unwrap();
+    assert!(vtu.contains("Name=\"velocity\"") && vtu.contains("NumberOfPoints=\"1920\""));
+    // The centreline series follows the analytic start-up to 2 % of the final speed.
+    let csv = std::fs::read_to_string(dir.path().join("out/centreline.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    let last = rows.last().unwrap()[2];
+    for r in &rows {
+        assert!((r[1] - r[2]).abs() < 0.02 * last, "{r:?}");
+    }
+}
+
+#[test]
+fn torus_spin_up_and_convergence_ladder() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("torus.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"t\"\ndescription = \"torus\"\n[sph]\ncase = \"spinup-torus\"\nmajor_radius_mm = 3.2\ntube_radius_mm = 0.16\nomega_rad_s = 1.0\nparticles_across = 8\nt_end_over_tau = 0.5\nmach_factor = 20\nsamples = 2\n",
+    )
+    .unwrap();
+    let v = simulate(dir.path(), &p, &[]);
+    let e = v["run"]["error"].as_f64().unwrap();
+    // Discharge within 5 % of |Q(0)| of the Bessel series at 8 particles across.
+    assert!(e < 0.05, "{e}");
+    assert_eq!(v["run"]["max_particles_outside"], 0);
+    let p = dir.path().join("channel.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"c\"\ndescription = \"channel\"\n[sph]\ncase = \"poiseuille-2d\"\nwidth_mm = 0.32\nu_max_mm_s = 1.0\nparticles_across = 10\nlevels = [10, 20]\nt_end_over_tau = 0.2\n",
+    )
+    .unwrap();
+    let o = run_vestib(
+        dir.path(),
+        &["convergence", p.to_str().unwrap(), "--out", "conv"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.path().join("conv/convergence.csv")).unwrap();
+    let errs: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+        .collect();
+    assert!(errs.len() == 2 && errs[1] < errs[0], "{csv}");
+}
+
+#[test]
+fn bad_sph_scenes_are_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[sph]\ncase = \"poiseuille-2d\"\nparticles_across = 10\nt_end_over_tau = 0.1\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("needs width_mm"), "{e}");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[sph]\ncase = \"dam-break\"\nparticles_across = 10\nt_end_over_tau = 0.1\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("use poiseuille-2d or spinup-torus"), "{e}");
+}
