@@ -22,6 +22,7 @@
 //! samples = 20               # rows of the time series
 //! # poiseuille-2d:
 //! width_mm = 0.32
+//! length_mm = 0.32           # periodic length (default: the width)
 //! u_max_mm_s = 1.0           # steady centreline speed; sets the body force
 //! # spinup-torus:
 //! major_radius_mm = 3.2
@@ -64,6 +65,7 @@ struct SphSpec {
     #[serde(default = "default_samples")]
     samples: usize,
     width_mm: Option<f64>,
+    length_mm: Option<f64>,
     u_max_mm_s: Option<f64>,
     major_radius_mm: Option<f64>,
     tube_radius_mm: Option<f64>,
@@ -115,9 +117,13 @@ impl Case {
             "poiseuille-2d" => {
                 let d = need(s.width_mm, "width_mm", &s.case)? * 1e-3;
                 let u = need(s.u_max_mm_s, "u_max_mm_s", &s.case)? * 1e-3;
+                let length = match s.length_mm {
+                    None => d,
+                    v => need(v, "length_mm", &s.case)? * 1e-3,
+                };
                 Ok(Case::Channel(Channel {
                     width_m: d,
-                    length_m: d,
+                    length_m: length,
                     force_mps2: 8.0 * s.nu_m2_s * u / (d * d),
                     nu_m2_s: s.nu_m2_s,
                 }))
