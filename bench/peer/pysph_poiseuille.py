@@ -19,7 +19,10 @@ default is 100).  For every (nx, threads) pair:
 
 Output: one JSON line per run on stdout (progress on stderr).
 "threads": 1 is a build without OpenMP (--no-openmp, OMP_NUM_THREADS=1);
-"threads": 2 is the OpenMP build with OMP_NUM_THREADS=2.
+"threads": 2 is the OpenMP build with OMP_NUM_THREADS=2 and (unless already
+set in the environment) OMP_WAIT_POLICY=passive.  Each timed case runs
+--repeat times (default 2) in fresh processes; the fastest is reported, with
+all wall times and the 1-minute load average before each run.
 
 Usage (from the worktree root, with the venv's python):
   ~/.cache/vestib/pysph-venv/bin/python bench/peer/pysph_poiseuille.py
@@ -116,8 +119,10 @@ def worker(args):
         count0 = solver.count
 
         t0 = time.perf_counter()
+        c0 = time.process_time()
         solver.solve(show_progress=False)
         wall_s = time.perf_counter() - t0
+        cpu_s = time.process_time() - c0  # all threads of this process
 
         steps = solver.count - count0
         t_final = solver.t
@@ -132,10 +137,14 @@ def worker(args):
             "steps": steps,
             "wall_s": round(wall_s, 4),
             "updates_per_s": round(n_fluid * steps / wall_s, 1),
+            "cpu_s": round(cpu_s, 4),
+            "updates_per_cpu_s": round(n_fluid * steps / cpu_s, 1),
             "t_final": t_final,
             "l2_rel_error": l2_rel(yf, uf, t_final, F, nu),
             "threads": args.threads,
             "openmp": args.threads > 1,
+            "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
+            "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
             "dx": dx,
             "dt": dt,
             "setup_s": round(setup_s, 3),
@@ -157,6 +166,10 @@ def worker(args):
 def run_child(args, nx, threads, warm):
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(threads)
+    if threads > 1:
+        # GOMP's default spin-waiting collapses when the 2 cores are shared
+        # with other work (measured 10-20x slower); passive waiting does not.
+        env.setdefault("OMP_WAIT_POLICY", "passive")
     cmd = [sys.executable, os.path.abspath(__file__), "--worker",
            "--nx", str(nx), "--threads", str(threads),
            "--tf", repr(args.tf), "--t-mid", repr(args.t_mid_eff)]
