@@ -22,7 +22,9 @@ Output: one JSON line per run on stdout (progress on stderr).
 "threads": 2 is the OpenMP build with OMP_NUM_THREADS=2 and (unless already
 set in the environment) OMP_WAIT_POLICY=passive.  Each timed case runs
 --repeat times (default 2) in fresh processes; the fastest is reported, with
-all wall times and the 1-minute load average before each run.
+all wall times, the 1-minute load average and the busy cores measured just
+before each run (after waiting up to --quiet-wait s for an idle machine), and
+the machine's busy cores during each run (this run's own threads included).
 
 Usage (from the worktree root, with the venv's python):
   ~/.cache/vestib/pysph-venv/bin/python bench/peer/pysph_poiseuille.py
@@ -163,6 +165,30 @@ def worker(args):
         shutil.rmtree(outdir, ignore_errors=True)
 
 
+def _cpu_jiffies():
+    """(busy, total) jiffies of all CPUs from /proc/stat."""
+    with open("/proc/stat") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    total = sum(v[:8])  # guest time is already inside user/nice
+    return total - v[3] - v[4], total
+
+
+def busy_cores(interval):
+    b0, t0 = _cpu_jiffies()
+    time.sleep(interval)
+    b1, t1 = _cpu_jiffies()
+    return (os.cpu_count() or 1) * (b1 - b0) / max(1, t1 - t0)
+
+
+def wait_quiet(max_wait, threshold=0.3):
+    """Wait up to max_wait s for the other processes to use < threshold cores."""
+    t0 = time.perf_counter()
+    load = busy_cores(0.5)
+    while load >= threshold and time.perf_counter() - t0 < max_wait:
+        load = busy_cores(0.5)
+    return load, time.perf_counter() - t0
+
+
 def run_child(args, nx, threads, warm):
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(threads)
@@ -175,12 +201,22 @@ def run_child(args, nx, threads, warm):
            "--tf", repr(args.tf), "--t-mid", repr(args.t_mid_eff)]
     if warm:
         cmd += ["--max-steps", "2"]
+    b0, j0 = _cpu_jiffies()
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    b1, j1 = _cpu_jiffies()
     if p.returncode != 0:
         sys.stderr.write(p.stdout + p.stderr)
         return None
     lines = [l for l in p.stdout.splitlines() if l.startswith("{")]
-    return json.loads(lines[-1]) if lines else None
+    if not lines:
+        return None
+    rec = json.loads(lines[-1])
+    # CPU use of everything during the child's lifetime (in cores), and an
+    # estimate of how much of it was other processes' (contention).
+    ncpu = os.cpu_count() or 1
+    busy = ncpu * (b1 - b0) / max(1, j1 - j0)
+    rec["machine_busy_cores_during_run"] = round(busy, 2)
+    return rec
 
 
 def main():
@@ -198,6 +234,9 @@ def main():
                     "0 disables)")
     ap.add_argument("--repeat", type=int, default=2,
                     help="timed runs per case; the fastest is reported")
+    ap.add_argument("--quiet-wait", type=float, default=10.0,
+                    help="before each timed run wait up to this many s for "
+                    "the machine to be idle (< 0.3 busy cores)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--max-steps", type=int, default=None,
                     help=argparse.SUPPRESS)
@@ -227,11 +266,13 @@ def main():
                              % (nx, threads, time.perf_counter() - tw))
             recs = []
             for _ in range(args.repeat):
+                other, waited = wait_quiet(args.quiet_wait)
                 load1 = os.getloadavg()[0]
                 r = run_child(args, nx, threads, warm=False)
                 if r is None:
                     break
                 r["loadavg_1min_before"] = load1
+                r["other_busy_cores_before"] = round(other, 2)
                 recs.append(r)
             if len(recs) < args.repeat:
                 sys.stderr.write("run failed: nx=%d threads=%d\n"
@@ -243,7 +284,13 @@ def main():
             rec["repeats"] = len(recs)
             rec["wall_s_all"] = [r["wall_s"] for r in recs]
             rec["loadavg_1min_all"] = [r["loadavg_1min_before"] for r in recs]
-            del rec["loadavg_1min_before"]
+            rec["other_busy_cores_before_all"] = [
+                r["other_busy_cores_before"] for r in recs]
+            rec["machine_busy_cores_all"] = [
+                r["machine_busy_cores_during_run"] for r in recs]
+            for k in ("loadavg_1min_before", "other_busy_cores_before",
+                      "machine_busy_cores_during_run"):
+                del rec[k]
             line = json.dumps(rec)
             print(line, flush=True)
             if args.out:
