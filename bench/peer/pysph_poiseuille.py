@@ -19,8 +19,8 @@ default is 100).  For every (nx, threads) pair:
 
 Output: one JSON line per run on stdout (progress on stderr).
 "threads": 1 is a build without OpenMP (--no-openmp, OMP_NUM_THREADS=1);
-"threads": 2 is the OpenMP build with OMP_NUM_THREADS=2 and (unless already
-set in the environment) OMP_WAIT_POLICY=passive.  Each timed case runs
+"threads": 2 is the OpenMP build with OMP_NUM_THREADS=2 (OMP_WAIT_POLICY as
+inherited, or set by --omp-wait-policy; it is recorded).  Each timed case runs
 --repeat times (default 2) in fresh processes; the fastest is reported, with
 all wall times, the 1-minute load average and the busy cores measured just
 before each run (after waiting up to --quiet-wait s for an idle machine), and
@@ -192,10 +192,11 @@ def wait_quiet(max_wait, threshold=0.3):
 def run_child(args, nx, threads, warm):
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(threads)
-    if threads > 1:
-        # GOMP's default spin-waiting collapses when the 2 cores are shared
-        # with other work (measured 10-20x slower); passive waiting does not.
-        env.setdefault("OMP_WAIT_POLICY", "passive")
+    if threads > 1 and args.omp_wait_policy:
+        # GOMP's default (spinning) waits are fastest on an idle machine but
+        # collapse 10-20x when the 2 cores are shared with other work;
+        # "passive" survives contention but is ~1.5x slower when idle.
+        env["OMP_WAIT_POLICY"] = args.omp_wait_policy
     cmd = [sys.executable, os.path.abspath(__file__), "--worker",
            "--nx", str(nx), "--threads", str(threads),
            "--tf", repr(args.tf), "--t-mid", repr(args.t_mid_eff)]
@@ -234,6 +235,10 @@ def main():
                     "0 disables)")
     ap.add_argument("--repeat", type=int, default=2,
                     help="timed runs per case; the fastest is reported")
+    ap.add_argument("--omp-wait-policy", default=None,
+                    choices=["active", "passive"],
+                    help="OMP_WAIT_POLICY for the OpenMP runs (default: "
+                    "inherit the environment; unset = GOMP's default)")
     ap.add_argument("--quiet-wait", type=float, default=10.0,
                     help="before each timed run wait up to this many s for "
                     "the machine to be idle (< 0.3 busy cores)")
