@@ -24,7 +24,8 @@ inherited, or set by --omp-wait-policy; it is recorded).  Each timed case runs
 --repeat times (default 2) in fresh processes; the fastest is reported, with
 all wall times, the 1-minute load average and the busy cores measured just
 before each run (after waiting up to --quiet-wait s for an idle machine), and
-the machine's busy cores during each run (this run's own threads included).
+the machine's busy cores during each run, in total and excluding this run's
+own process (other_busy_cores_during_all: > ~0.1 means the run was contended).
 
 Usage (from the worktree root, with the venv's python):
   ~/.cache/vestib/pysph-venv/bin/python bench/peer/pysph_poiseuille.py
@@ -34,6 +35,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -202,9 +204,14 @@ def run_child(args, nx, threads, warm):
            "--tf", repr(args.tf), "--t-mid", repr(args.t_mid_eff)]
     if warm:
         cmd += ["--max-steps", "2"]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
     b0, j0 = _cpu_jiffies()
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
     b1, j1 = _cpu_jiffies()
+    elapsed = time.perf_counter() - w0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    child_cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     if p.returncode != 0:
         sys.stderr.write(p.stdout + p.stderr)
         return None
@@ -217,6 +224,8 @@ def run_child(args, nx, threads, warm):
     ncpu = os.cpu_count() or 1
     busy = ncpu * (b1 - b0) / max(1, j1 - j0)
     rec["machine_busy_cores_during_run"] = round(busy, 2)
+    rec["other_busy_cores_during_run"] = round(
+        max(0.0, busy - child_cpu / max(elapsed, 1e-9)), 2)
     return rec
 
 
@@ -293,8 +302,11 @@ def main():
                 r["other_busy_cores_before"] for r in recs]
             rec["machine_busy_cores_all"] = [
                 r["machine_busy_cores_during_run"] for r in recs]
+            rec["other_busy_cores_during_all"] = [
+                r["other_busy_cores_during_run"] for r in recs]
             for k in ("loadavg_1min_before", "other_busy_cores_before",
-                      "machine_busy_cores_during_run"):
+                      "machine_busy_cores_during_run",
+                      "other_busy_cores_during_run"):
                 del rec[k]
             line = json.dumps(rec)
             print(line, flush=True)
