@@ -296,6 +296,8 @@ def main():
             # Report the fastest repeat (the machine may be shared); keep all.
             rec = min(recs, key=lambda r: r["wall_s"])
             rec["repeats"] = len(recs)
+            rec["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                time.gmtime())
             rec["wall_s_all"] = [r["wall_s"] for r in recs]
             rec["loadavg_1min_all"] = [r["loadavg_1min_before"] for r in recs]
             rec["other_busy_cores_before_all"] = [
