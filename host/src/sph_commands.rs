@@ -173,30 +173,36 @@ struct RunResult {
     vtk_files: usize,
 }
 
-/// Fluid and wall particles as a `.vtu` point cloud: velocity, density, and a `wall`
-/// flag (ParaView: Point Gaussian representation).
+/// Fluid and wall particles as a `.vtu` point cloud: velocity, density, pressure (the
+/// walls' extrapolated one), and a `wall` flag (ParaView: Point Gaussian representation).
 fn particles_vtu<const D: usize>(path: &Path, sph: &Sph<D>) -> Result<(), String> {
     let pad =
         |x: &[f64; D]| -> [f64; 3] { std::array::from_fn(|k| if k < D { x[k] } else { 0.0 }) };
     let mut g = Grid::default();
-    let (mut vel, mut rho, mut kind) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut vel, mut rho, mut p, mut kind) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (i, x) in sph.x.iter().enumerate() {
         g.points.push(pad(x));
         vel.push(pad(&sph.v[i]));
         rho.push(sph.rho[i]);
+        p.push(sph.pressure(i));
         kind.push(0.0);
     }
     for (w, x) in sph.wall_x.iter().enumerate() {
         g.points.push(pad(x));
         vel.push(pad(&sph.wall_v[w]));
         rho.push(sph.params.rho0_kg_m3);
+        p.push(sph.wall_pressure(w));
         kind.push(1.0);
     }
     g.cells = (0..g.points.len())
         .map(|i| (CellKind::Vertex, vec![i]))
         .collect();
     g.point_vectors = vec![("velocity".into(), vel)];
-    g.point_scalars = vec![("density".into(), rho), ("wall".into(), kind)];
+    g.point_scalars = vec![
+        ("density".into(), rho),
+        ("pressure".into(), p),
+        ("wall".into(), kind),
+    ];
     g.write(path)
 }
 

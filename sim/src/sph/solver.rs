@@ -287,6 +287,11 @@ impl<const D: usize> Sph<D> {
         self.eos(self.rho[i])
     }
 
+    /// Extrapolated pressure of wall particle `w` at the last rate evaluation, Pa.
+    pub fn wall_pressure(&self, w: usize) -> f64 {
+        self.wall_p[w]
+    }
+
     #[inline]
     fn eos(&self, rho: f64) -> f64 {
         let p = &self.params;
