@@ -88,6 +88,30 @@ fn torus_spin_up_and_convergence_ladder() {
 }
 
 #[test]
+fn thesis_profile_w1_against_the_reduced_model() {
+    // The torus under w1 for its first 30 ms at 6 particles across: the S1 discharge
+    // has the reduced model's sign and growth, within 50 % (the coarse lattice tube's
+    // effective radius enters Q as a^4; the ladder is in BENCHMARKS.md).
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("w1.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"w\"\ndescription = \"w1\"\n[sph]\ncase = \"profile-torus\"\nprofile = \"w1\"\nmajor_radius_mm = 3.2\ntube_radius_mm = 0.16\nparticles_across = 6\nt_end_s = 0.03\nsamples = 3\n",
+    )
+    .unwrap();
+    let v = simulate(dir.path(), &p, &[]);
+    let run = &v["run"];
+    let e = run["error"].as_f64().unwrap();
+    assert!(e < 0.5, "{e}");
+    assert_eq!(run["max_particles_outside"], 0);
+    assert!(run["reduced_wall_s"].as_f64().unwrap() > 0.0);
+    let series = run["series"].as_array().unwrap();
+    let last = series.last().unwrap().as_array().unwrap();
+    let (q, qr) = (last[1].as_f64().unwrap(), last[2].as_f64().unwrap());
+    assert!(q < 0.0 && qr < 0.0, "{q} {qr}");
+}
+
+#[test]
 fn bad_sph_scenes_are_explained() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
@@ -107,5 +131,8 @@ fn bad_sph_scenes_are_explained() {
     .unwrap();
     let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("use poiseuille-2d or spinup-torus"), "{e}");
+    assert!(
+        e.contains("use poiseuille-2d, spinup-torus or profile-torus"),
+        "{e}"
+    );
 }

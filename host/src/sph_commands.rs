@@ -12,7 +12,7 @@
 //! description = "..."
 //!
 //! [sph]
-//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus
+//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus | profile-torus
 //! nu_m2_s = 0.85e-6          # kinematic viscosity (endolymph)
 //! particles_across = 40      # channel width / dx, or tube diameter / dx
 //! levels = [10, 20, 40]      # resolutions of `vestib convergence`
@@ -28,6 +28,10 @@
 //! major_radius_mm = 3.2
 //! tube_radius_mm = 0.16
 //! omega_rad_s = 1.0          # angular velocity step at t = 0
+//! # profile-torus (the torus geometry keys above, and):
+//! profile = "w1"             # the thesis' w1 or w2 (pi/2 rad/s), compared with the
+//!                            # reduced axisymmetric model
+//! t_end_s = 0.1              # end time in s (instead of t_end_over_tau)
 //! ```
 
 use crate::commands::CmdResult;
@@ -38,8 +42,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use vestib_sim::motion::profiles::{Profile, ThesisStepParams};
 use vestib_sim::sph::poiseuille::Channel;
-use vestib_sim::sph::torus::{rotating_frame, Torus};
+use vestib_sim::sph::torus::{reduced_discharge, rotating_frame, Torus};
 use vestib_sim::sph::Sph;
 
 #[derive(Debug, Deserialize)]
@@ -59,6 +64,7 @@ struct SphSpec {
     particles_across: usize,
     #[serde(default)]
     levels: Vec<usize>,
+    #[serde(default)]
     t_end_over_tau: f64,
     #[serde(default = "default_mach")]
     mach_factor: f64,
@@ -70,6 +76,8 @@ struct SphSpec {
     major_radius_mm: Option<f64>,
     tube_radius_mm: Option<f64>,
     omega_rad_s: Option<f64>,
+    profile: Option<String>,
+    t_end_s: Option<f64>,
 }
 
 fn default_nu() -> f64 {
@@ -101,6 +109,7 @@ pub fn is_sph_scene(path: &Path) -> bool {
 enum Case {
     Channel(Channel),
     Torus { torus: Torus, omega_rad_s: f64 },
+    Profile { torus: Torus, profile: Profile },
 }
 
 fn need(v: Option<f64>, key: &str, case: &str) -> Result<f64, String> {
@@ -135,9 +144,24 @@ impl Case {
                 },
                 omega_rad_s: need(s.omega_rad_s, "omega_rad_s", &s.case)?,
             }),
+            "profile-torus" => {
+                let torus = Torus {
+                    major_radius_m: need(s.major_radius_mm, "major_radius_mm", &s.case)? * 1e-3,
+                    tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
+                };
+                let p = ThesisStepParams::default();
+                let profile = match s.profile.as_deref() {
+                    Some("w1") => Profile::W1(p),
+                    Some("w2") => Profile::W2(p),
+                    other => return Err(format!(
+                        "[sph] case = \"profile-torus\": profile = {other:?}; use \"w1\" or \"w2\""
+                    )),
+                };
+                Ok(Case::Profile { torus, profile })
+            }
             other => Err(format!(
-                "[sph] case = \"{other}\": use poiseuille-2d or spinup-torus (the canal with \
-                 ampulla and the otoconium cases are not implemented yet)"
+                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus or profile-torus (the \
+                 canal with ampulla and the otoconium cases are not implemented yet)"
             )),
         }
     }
@@ -146,7 +170,22 @@ impl Case {
     fn tau_s(&self, nu: f64) -> f64 {
         match self {
             Case::Channel(c) => c.width_m * c.width_m / nu,
-            Case::Torus { torus, .. } => torus.tube_radius_m.powi(2) / (5.783 * nu),
+            Case::Torus { torus, .. } | Case::Profile { torus, .. } => {
+                torus.tube_radius_m.powi(2) / (5.783 * nu)
+            }
+        }
+    }
+
+    /// End time of a run, s.
+    fn t_end_s(&self, s: &SphSpec) -> Result<f64, String> {
+        let t = match s.t_end_s {
+            Some(t) => t,
+            None => s.t_end_over_tau * self.tau_s(s.nu_m2_s),
+        };
+        if t.is_finite() && t > 0.0 {
+            Ok(t)
+        } else {
+            Err("[sph] give t_end_over_tau > 0 or t_end_s > 0".into())
         }
     }
 }
@@ -171,6 +210,8 @@ struct RunResult {
     profile: Vec<(f64, f64, f64)>,
     /// Particle snapshots written.
     vtk_files: usize,
+    /// Run time of the reduced model on the same samples, s (profile cases).
+    reduced_wall_s: Option<f64>,
 }
 
 /// Fluid and wall particles as a `.vtu` point cloud: velocity, density, pressure (the
@@ -257,8 +298,7 @@ fn run_case(
     vtk: Option<(usize, &Path)>,
     quiet: bool,
 ) -> Result<RunResult, String> {
-    let tau = case.tau_s(spec.nu_m2_s);
-    let t_end = spec.t_end_over_tau * tau;
+    let t_end = case.t_end_s(spec)?;
     let samples = spec.samples.max(1);
     let pb = bar(1000, quiet);
     let mut series = Vec::new();
@@ -331,6 +371,74 @@ fn run_case(
                 series,
                 profile,
                 vtk_files: 0,
+                reduced_wall_s: None,
+            }
+        }
+        Case::Profile { torus, profile } => {
+            let profile = *profile;
+            let dx = 2.0 * torus.tube_radius_m / n as f64;
+            let wmax = (0..=100)
+                .map(|k| profile.rate_rad_s(t_end * k as f64 / 100.0).abs())
+                .fold(0.0, f64::max);
+            // The fluid starts at rest in the canal; c0 from the largest wall speed.
+            let c0 = spec.mach_factor * wmax * (torus.major_radius_m + torus.tube_radius_m);
+            let mut sph = torus
+                .filled(dx, spec.nu_m2_s, c0)
+                .map_err(|e| format!("SPH set-up: {e}"))?;
+            let body = move |t: f64, x: &[f64; 3], v: &[f64; 3]| {
+                rotating_frame(profile.rate_rad_s(t), profile.accel_rad_s2(t), x, v)
+            };
+            let times: Vec<f64> = (0..=samples)
+                .map(|k| t_end * k as f64 / samples as f64)
+                .collect();
+            let tr = Instant::now();
+            let reduced = reduced_discharge(
+                torus,
+                spec.nu_m2_s,
+                &|t| profile.accel_rad_s2(t),
+                &times,
+                1e-5,
+            );
+            let reduced_wall_s = tr.elapsed().as_secs_f64();
+            let scale = reduced.iter().map(|q| q.abs()).fold(0.0, f64::max);
+            let mut worst: f64 = 0.0;
+            series.push((0.0, 0.0, 0.0));
+            for k in 1..=samples {
+                sph.run_until(&body, times[k], |s| {
+                    outside = outside.max(torus.outside(s, 0.5 * dx));
+                    writer.maybe(s);
+                })
+                .map_err(|e| e.to_string())?;
+                let q = torus.discharge(&sph, 0.0);
+                worst = worst.max((q - reduced[k]).abs() / scale);
+                series.push((sph.t_s, q, reduced[k]));
+                pb.set_position((1000.0 * times[k] / t_end) as u64);
+                pb.set_message(format!("{} steps", sph.stats.steps));
+            }
+            let r0 = torus.major_radius_m;
+            let mut pts: Vec<(f64, f64, f64)> = sph
+                .x
+                .iter()
+                .zip(&sph.v)
+                .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
+                .map(|(x, v)| (x[0] - r0, v[1], f64::NAN))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let wall = t0.elapsed().as_secs_f64();
+            RunResult {
+                particles_across: n,
+                fluid_particles: sph.n_fluid(),
+                wall_particles: sph.wall_x.len(),
+                steps: sph.stats.steps,
+                wall_s: wall,
+                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
+                error: worst,
+                max_density_error: sph.stats.max_density_error,
+                max_particles_outside: outside,
+                series,
+                profile: pts,
+                vtk_files: 0,
+                reduced_wall_s: Some(reduced_wall_s),
             }
         }
         Case::Torus { torus, omega_rad_s } => {
@@ -393,6 +501,7 @@ fn run_case(
                 series,
                 profile: pts,
                 vtk_files: 0,
+                reduced_wall_s: None,
             }
         }
     };
@@ -410,7 +519,7 @@ fn write_outputs(
 ) -> Result<Vec<String>, String> {
     let (what, unit, scale, pos) = match case {
         Case::Channel(_) => ("centreline velocity", "mm/s", 1e3, "y (mm)"),
-        Case::Torus { .. } => ("discharge at S1", "nl/s", 1e12, "r - R (mm)"),
+        Case::Torus { .. } | Case::Profile { .. } => ("discharge", "nl/s", 1e12, "r - R (mm)"),
     };
     let mut t = TextTable::new(
         title,
@@ -429,7 +538,7 @@ fn write_outputs(
     }
     let name = match case {
         Case::Channel(_) => "centreline",
-        Case::Torus { .. } => "discharge",
+        Case::Torus { .. } | Case::Profile { .. } => "discharge",
     };
     t.write_csv(&dir.join(format!("{name}.csv")))?;
     let ts: Vec<f64> = r.series.iter().map(|s| s.0).collect();
@@ -503,13 +612,15 @@ fn load(path: &Path) -> Result<(SphScene, Case), String> {
     let scene: SphScene = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let s = &scene.sph;
     let positive = |x: f64| x.is_finite() && x > 0.0;
-    if s.particles_across < 4 || !positive(s.t_end_over_tau) || !positive(s.nu_m2_s) {
+    if s.particles_across < 4 || !positive(s.nu_m2_s) {
         return Err(format!(
-            "{}: [sph] needs particles_across >= 4, t_end_over_tau > 0 and nu_m2_s > 0",
+            "{}: [sph] needs particles_across >= 4 and nu_m2_s > 0",
             path.display()
         ));
     }
     let case = Case::from_spec(s).map_err(|e| format!("{}: {e}", path.display()))?;
+    case.t_end_s(s)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok((scene, case))
 }
 
@@ -531,6 +642,9 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
     let metric = match case {
         Case::Channel(_) => "relative L2 velocity error at the end",
         Case::Torus { .. } => "largest discharge error / |Q(0)|",
+        Case::Profile { .. } => {
+            "largest difference of the S1 discharge from the reduced model / its largest |Q|"
+        }
     };
     let summary = serde_json::json!({
         "scene": scene.scene.name,

@@ -97,14 +97,21 @@ impl Torus {
         omega_rad_s: f64,
         mach_factor: f64,
     ) -> Result<Sph<3>, SphError> {
+        let c0 = mach_factor * omega_rad_s.abs() * (self.major_radius_m + self.tube_radius_m);
+        let mut sph = self.filled(dx, nu_m2_s, c0)?;
+        for (v, p) in sph.v.iter_mut().zip(&sph.x) {
+            *v = [omega_rad_s * p[1], -omega_rad_s * p[0], 0.0];
+        }
+        Ok(sph)
+    }
+
+    /// The torus filled with fluid at rest relative to the canal (3 wall layers), sound
+    /// speed `c0_m_s`.
+    pub fn filled(&self, dx: f64, nu_m2_s: f64, c0_m_s: f64) -> Result<Sph<3>, SphError> {
         let layers = 3;
         let (x, wall) = self.particles(dx, layers);
-        let v = x
-            .iter()
-            .map(|p| [omega_rad_s * p[1], -omega_rad_s * p[0], 0.0])
-            .collect();
-        let c0 = mach_factor * omega_rad_s.abs() * (self.major_radius_m + self.tube_radius_m);
-        let params = SphParams::new(dx, nu_m2_s, c0);
+        let v = vec![[0.0; 3]; x.len()];
+        let params = SphParams::new(dx, nu_m2_s, c0_m_s);
         let ext = self.major_radius_m + self.tube_radius_m + (layers as f64 + 1.0) * dx;
         let ez = self.tube_radius_m + (layers as f64 + 1.0) * dx;
         Sph::new(
@@ -190,6 +197,45 @@ impl Torus {
     }
 }
 
+/// The reduced (axisymmetric, thin-torus) model of the discharge under any angular
+/// acceleration `dOmega/dt(t)` about the torus axis, fluid at rest at `t = 0`: Duhamel's
+/// integral of the step response, i.e. one exponential mode per Bessel zero,
+/// `q_n' = -lambda_n q_n - c_n dOmega/dt`, `lambda_n = j_n^2 nu / a^2`, `c_n = 4 R pi a^2 /
+/// j_n^2`, `Q = sum q_n`, advanced exactly for an acceleration linear over each substep.
+pub fn reduced_discharge(
+    torus: &Torus,
+    nu_m2_s: f64,
+    omega_dot: &dyn Fn(f64) -> f64,
+    times_s: &[f64],
+    substep_s: f64,
+) -> Vec<f64> {
+    let a = torus.tube_radius_m;
+    let zeros = j0_zeros(200);
+    let lam: Vec<f64> = zeros.iter().map(|j| j * j * nu_m2_s / (a * a)).collect();
+    let c: Vec<f64> = zeros
+        .iter()
+        .map(|j| 4.0 * torus.major_radius_m * PI * a * a / (j * j))
+        .collect();
+    let mut q = vec![0.0; zeros.len()];
+    let mut t = 0.0;
+    let mut out = Vec::with_capacity(times_s.len());
+    for &target in times_s {
+        while t < target - 1e-15 {
+            let h = substep_s.min(target - t);
+            let (a0, a1) = (omega_dot(t), omega_dot(t + h));
+            for n in 0..q.len() {
+                let e = (-lam[n] * h).exp();
+                let i0 = (1.0 - e) / lam[n];
+                let i1 = (h / lam[n] - i0 / lam[n]) / h;
+                q[n] = e * q[n] - c[n] * (a0 * i0 + (a1 - a0) * i1);
+            }
+            t += h;
+        }
+        out.push(q.iter().sum());
+    }
+    out
+}
+
 /// The rotating-frame acceleration for `Omega(t)` about `z` (rad/s) and its rate
 /// `dOmega/dt` (rad/s^2).
 pub fn rotating_frame(omega: f64, omega_dot: f64, x: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
@@ -234,6 +280,39 @@ mod tests {
         assert!((q - qa).abs() < 1e-4 * qa.abs(), "{q} vs {qa}");
         let s: f64 = j0_zeros(2000).iter().map(|j| 4.0 / (j * j)).sum();
         assert!((s - 1.0).abs() < 1e-3, "{s}");
+    }
+
+    #[test]
+    fn reduced_model_matches_the_constant_acceleration_solution() {
+        // Constant alpha from t = 0: Q(t) = -alpha sum_n c_n (1 - exp(-lambda_n t)) /
+        // lambda_n, tending to the steady Poiseuille discharge -alpha R pi a^4 / (8 nu)
+        // (sum_n 4 / (j_n^4) = 1/8).
+        let torus = Torus {
+            major_radius_m: 3.2e-3,
+            tube_radius_m: 0.16e-3,
+        };
+        let (alpha, nu) = (2.0, 0.85e-6);
+        let a = torus.tube_radius_m;
+        let times = [0.0005, 0.002, 0.01, 0.2];
+        let q = reduced_discharge(&torus, nu, &|_| alpha, &times, 1e-4);
+        for (t, q) in times.iter().zip(&q) {
+            let qa: f64 = j0_zeros(2000)
+                .iter()
+                .map(|j| {
+                    let lam = j * j * nu / (a * a);
+                    -alpha * 4.0 * torus.major_radius_m * PI * a * a / (j * j)
+                        * (1.0 - (-lam * t).exp())
+                        / lam
+                })
+                .sum();
+            assert!((q - qa).abs() < 1e-6 * qa.abs(), "t {t}: {q} vs {qa}");
+        }
+        let steady = -alpha * torus.major_radius_m * PI * a.powi(4) / (8.0 * nu);
+        assert!(
+            (q[3] - steady).abs() < 1e-6 * steady.abs(),
+            "{} vs {steady}",
+            q[3]
+        );
     }
 
     #[test]
