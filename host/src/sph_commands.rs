@@ -153,9 +153,11 @@ impl Case {
                 let profile = match s.profile.as_deref() {
                     Some("w1") => Profile::W1(p),
                     Some("w2") => Profile::W2(p),
-                    other => return Err(format!(
+                    other => {
+                        return Err(format!(
                         "[sph] case = \"profile-torus\": profile = {other:?}; use \"w1\" or \"w2\""
-                    )),
+                    ))
+                    }
                 };
                 Ok(Case::Profile { torus, profile })
             }
