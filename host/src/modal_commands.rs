@@ -517,14 +517,34 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
 
     let mut notes = Vec::new();
     // Which mode moves the cupula along the canal (x, the canal axis at the cupula):
-    // the share of the squared nodal displacement in x, per mode of the reference run.
+    // the share of the squared nodal displacement in x, per mode of the reference run,
+    // over the cupula's nodes (with endolymph, the nodes of cupula elements only, so the
+    // soft endolymph's motion does not count).
+    let on_cupula: Vec<bool> = match (&solved[reference].mesh, spec.endolymph) {
+        (AnyMesh::D2(m), true) => {
+            let mut on = vec![false; m.nodes.len()];
+            for (q, &r) in m.quads.iter().zip(&m.region) {
+                if r == 0 {
+                    for &n in q {
+                        on[n] = true;
+                    }
+                }
+            }
+            on
+        }
+        (mesh, _) => vec![true; mesh.nodes()],
+    };
     let x_share: Vec<f64> = solved[reference]
         .shapes
         .iter()
         .map(|m| {
-            let (x, all) = m.iter().fold((0.0, 0.0), |(x, a), u| {
-                (x + u[0] * u[0], a + u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-            });
+            let (x, all) = m
+                .iter()
+                .zip(&on_cupula)
+                .filter(|(_, &on)| on)
+                .fold((0.0, 0.0), |(x, a), (u, _)| {
+                    (x + u[0] * u[0], a + u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+                });
             if all > 0.0 {
                 x / all
             } else {
@@ -534,7 +554,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
         .collect();
     if let Some(k) = x_share.iter().position(|&s| s > 0.5) {
         notes.push(format!(
-            "Mode {} ({:.3} Hz, {} {}) is the first whose motion is mostly along the canal (x share {:.2}): the mode tangent to the canal. x shares of modes 1-{}: {}.",
+            "Mode {} ({:.3} Hz, {} {}) is the first whose motion of the cupula is mostly along the canal (x share {:.2}): the mode tangent to the canal. x shares of modes 1-{}: {}.",
             k + 1,
             rows[reference].frequencies_hz[k],
             rows[reference].method,
