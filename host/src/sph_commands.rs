@@ -280,6 +280,59 @@ impl VtkWriter<'_> {
     }
 }
 
+impl RunResult {
+    /// The counters of a finished run with its error, series and profile.
+    #[allow(clippy::too_many_arguments)]
+    fn of<const D: usize>(
+        sph: &Sph<D>,
+        n: usize,
+        wall_s: f64,
+        error: f64,
+        outside: usize,
+        series: Vec<(f64, f64, f64)>,
+        profile: Vec<(f64, f64, f64)>,
+        reduced_wall_s: Option<f64>,
+    ) -> Self {
+        RunResult {
+            particles_across: n,
+            fluid_particles: sph.n_fluid(),
+            wall_particles: sph.wall_x.len(),
+            steps: sph.stats.steps,
+            wall_s,
+            particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall_s,
+            error,
+            max_density_error: sph.stats.max_density_error,
+            max_particles_outside: outside,
+            series,
+            profile,
+            vtk_files: 0,
+            reduced_wall_s,
+        }
+    }
+}
+
+/// Axial velocity across the section S1 (azimuth 0, the `x > 0` half-plane) in the plane
+/// `z = 0`: `(r - R, v_phi, analytic(r - R))`, sorted by `r - R`.
+fn section_profile(
+    sph: &Sph<3>,
+    torus: &Torus,
+    analytic: impl Fn(f64) -> f64,
+) -> Vec<(f64, f64, f64)> {
+    let dx = sph.params.dx_m;
+    let mut pts: Vec<(f64, f64, f64)> = sph
+        .x
+        .iter()
+        .zip(&sph.v)
+        .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
+        .map(|(x, v)| {
+            let r = x[0] - torus.major_radius_m;
+            (r, v[1], analytic(r))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
+
 fn bar(len: u64, quiet: bool) -> ProgressBar {
     let b = ProgressBar::new(len);
     b.set_style(
@@ -359,22 +412,16 @@ fn run_case(
                     (y, r.1 / r.2.max(1) as f64, c.velocity(y, sph.t_s))
                 })
                 .collect();
-            let wall = t0.elapsed().as_secs_f64();
-            RunResult {
-                particles_across: n,
-                fluid_particles: sph.n_fluid(),
-                wall_particles: sph.wall_x.len(),
-                steps: sph.stats.steps,
-                wall_s: wall,
-                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
-                error: c.l2_error(&sph),
-                max_density_error: sph.stats.max_density_error,
-                max_particles_outside: outside,
+            RunResult::of(
+                &sph,
+                n,
+                t0.elapsed().as_secs_f64(),
+                c.l2_error(&sph),
+                outside,
                 series,
                 profile,
-                vtk_files: 0,
-                reduced_wall_s: None,
-            }
+                None,
+            )
         }
         Case::Profile { torus, profile } => {
             let profile = *profile;
@@ -417,31 +464,18 @@ fn run_case(
                 pb.set_position((1000.0 * times[k] / t_end) as u64);
                 pb.set_message(format!("{} steps", sph.stats.steps));
             }
-            let r0 = torus.major_radius_m;
-            let mut pts: Vec<(f64, f64, f64)> = sph
-                .x
-                .iter()
-                .zip(&sph.v)
-                .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
-                .map(|(x, v)| (x[0] - r0, v[1], f64::NAN))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let wall = t0.elapsed().as_secs_f64();
-            RunResult {
-                particles_across: n,
-                fluid_particles: sph.n_fluid(),
-                wall_particles: sph.wall_x.len(),
-                steps: sph.stats.steps,
-                wall_s: wall,
-                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
-                error: worst,
-                max_density_error: sph.stats.max_density_error,
-                max_particles_outside: outside,
+            // No analytic profile for the reduced model (it gives the discharge only).
+            let pts = section_profile(&sph, torus, |_| f64::NAN);
+            RunResult::of(
+                &sph,
+                n,
+                t0.elapsed().as_secs_f64(),
+                worst,
+                outside,
                 series,
-                profile: pts,
-                vtk_files: 0,
-                reduced_wall_s: Some(reduced_wall_s),
-            }
+                pts,
+                Some(reduced_wall_s),
+            )
         }
         Case::Torus { torus, omega_rad_s } => {
             let w = *omega_rad_s;
@@ -472,39 +506,20 @@ fn run_case(
                 pb.set_position((1000.0 * target / t_end) as u64);
                 pb.set_message(format!("{} steps", sph.stats.steps));
             }
-            // Axial velocity across S1 (phi = 0, the x > 0 half-plane) in the plane z = 0.
-            let r0 = torus.major_radius_m;
-            let mut pts: Vec<(f64, f64, f64)> = sph
-                .x
-                .iter()
-                .zip(&sph.v)
-                .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
-                .map(|(x, v)| {
-                    let r = x[0] - r0;
-                    (
-                        r,
-                        v[1],
-                        torus.spin_up_velocity(w, spec.nu_m2_s, r.abs(), sph.t_s),
-                    )
-                })
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let wall = t0.elapsed().as_secs_f64();
-            RunResult {
-                particles_across: n,
-                fluid_particles: sph.n_fluid(),
-                wall_particles: sph.wall_x.len(),
-                steps: sph.stats.steps,
-                wall_s: wall,
-                particle_updates_per_s: (sph.n_fluid() * sph.stats.steps) as f64 / wall,
-                error: worst,
-                max_density_error: sph.stats.max_density_error,
-                max_particles_outside: outside,
+            let t_end_run = sph.t_s;
+            let pts = section_profile(&sph, torus, |r| {
+                torus.spin_up_velocity(w, spec.nu_m2_s, r.abs(), t_end_run)
+            });
+            RunResult::of(
+                &sph,
+                n,
+                t0.elapsed().as_secs_f64(),
+                worst,
+                outside,
                 series,
-                profile: pts,
-                vtk_files: 0,
-                reduced_wall_s: None,
-            }
+                pts,
+                None,
+            )
         }
     };
     pb.finish_and_clear();
