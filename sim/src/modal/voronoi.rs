@@ -342,13 +342,7 @@ fn cell_2d(
         poly,
         tmp,
     } = st;
-    if let Some(&bad) = q.iter().find(|&&v| v >= nodes.len()) {
-        return Err(VoronoiError::BadCell {
-            cell: e,
-            why: format!("references node {bad} (only {} nodes)", nodes.len()),
-        });
-    }
-    let mut corners: Vec<[f64; 2]> = q.iter().map(|&v| nodes[v]).collect();
+    let mut corners: Vec<[f64; 2]> = corners(nodes, e, q)?.to_vec();
     let area = polygon_area(&corners);
     if area < 0.0 {
         corners.reverse();
@@ -427,14 +421,35 @@ fn cell_2d(
             area: a,
         });
     }
-    let rel = (covered - area).abs() / area;
-    if rel > 1e-9 {
+    check_tiling(e, covered, area, 1e-9)?;
+    Ok((pieces, pairs))
+}
+
+/// The corners of background cell `e`, or the error naming a missing node.
+fn corners<const D: usize, const K: usize>(
+    nodes: &[[f64; D]],
+    e: usize,
+    cell: &[usize; K],
+) -> Result<[[f64; D]; K], VoronoiError> {
+    if let Some(&bad) = cell.iter().find(|&&v| v >= nodes.len()) {
+        return Err(VoronoiError::BadCell {
+            cell: e,
+            why: format!("references node {bad} (only {} nodes)", nodes.len()),
+        });
+    }
+    Ok(cell.map(|v| nodes[v]))
+}
+
+/// The pieces of cell `e` must cover its `measure` to relative `tol`.
+fn check_tiling(e: usize, covered: f64, measure: f64, tol: f64) -> Result<(), VoronoiError> {
+    let rel = (covered - measure).abs() / measure;
+    if rel > tol {
         return Err(VoronoiError::Tiling {
             cell: e,
             rel_error: rel,
         });
     }
-    Ok((pieces, pairs))
+    Ok(())
 }
 
 fn check_nodes<const D: usize>(nodes: &[[f64; D]]) -> Result<(), VoronoiError> {
@@ -678,13 +693,7 @@ fn cell_3d(
 ) -> Result<CellPieces<Piece3>, VoronoiError> {
     let mut pieces = Vec::new();
     let mut pairs = Vec::new();
-    if let Some(&bad) = t.iter().find(|&&v| v >= nodes.len()) {
-        return Err(VoronoiError::BadCell {
-            cell: e,
-            why: format!("references node {bad} (only {} nodes)", nodes.len()),
-        });
-    }
-    let x = t.map(|v| nodes[v]);
+    let x = corners(nodes, e, t)?;
     let (g, r) = gather(grid, &x, cand, near);
     let det = dot(
         &sub(&x[1], &x[0]),
@@ -761,13 +770,7 @@ fn cell_3d(
             volume: v,
         });
     }
-    let rel = (covered - volume).abs() / volume;
-    if rel > 1e-8 {
-        return Err(VoronoiError::Tiling {
-            cell: e,
-            rel_error: rel,
-        });
-    }
+    check_tiling(e, covered, volume, 1e-8)?;
     Ok((pieces, pairs))
 }
 

@@ -245,7 +245,7 @@ impl<const D: usize> Sph<D> {
                 "spacing, h/dx, density, viscosity and sound speed must be positive: {p:?}"
             )));
         }
-        let kernel = WendlandC2::<D>::new(p.h_over_dx * p.dx_m);
+        let kernel = WendlandC2::<D>::new(p.h_m());
         let cells = CellList::new(lo, hi, kernel.support(), periodic)?;
         let n = x.len();
         let nw = wall_x.len();
