@@ -112,6 +112,37 @@ fn thesis_profile_w1_against_the_reduced_model() {
 }
 
 #[test]
+fn canal_with_ampulla_and_cupula_against_the_lumped_model() {
+    // The canal ring with its ampulla at the thesis' coarsest resolution (1790 fluid
+    // particles, 2.9 across the duct) under w1 for 0.1 s. Measured: the S1 discharge is
+    // 37 % above the lumped model (the coarse lattice duct is too wide; 20 % at 7410,
+    // BENCHMARKS.md) and the cupula's volume 18 % below it at the end (it lags while
+    // the ampulla fills).
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("canal.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"c\"\ndescription = \"canal\"\n[sph]\ncase = \"profile-canal\"\nprofile = \"w1\"\nfluid_particles = 1790\nt_end_s = 0.1\nmach_factor = 20\nsamples = 4\n",
+    )
+    .unwrap();
+    let v = simulate(dir.path(), &p, &[]);
+    let run = &v["run"];
+    let n = run["fluid_particles"].as_u64().unwrap();
+    assert!((1750..1830).contains(&n), "{n}");
+    assert!(run["error"].as_f64().unwrap() < 0.5, "{run}");
+    assert_eq!(run["max_particles_outside"], 0);
+    assert!(run["max_density_error"].as_f64().unwrap() < 0.01);
+    let cupula = run["cupula"].as_array().unwrap();
+    let last = cupula.last().unwrap().as_array().unwrap();
+    let (vs, vr) = (last[1].as_f64().unwrap(), last[2].as_f64().unwrap());
+    assert!(vs < 0.0 && vr < 0.0, "{vs} {vr}");
+    assert!((vs / vr - 1.0).abs() < 0.3, "{vs} vs {vr}");
+    for f in ["cupula.csv", "cupula.png", "discharge.csv", "profile.csv"] {
+        assert!(dir.path().join("out").join(f).exists(), "{f}");
+    }
+}
+
+#[test]
 fn bad_sph_scenes_are_explained() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
@@ -132,7 +163,23 @@ fn bad_sph_scenes_are_explained() {
     let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
-        e.contains("use poiseuille-2d, spinup-torus or profile-torus"),
+        e.contains("use poiseuille-2d, spinup-torus, profile-torus"),
         "{e}"
     );
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[sph]\ncase = \"profile-canal\"\nprofile = \"w1\"\nt_end_s = 0.1\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("needs fluid_particles >= 100"), "{e}");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"x\"\n[sph]\ncase = \"profile-canal\"\nprofile = \"w1\"\nfluid_particles = 500\nt_end_s = 0.1\n",
+    )
+    .unwrap();
+    let o = run_vestib(dir.path(), &["simulate", p.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("fewer than 2.5 particles across"), "{e}");
 }

@@ -12,10 +12,12 @@
 //! description = "..."
 //!
 //! [sph]
-//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus | profile-torus
+//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus | profile-torus |
+//!                            # profile-canal
 //! nu_m2_s = 0.85e-6          # kinematic viscosity (endolymph)
 //! particles_across = 40      # channel width / dx, or tube diameter / dx
-//! levels = [10, 20, 40]      # resolutions of `vestib convergence`
+//! levels = [10, 20, 40]      # resolutions of `vestib convergence` (profile-canal:
+//!                            # fluid particle counts)
 //! t_end_over_tau = 0.2       # end time in units of d^2/nu (channel) or
 //!                            # a^2/(5.783 nu) (torus)
 //! mach_factor = 10           # c0 = mach_factor x the largest flow speed
@@ -32,6 +34,16 @@
 //! profile = "w1"             # the thesis' w1 or w2 (pi/2 rad/s), compared with the
 //!                            # reduced axisymmetric model
 //! t_end_s = 0.1              # end time in s (instead of t_end_over_tau)
+//! # profile-canal: the canal ring with its ampulla, sealed by the cupula (profile,
+//! # major_radius_mm, tube_radius_mm (the duct), t_end_s as above, and):
+//! fluid_particles = 13637    # resolution as a fluid particle count (instead of
+//!                            # particles_across; the thesis used 1790, 7410, 13637)
+//! ampulla_radius_mm = 0.6    # default: vestib_sim::geometry::CanalDimensions
+//! ampulla_length_mm = 1.2    # taper from the ampulla to the duct
+//! long_time_constant_s = 5   # the cupula's T_l; K = R_duct / T_l (CupulaParams)
+//! cupula_force = "duct"      # "duct": the Euler force's and the cupula's circulations
+//!                            # act along the duct; "slab": where they act, the
+//!                            # cupula as a membrane slab (vestib_sim::sph::canal::Gauge)
 //! ```
 
 use crate::commands::CmdResult;
@@ -42,7 +54,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use vestib_sim::cupula::CupulaParams;
+use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::motion::profiles::{Profile, ThesisStepParams};
+use vestib_sim::sph::canal::{lumped_response, section_discharge, Canal, Gauge, SealingCupula};
 use vestib_sim::sph::poiseuille::Channel;
 use vestib_sim::sph::torus::{reduced_discharge, rotating_frame, Torus};
 use vestib_sim::sph::Sph;
@@ -61,7 +76,9 @@ struct SphSpec {
     case: String,
     #[serde(default = "default_nu")]
     nu_m2_s: f64,
+    #[serde(default)]
     particles_across: usize,
+    fluid_particles: Option<usize>,
     #[serde(default)]
     levels: Vec<usize>,
     #[serde(default)]
@@ -78,6 +95,10 @@ struct SphSpec {
     omega_rad_s: Option<f64>,
     profile: Option<String>,
     t_end_s: Option<f64>,
+    ampulla_radius_mm: Option<f64>,
+    ampulla_length_mm: Option<f64>,
+    long_time_constant_s: Option<f64>,
+    cupula_force: Option<String>,
 }
 
 fn default_nu() -> f64 {
@@ -108,8 +129,33 @@ pub fn is_sph_scene(path: &Path) -> bool {
 /// The two validation cases.
 enum Case {
     Channel(Channel),
-    Torus { torus: Torus, omega_rad_s: f64 },
-    Profile { torus: Torus, profile: Profile },
+    Torus {
+        torus: Torus,
+        omega_rad_s: f64,
+    },
+    Profile {
+        torus: Torus,
+        profile: Profile,
+    },
+    Canal {
+        canal: Canal,
+        profile: Profile,
+        cupula: CupulaParams,
+        gauge: Gauge,
+    },
+}
+
+/// The thesis' profile named by `profile = "w1" | "w2"`.
+fn thesis_profile(s: &SphSpec) -> Result<Profile, String> {
+    let p = ThesisStepParams::default();
+    match s.profile.as_deref() {
+        Some("w1") => Ok(Profile::W1(p)),
+        Some("w2") => Ok(Profile::W2(p)),
+        other => Err(format!(
+            "[sph] case = \"{}\": profile = {other:?}; use \"w1\" or \"w2\"",
+            s.case
+        )),
+    }
 }
 
 fn need(v: Option<f64>, key: &str, case: &str) -> Result<f64, String> {
@@ -149,21 +195,59 @@ impl Case {
                     major_radius_m: need(s.major_radius_mm, "major_radius_mm", &s.case)? * 1e-3,
                     tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
                 };
-                let p = ThesisStepParams::default();
-                let profile = match s.profile.as_deref() {
-                    Some("w1") => Profile::W1(p),
-                    Some("w2") => Profile::W2(p),
-                    other => {
-                        return Err(format!(
-                        "[sph] case = \"profile-torus\": profile = {other:?}; use \"w1\" or \"w2\""
-                    ))
-                    }
-                };
+                let profile = thesis_profile(s)?;
                 Ok(Case::Profile { torus, profile })
             }
+            "profile-canal" => {
+                let d = CanalDimensions::default();
+                let mm = |v: Option<f64>, key: &str, default_m: f64| match v {
+                    None => Ok(default_m),
+                    v => need(v, key, &s.case).map(|x| x * 1e-3),
+                };
+                let dims = CanalDimensions {
+                    major_radius_m: mm(s.major_radius_mm, "major_radius_mm", d.major_radius_m)?,
+                    duct_radius_m: mm(s.tube_radius_mm, "tube_radius_mm", d.duct_radius_m)?,
+                    ampulla_radius_m: mm(
+                        s.ampulla_radius_mm,
+                        "ampulla_radius_mm",
+                        d.ampulla_radius_m,
+                    )?,
+                    ampulla_length_m: mm(
+                        s.ampulla_length_mm,
+                        "ampulla_length_mm",
+                        d.ampulla_length_m,
+                    )?,
+                    arc_deg: 360.0,
+                };
+                let cupula = CupulaParams {
+                    long_time_constant_s: match s.long_time_constant_s {
+                        None => CupulaParams::default().long_time_constant_s,
+                        v => need(v, "long_time_constant_s", &s.case)?,
+                    },
+                    ..CupulaParams::default()
+                };
+                cupula.validate().map_err(|e| format!("[sph] {e}"))?;
+                let canal = Canal { dims };
+                let gauge = match s.cupula_force.as_deref() {
+                    None | Some("duct") => canal.duct_gauge(),
+                    Some("slab") => Gauge::Slab,
+                    Some(other) => {
+                        return Err(format!(
+                            "[sph] cupula_force = \"{other}\": use \"duct\" (the default) or \
+                             \"slab\""
+                        ))
+                    }
+                };
+                Ok(Case::Canal {
+                    canal,
+                    profile: thesis_profile(s)?,
+                    cupula,
+                    gauge,
+                })
+            }
             other => Err(format!(
-                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus or profile-torus (the \
-                 canal with ampulla and the otoconium cases are not implemented yet)"
+                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus, profile-torus or \
+                 profile-canal"
             )),
         }
     }
@@ -175,6 +259,7 @@ impl Case {
             Case::Torus { torus, .. } | Case::Profile { torus, .. } => {
                 torus.tube_radius_m.powi(2) / (5.783 * nu)
             }
+            Case::Canal { canal, .. } => canal.dims.duct_radius_m.powi(2) / (5.783 * nu),
         }
     }
 
@@ -214,6 +299,18 @@ struct RunResult {
     vtk_files: usize,
     /// Run time of the reduced model on the same samples, s (profile cases).
     reduced_wall_s: Option<f64>,
+    /// Canal: `(t, V SPH, V reduced)`, the cupula's volume displacement, m^3.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    cupula: Vec<(f64, f64, f64)>,
+    /// Canal: largest difference of the cupula's volume displacement from the reduced
+    /// model's, over its largest |V|.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cupula_error: Option<f64>,
+    /// Canal: spacing, m, and sound speed, m/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dx_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    c0_m_s: Option<f64>,
 }
 
 /// Fluid and wall particles as a `.vtu` point cloud: velocity, density, pressure (the
@@ -307,15 +404,21 @@ impl RunResult {
             profile,
             vtk_files: 0,
             reduced_wall_s,
+            cupula: Vec::new(),
+            cupula_error: None,
+            dx_m: Some(sph.params.dx_m),
+            c0_m_s: Some(sph.params.c0_m_s),
         }
     }
 }
 
-/// Axial velocity across the section S1 (azimuth 0, the `x > 0` half-plane) in the plane
-/// `z = 0`: `(r - R, v_phi, analytic(r - R))`, sorted by `r - R`.
+/// Axial velocity across the section at azimuth 0 (`side = 1`, the `x > 0` half-plane)
+/// or pi (`side = -1`) in the plane `z = 0`: `(r - R, v_phi, analytic(r - R))`, sorted by
+/// `r - R`.
 fn section_profile(
     sph: &Sph<3>,
-    torus: &Torus,
+    major_radius_m: f64,
+    side: f64,
     analytic: impl Fn(f64) -> f64,
 ) -> Vec<(f64, f64, f64)> {
     let dx = sph.params.dx_m;
@@ -323,10 +426,10 @@ fn section_profile(
         .x
         .iter()
         .zip(&sph.v)
-        .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
+        .filter(|(x, _)| side * x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
         .map(|(x, v)| {
-            let r = x[0] - torus.major_radius_m;
-            (r, v[1], analytic(r))
+            let r = side * x[0] - major_radius_m;
+            (r, side * v[1], analytic(r))
         })
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -465,7 +568,7 @@ fn run_case(
                 pb.set_message(format!("{} steps", sph.stats.steps));
             }
             // No analytic profile for the reduced model (it gives the discharge only).
-            let pts = section_profile(&sph, torus, |_| f64::NAN);
+            let pts = section_profile(&sph, torus.major_radius_m, 1.0, |_| f64::NAN);
             RunResult::of(
                 &sph,
                 n,
@@ -476,6 +579,97 @@ fn run_case(
                 pts,
                 Some(reduced_wall_s),
             )
+        }
+        Case::Canal {
+            canal,
+            profile,
+            cupula,
+            gauge,
+        } => {
+            let profile = *profile;
+            let dx = canal.spacing_for(n);
+            let wmax = (0..=100)
+                .map(|k| profile.rate_rad_s(t_end * k as f64 / 100.0).abs())
+                .fold(0.0, f64::max);
+            let big_r = canal.dims.major_radius_m;
+            let c0 = spec.mach_factor * wmax * (big_r + canal.dims.ampulla_radius_m);
+            let mut sph = canal
+                .filled(dx, spec.nu_m2_s, c0)
+                .map_err(|e| format!("SPH set-up: {e}"))?;
+            let rho = sph.params.rho0_kg_m3;
+            let k = cupula.stiffness();
+            let mut cu = SealingCupula::new(k, dx, rho);
+            let times: Vec<f64> = (0..=samples)
+                .map(|k| t_end * k as f64 / samples as f64)
+                .collect();
+            let tr = Instant::now();
+            let sys = canal.lumped(rho, spec.nu_m2_s * rho, k);
+            let reduced =
+                lumped_response(canal, &sys, rho, &|t| profile.accel_rad_s2(t), &times, 1e-4);
+            let reduced_wall_s = tr.elapsed().as_secs_f64();
+            let width = 4.0 * dx;
+            let q_scale = reduced.iter().map(|x| x[1].abs()).fold(0.0, f64::max);
+            let v_scale = reduced.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
+            let (mut worst_q, mut worst_v): (f64, f64) = (0.0, 0.0);
+            series.push((0.0, 0.0, 0.0));
+            let mut cupula_series = vec![(0.0, 0.0, 0.0)];
+            let dt0 = sph.time_step().max(1e-300);
+            for k in 1..=samples {
+                while sph.t_s < times[k] * (1.0 - 1e-12) {
+                    let c = cu;
+                    let g = *gauge;
+                    let body = move |t: f64, x: &[f64; 3], v: &[f64; 3]| {
+                        canal.body_force(
+                            g,
+                            profile.rate_rad_s(t),
+                            profile.accel_rad_s2(t),
+                            &c,
+                            x,
+                            v,
+                        )
+                    };
+                    let dt = sph
+                        .step(&body, times[k] - sph.t_s)
+                        .map_err(|e| e.to_string())?;
+                    if dt < 1e-12 * dt0 && sph.t_s < times[k] * (1.0 - 1e-9) {
+                        return Err(vestib_sim::sph::SphError::StepCollapsed {
+                            t_s: sph.t_s,
+                            dt_s: dt,
+                        }
+                        .to_string());
+                    }
+                    cu.advance(&sph, dt);
+                    outside = outside.max(canal.outside(&sph, 0.5 * dx));
+                    writer.maybe(&sph);
+                }
+                // S1: opposite the cupula, in the duct.
+                let q = section_discharge(&sph, std::f64::consts::PI, width);
+                worst_q = worst_q.max((q - reduced[k][1]).abs() / q_scale);
+                worst_v = worst_v.max((cu.volume_m3 - reduced[k][0]).abs() / v_scale);
+                series.push((sph.t_s, q, reduced[k][1]));
+                cupula_series.push((sph.t_s, cu.volume_m3, reduced[k][0]));
+                pb.set_position((1000.0 * times[k] / t_end) as u64);
+                pb.set_message(format!("{} steps", sph.stats.steps));
+            }
+            // The reduced model's discharge as a quasi-steady Poiseuille profile in the duct.
+            let a = canal.dims.duct_radius_m;
+            let q_end = reduced[samples][1];
+            let pts = section_profile(&sph, big_r, -1.0, |r| {
+                2.0 * q_end / (std::f64::consts::PI * a * a) * (1.0 - (r / a).powi(2)).max(0.0)
+            });
+            let mut r = RunResult::of(
+                &sph,
+                n,
+                t0.elapsed().as_secs_f64(),
+                worst_q,
+                outside,
+                series,
+                pts,
+                Some(reduced_wall_s),
+            );
+            r.cupula = cupula_series;
+            r.cupula_error = Some(worst_v);
+            r
         }
         Case::Torus { torus, omega_rad_s } => {
             let w = *omega_rad_s;
@@ -507,7 +701,7 @@ fn run_case(
                 pb.set_message(format!("{} steps", sph.stats.steps));
             }
             let t_end_run = sph.t_s;
-            let pts = section_profile(&sph, torus, |r| {
+            let pts = section_profile(&sph, torus.major_radius_m, 1.0, |r| {
                 torus.spin_up_velocity(w, spec.nu_m2_s, r.abs(), t_end_run)
             });
             RunResult::of(
@@ -537,6 +731,7 @@ fn write_outputs(
     let (what, unit, scale, pos) = match case {
         Case::Channel(_) => ("centreline velocity", "mm/s", 1e3, "y (mm)"),
         Case::Torus { .. } | Case::Profile { .. } => ("discharge", "nl/s", 1e12, "r - R (mm)"),
+        Case::Canal { .. } => ("discharge at S1", "nl/s", 1e12, "r - R at S1 (mm)"),
     };
     let mut t = TextTable::new(
         title,
@@ -555,7 +750,7 @@ fn write_outputs(
     }
     let name = match case {
         Case::Channel(_) => "centreline",
-        Case::Torus { .. } | Case::Profile { .. } => "discharge",
+        Case::Torus { .. } | Case::Profile { .. } | Case::Canal { .. } => "discharge",
     };
     t.write_csv(&dir.join(format!("{name}.csv")))?;
     let ts: Vec<f64> = r.series.iter().map(|s| s.0).collect();
@@ -615,12 +810,68 @@ fn write_outputs(
             },
         ],
     )?;
-    Ok(vec![
+    let mut files = vec![
         format!("{name}.csv"),
         format!("{name}.png"),
         "profile.csv".into(),
         "profile.png".into(),
-    ])
+    ];
+    if !r.cupula.is_empty() {
+        let mut c = TextTable::new(
+            "cupula volume displacement",
+            &[
+                "t (s)",
+                "SPH (pl)",
+                "reduced (pl)",
+                "SPH pressure jump (Pa)",
+            ],
+        );
+        let k = match case {
+            Case::Canal { cupula, .. } => cupula.stiffness(),
+            _ => f64::NAN,
+        };
+        for &(ts, m, a) in &r.cupula {
+            c.row(vec![
+                format!("{ts:.6}"),
+                format!("{:.6e}", m * 1e15),
+                format!("{:.6e}", a * 1e15),
+                format!("{:.6e}", k * m),
+            ]);
+        }
+        c.write_csv(&dir.join("cupula.csv"))?;
+        let ts: Vec<f64> = r.cupula.iter().map(|s| s.0).collect();
+        let m: Vec<f64> = r.cupula.iter().map(|s| s.1 * 1e15).collect();
+        let a: Vec<f64> = r.cupula.iter().map(|s| s.2 * 1e15).collect();
+        plot_panels(
+            &dir.join("cupula.png"),
+            &format!("{title}: cupula volume displacement"),
+            &[Panel {
+                y_label: "cupula volume (pl)",
+                series: vec![
+                    Series {
+                        label: "SPH",
+                        t_s: &ts,
+                        y: &m,
+                        color: BLUE_,
+                    },
+                    Series {
+                        label: "reduced (lumped)",
+                        t_s: &ts,
+                        y: &a,
+                        color: ORANGE_,
+                    },
+                ],
+            }],
+        )?;
+        files.push("cupula.csv".into());
+        files.push("cupula.png".into());
+    }
+    Ok(files)
+}
+
+/// The resolution a scene asks for: fluid particles (profile-canal) or particles across.
+fn resolution(s: &SphSpec) -> usize {
+    s.fluid_particles.unwrap_or(s.particles_across)
 }
 
 fn load(path: &Path) -> Result<(SphScene, Case), String> {
@@ -629,7 +880,15 @@ fn load(path: &Path) -> Result<(SphScene, Case), String> {
     let scene: SphScene = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let s = &scene.sph;
     let positive = |x: f64| x.is_finite() && x > 0.0;
-    if s.particles_across < 4 || !positive(s.nu_m2_s) {
+    if s.case == "profile-canal" {
+        if s.fluid_particles.is_none_or(|n| n < 100) || !positive(s.nu_m2_s) {
+            return Err(format!(
+                "{}: [sph] case = \"profile-canal\" needs fluid_particles >= 100 (the thesis \
+                 used 1790, 7410 and 13637) and nu_m2_s > 0",
+                path.display()
+            ));
+        }
+    } else if s.particles_across < 4 || !positive(s.nu_m2_s) {
         return Err(format!(
             "{}: [sph] needs particles_across >= 4 and nu_m2_s > 0",
             path.display()
@@ -651,7 +910,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
     let r = run_case(
         &scene.sph,
         &case,
-        scene.sph.particles_across,
+        resolution(&scene.sph),
         vtk_every.map(|n| (n, dir.as_path())),
         json,
     )?;
@@ -659,7 +918,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
     let metric = match case {
         Case::Channel(_) => "relative L2 velocity error at the end",
         Case::Torus { .. } => "largest discharge error / |Q(0)|",
-        Case::Profile { .. } => {
+        Case::Profile { .. } | Case::Canal { .. } => {
             "largest difference of the S1 discharge from the reduced model / its largest |Q|"
         }
     };
@@ -692,6 +951,21 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
             100.0 * r.max_density_error,
             r.max_particles_outside
         );
+        if let Some(e) = r.cupula_error {
+            let last = r.cupula.last().copied().unwrap_or_default();
+            println!(
+                "cupula volume at the end: SPH {:.3} pl, reduced {:.3} pl; largest difference \
+                 {:.2} % of the reduced model's largest (the weakly compressible ampulla \
+                 sloshes through the cupula's section; raise mach_factor to lower it, see \
+                 vestib_sim::sph::canal)",
+                last.1 * 1e15,
+                last.2 * 1e15,
+                100.0 * e
+            );
+        }
+        if let Some(w) = r.reduced_wall_s {
+            println!("run time: SPH {:.2} s, reduced model {:.4} s", r.wall_s, w);
+        }
         println!(
             "wrote {} in {}{}",
             files.join(", "),
@@ -710,29 +984,44 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
 pub fn convergence(path: &Path, out: Option<&Path>) -> CmdResult {
     let (scene, case) = load(path)?;
     let levels = if scene.sph.levels.is_empty() {
-        vec![scene.sph.particles_across]
+        vec![resolution(&scene.sph)]
     } else {
         scene.sph.levels.clone()
     };
     let mut t = TextTable::new(
         &format!("{}: error against run time", scene.scene.description),
         &[
-            "Particles across",
+            if matches!(case, Case::Canal { .. }) {
+                "Fluid particles (target)"
+            } else {
+                "Particles across"
+            },
             "Fluid particles",
             "Steps",
             "Error",
             "Observed order",
+            "Cupula error",
             "Wall (s)",
+            "Reduced model (s)",
             "Particle-updates/s",
         ],
     );
     let mut prev: Option<(usize, f64)> = None;
     for &n in &levels {
         let r = run_case(&scene.sph, &case, n, None, false)?;
+        // Canal levels are particle counts: the spacing goes as N^(-1/3).
+        let per_spacing = if matches!(case, Case::Canal { .. }) {
+            1.0 / 3.0
+        } else {
+            1.0
+        };
         let order = prev
             .filter(|(np, ep)| *np < n && *ep > 0.0 && r.error > 0.0)
             .map_or(String::new(), |(np, ep)| {
-                format!("{:.2}", (ep / r.error).ln() / (n as f64 / np as f64).ln())
+                format!(
+                    "{:.2}",
+                    (ep / r.error).ln() / (per_spacing * (n as f64 / np as f64).ln())
+                )
             });
         prev = Some((n, r.error));
         t.row(vec![
@@ -741,7 +1030,10 @@ pub fn convergence(path: &Path, out: Option<&Path>) -> CmdResult {
             r.steps.to_string(),
             format!("{:.3e}", r.error),
             order,
+            r.cupula_error.map_or(String::new(), |e| format!("{e:.3e}")),
             format!("{:.3}", r.wall_s),
+            r.reduced_wall_s
+                .map_or(String::new(), |w| format!("{w:.4}")),
             format!("{:.3e}", r.particle_updates_per_s),
         ]);
     }

@@ -3,6 +3,7 @@
 //! C2 kernel ([`kernel`]) and a cell-linked neighbour list ([`cells`]), validated on
 //! flows with analytic solutions ([`poiseuille`]).
 
+pub mod canal;
 pub mod cells;
 pub mod kernel;
 pub mod poiseuille;

@@ -54,6 +54,14 @@ pub struct SphParams {
     pub max_density_error: f64,
     /// Rayon over particles (true) or one thread; results are identical. Default true.
     pub parallel: bool,
+    /// Diffuse only the density not in balance with the body force: the delta-SPH term
+    /// uses `rho_j - rho_i - rho0 f . (x_j - x_i) / c0^2` with `f` the mean body force of
+    /// the pair (the hydrostatic correction of Antuono et al. 2012, Comput. Phys.
+    /// Commun. 183:2570, for any body force). Without it, diffusion carries mass down
+    /// every pressure gradient a body force holds up, which short-circuits a pressure
+    /// jump such as the sealing cupula's. Default false (the analytic validation cases
+    /// have no such gradient).
+    pub hydrostatic_diffusion: bool,
 }
 
 impl SphParams {
@@ -71,6 +79,7 @@ impl SphParams {
             cfl: 0.25,
             max_density_error: 0.01,
             parallel: true,
+            hydrostatic_diffusion: false,
         }
     }
 
@@ -368,6 +377,18 @@ impl<const D: usize> Sph<D> {
         let nu4 = 4.0 * params.nu_m2_s;
         let diff = params.density_diffusion * h * params.c0_m_s;
         let no_slip = &self.no_slip;
+        let force_of = |i: usize| body(t, &x[i], &v[i]);
+        let forces: Vec<[f64; D]> = if params.parallel {
+            (0..nf).into_par_iter().map(force_of).collect()
+        } else {
+            (0..nf).map(force_of).collect()
+        };
+        let forces = &forces;
+        let hydro = if params.hydrostatic_diffusion {
+            0.5 * params.rho0_kg_m3 / c2
+        } else {
+            0.0
+        };
         let fluid = |i: usize| -> ([f64; D], f64) {
             let (xi, vi, ri) = (&x[i], &v[i], rho[i]);
             let d_i = match no_slip {
@@ -375,7 +396,7 @@ impl<const D: usize> Sph<D> {
                 NoSlip::Adami => 0.0,
             };
             let pi = eos(ri);
-            let mut a = body(t, xi, vi);
+            let mut a = forces[i];
             let mut dr = 0.0;
             cells.for_each_neighbour(xi, all_x, support, |j, d, r| {
                 if j == i {
@@ -395,8 +416,15 @@ impl<const D: usize> Sph<D> {
                 // grad_i W = f d
                 dr += m * f * dot(&vij, &d);
                 if j < nf && diff > 0.0 {
-                    // delta-SPH: 2 (rho_j - rho_i) (x_j - x_i) . grad_i W / r^2 V_j
-                    dr += diff * 2.0 * (rj - ri) * (-f) * r * r / (r * r + eta2) * m / rj;
+                    // delta-SPH: 2 (rho_j - rho_i) (x_j - x_i) . grad_i W / r^2 V_j, less the
+                    // hydrostatic part rho0 f . (x_j - x_i) / c0^2 (d = x_i - x_j).
+                    let drho_ji = if hydro > 0.0 {
+                        let fm: [f64; D] = std::array::from_fn(|k| forces[i][k] + forces[j][k]);
+                        rj - ri + hydro * dot(&fm, &d)
+                    } else {
+                        rj - ri
+                    };
+                    dr += diff * 2.0 * drho_ji * (-f) * r * r / (r * r + eta2) * m / rj;
                 }
                 let pterm = -m * (pi + pj) / (ri * rj) * f;
                 let vterm = m * nu4 * f * r * r / ((ri + rj) * (r * r + eta2));
