@@ -17,34 +17,45 @@
 //! ## The sealing cupula
 //!
 //! The cupula is an elastic diaphragm across the ampulla that moves with the endolymph:
-//! its volume displacement `V` is the volume that has passed the cupula's section, and
-//! it pushes back with the pressure jump `K V` of the lumped cupula model
-//! ([`crate::cupula::CupulaParams::stiffness`], `K = R_duct / T_l`), so the SPH flow and
-//! the reduced model share one cupula. The deflection is about a micrometre, far below
-//! any particle spacing, so moving wall particles could not represent it; we impose it
-//! the way immersed-boundary methods impose a membrane: a body force `-K V / (rho0 l)`
-//! along the canal on the fluid in a slab of thickness `l = 4 dx` across the ampulla
-//! (its integral across the slab is the pressure jump `K V`), with
-//! `dV/dt = sum_slab v_phi V_i / l`, the slab-averaged discharge.
+//! its volume displacement `V` is the volume that has passed the cupula's section
+//! (`dV/dt = sum_slab v_phi V_i / l`, the discharge averaged over a slab of thickness
+//! `l = 4 dx` at the cupula), and it pushes back with the pressure jump `K V` of the
+//! lumped cupula model ([`crate::cupula::CupulaParams::stiffness`], `K = R_duct / T_l`),
+//! so the SPH flow and the reduced model share one cupula. The deflection is about a
+//! micrometre, far below any particle spacing, so moving wall particles could not
+//! represent it; the jump is imposed as a body force, in one of two gauges ([`Gauge`]):
+//!
+//! - [`Gauge::Slab`], the literal membrane: `-K V / (rho0 l)` along the canal on the
+//!   fluid in the slab (its integral across the slab is the jump `K V`, as
+//!   immersed-boundary methods impose a membrane), with the rotating frame's Euler,
+//!   Coriolis and centrifugal forces where they act.
+//! - [`Gauge::Duct`] (the default): the loop's two circulations, the Euler force's
+//!   potential part `-alpha R^2 2 pi` and the cupula's `-K V / rho0`, spread along the
+//!   ring in proportion to the lumen's Poiseuille resistance per unit angle, with
+//!   Coriolis and the Euler force's rotational remainder where they act and no
+//!   centrifugal force. For an incompressible fluid this differs from the slab by the
+//!   gradient of a single-valued potential: the same flow, another pressure.
 //!
 //! ## Gravity and compressibility
 //!
 //! Gravity along the rotation axis (the thesis' set-up) only adds a hydrostatic pressure
 //! to an incompressible flow with no free surface, so it is left out: at the sound
 //! speeds used here its 12 Pa across the ampulla would compress the weakly compressible
-//! fluid by several per cent. The
-//! fluid's artificial compressibility is the limit of this model. Wherever the
+//! fluid by several per cent.
+//!
+//! The gauge matters because of the fluid's artificial compressibility. Wherever the
 //! incompressible endolymph would hold a pressure difference at once (the Euler force's
 //! pressure gradient along the wide ampulla, the cupula's jump `K V`), the weakly
 //! compressible one must first compress one side of the ampulla and expand the other,
 //! which takes a volume flux through the cupula's section of order `V_ampulla dp /
-//! (rho0 c0^2)`. The ampulla holds about half of the ring's fluid and the cupula's true
-//! displacement is only about 1.6 pl, so this flux is a large share of the cupula's
-//! displacement unless `c0` is far above the usual ten times the flow speed: at
-//! `c0 = 10 Omega (R + r_ampulla)` the cupula's volume runs about 50 % ahead of the
-//! lumped model's over the first 0.2 s of w1, at twice that sound speed 26 %. The
-//! discharge through the duct (S1) is set by the duct's resistance and is within 8 %
-//! at the thesis' resolutions either way. The measured ladder is in BENCHMARKS.md.
+//! (rho0 c0^2)`; and the compressed ampulla drains back only through the duct's
+//! resistance, over `R_duct V_ampulla / (rho0 c0^2)`, tens of seconds. The ampulla
+//! holds half of the ring's fluid and the cupula's true displacement is only about
+//! 1.6 pl, so in the slab gauge at `c0 = 10 Omega (R + r_ampulla)` the cupula's volume
+//! runs 50 % ahead of the duct's during w1's rise and ends at an eighth of it; it
+//! needs `c0` forty times the flow speed for 40 % (BENCHMARKS.md). In the duct gauge
+//! each section's drive balances its own resistance, the pressure stays nearly uniform
+//! and the cupula's volume follows the duct's within 3 % at ten times the flow speed.
 
 use super::solver::{Sph, SphError, SphParams};
 use super::torus::rotating_frame;

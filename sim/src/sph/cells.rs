@@ -1,10 +1,15 @@
-//! Cell-linked list for the SPH neighbour search: cells of edge `>= 2h` over a fixed
-//! box, optionally periodic per axis (minimum-image distances). Particles are binned by
-//! a stable counting sort, so neighbours are visited in a fixed order and results do not
-//! depend on the thread count.
+//! Cell-linked list for the SPH neighbour search: cells of edge `>= h` (half the kernel
+//! support `2h`) over a fixed box, optionally periodic per axis (minimum-image
+//! distances), searched two cells each way: in 3D the 5^3 half-cells hold 58 % of the
+//! candidates of the 3^3 full-support cells. Particles are binned by a stable counting
+//! sort, so neighbours are visited in a fixed order and results do not depend on the
+//! thread count; along `x` the five cells of a row are one contiguous run.
 
 // Index loops over small fixed-size arrays read more clearly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
+
+/// Cells searched each way from a particle's own: cells are `support / REACH` wide.
+const REACH: i64 = 2;
 
 /// A cell-linked list over `[lo, hi]`.
 #[derive(Clone, Debug)]
@@ -21,7 +26,8 @@ pub struct CellList<const D: usize> {
 /// Why a cell list cannot be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CellError {
-    /// A periodic axis is shorter than three cells: `2h` is too large for the period.
+    /// A periodic axis is shorter than three kernel supports (`2 REACH + 1` cells):
+    /// `2h` is too large for the period.
     PeriodTooShort {
         axis: usize,
         period: f64,
@@ -50,8 +56,9 @@ impl std::fmt::Display for CellError {
 }
 
 impl<const D: usize> CellList<D> {
-    /// Cells of edge at least `support` over `[lo, hi]`; `period[k] = Some(L)` makes axis
-    /// `k` periodic with period `L = hi[k] - lo[k]` (cells then tile it exactly).
+    /// Cells of edge at least `support / REACH` over `[lo, hi]`; `period[k] = Some(L)`
+    /// makes axis `k` periodic with period `L = hi[k] - lo[k]` (cells then tile it
+    /// exactly).
     pub fn new(
         lo: [f64; D],
         hi: [f64; D],
@@ -59,16 +66,17 @@ impl<const D: usize> CellList<D> {
         periodic: [bool; D],
     ) -> Result<Self, CellError> {
         let mut dims = [1usize; D];
-        let mut cell = [support; D];
+        let edge = support / REACH as f64;
+        let mut cell = [edge; D];
         let mut period = [None; D];
         for k in 0..D {
             let len = hi[k] - lo[k];
             if !(len.is_finite() && len > 0.0 && support > 0.0) {
                 return Err(CellError::BadBox);
             }
-            let n = ((len / support).floor() as usize).max(1);
+            let n = ((len / edge).floor() as usize).max(1);
             if periodic[k] {
-                if n < 3 {
+                if n < (2 * REACH + 1) as usize {
                     return Err(CellError::PeriodTooShort {
                         axis: k,
                         period: len,
@@ -79,7 +87,7 @@ impl<const D: usize> CellList<D> {
                 cell[k] = len / n as f64;
                 dims[k] = n;
             } else {
-                dims[k] = (len / support).ceil().max(1.0) as usize;
+                dims[k] = (len / edge).ceil().max(1.0) as usize;
             }
         }
         Ok(CellList {
@@ -174,15 +182,22 @@ impl<const D: usize> CellList<D> {
     ) {
         let c0 = self.coord(xi);
         let s2 = support * support;
-        let mut off = [0i64; D];
-        for k in 0..D {
-            off[k] = -1;
-        }
+        let n0 = self.dims[0] as i64;
+        let mut visit = |li_from: usize, li_to: usize| {
+            for &j in &self.sorted[self.start[li_from]..self.start[li_to + 1]] {
+                let d = self.delta(xi, &x[j]);
+                let r2: f64 = d.iter().map(|t| t * t).sum();
+                if r2 < s2 {
+                    f(j, d, r2.sqrt());
+                }
+            }
+        };
+        // Offsets of the axes above x; x is walked as a run.
+        let mut off = [-REACH; D];
         loop {
-            // The neighbouring cell, wrapped on periodic axes, skipped off the box.
             let mut c = [0usize; D];
             let mut ok = true;
-            for k in 0..D {
+            for k in 1..D {
                 let t = c0[k] as i64 + off[k];
                 let n = self.dims[k] as i64;
                 if self.period[k].is_some() {
@@ -195,25 +210,32 @@ impl<const D: usize> CellList<D> {
                 }
             }
             if ok {
-                let li = self.linear(&c);
-                for &j in &self.sorted[self.start[li]..self.start[li + 1]] {
-                    let d = self.delta(xi, &x[j]);
-                    let r2: f64 = d.iter().map(|t| t * t).sum();
-                    if r2 < s2 {
-                        f(j, d, r2.sqrt());
+                let (lo, hi) = (c0[0] as i64 - REACH, c0[0] as i64 + REACH);
+                if self.period[0].is_some() && (lo < 0 || hi >= n0) {
+                    // A wrapped row: cell by cell, in offset order.
+                    for t in lo..=hi {
+                        c[0] = t.rem_euclid(n0) as usize;
+                        let li = self.linear(&c);
+                        visit(li, li);
                     }
+                } else {
+                    c[0] = lo.max(0) as usize;
+                    let from = self.linear(&c);
+                    c[0] = hi.min(n0 - 1) as usize;
+                    let to = self.linear(&c);
+                    visit(from, to);
                 }
             }
-            let mut k = 0;
+            let mut k = 1;
             loop {
-                if k == D {
+                if k >= D {
                     return;
                 }
-                if off[k] < 1 {
+                if off[k] < REACH {
                     off[k] += 1;
                     break;
                 }
-                off[k] = -1;
+                off[k] = -REACH;
                 k += 1;
             }
         }

@@ -215,6 +215,9 @@ pub struct Sph<const D: usize> {
     drho: Vec<f64>,
     all_x: Vec<[f64; D]>,
     cells: CellList<D>,
+    /// The fluid particles alone, for the walls' sums (a wall needs only its fluid
+    /// neighbours; near a wall two thirds of the neighbours are walls).
+    fluid_cells: CellList<D>,
     /// Particle mass `rho0 dx^D`, kg (per metre in 2D).
     pub mass: f64,
     /// Time, s.
@@ -274,6 +277,7 @@ impl<const D: usize> Sph<D> {
             a: vec![[0.0; D]; n],
             drho: vec![0.0; n],
             all_x: Vec::new(),
+            fluid_cells: cells.clone(),
             cells,
             t_s: 0.0,
             stats: SphStats::default(),
@@ -319,6 +323,7 @@ impl<const D: usize> Sph<D> {
         self.all_x.extend_from_slice(&self.x);
         self.all_x.extend_from_slice(&self.wall_x);
         self.cells.build(&self.all_x);
+        self.fluid_cells.build(&self.x);
         let t = self.t_s;
         let support = self.kernel.support();
         let (kernel, cells, all_x) = (&self.kernel, &self.cells, &self.all_x);
@@ -331,20 +336,20 @@ impl<const D: usize> Sph<D> {
         // hydrostatic term of the body force; no-slip ghost velocity 2 v_w - v~.
         let wall_x = &self.wall_x;
         let wall_v = &self.wall_v;
+        let fluid_cells = &self.fluid_cells;
         let wall = |w: usize| -> (f64, f64, [f64; D]) {
             let xw = &wall_x[w];
             let g = body(t, xw, &wall_v[w]);
             let (mut sw, mut sp, mut sr) = (0.0, 0.0, [0.0; D]);
             let mut sv = [0.0; D];
-            cells.for_each_neighbour(xw, all_x, support, |j, d, r| {
-                if j < nf {
-                    let wgt = kernel.w(r);
-                    sw += wgt;
-                    sp += eos(rho[j]) * wgt;
-                    for k in 0..D {
-                        sr[k] += rho[j] * d[k] * wgt;
-                        sv[k] += v[j][k] * wgt;
-                    }
+            // The fluid particles in the same cells and order as in the full list.
+            fluid_cells.for_each_neighbour(xw, x, support, |j, d, r| {
+                let wgt = kernel.w(r);
+                sw += wgt;
+                sp += eos(rho[j]) * wgt;
+                for k in 0..D {
+                    sr[k] += rho[j] * d[k] * wgt;
+                    sv[k] += v[j][k] * wgt;
                 }
             });
             if sw <= 0.0 {
