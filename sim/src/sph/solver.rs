@@ -22,6 +22,7 @@
 use super::cells::{CellError, CellList};
 use super::kernel::WendlandC2;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// SPH parameters. `Copy`; see each field for its unit and default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -173,6 +174,72 @@ impl From<CellError> for SphError {
     }
 }
 
+/// The hydrodynamic load on a [`RigidBody`] at one rate evaluation: the exact negative
+/// of what its wall particles exert on the fluid through the pressure and viscous terms
+/// (so fluid plus body momentum changes only by the external force).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyLoad<const D: usize> {
+    /// Force on the body, N (N/m in 2D).
+    pub force_n: [f64; D],
+    /// Torque about the body's centre, N m (2D: only the `z` component, N m/m). The
+    /// pair forces are applied at the body particles' positions.
+    pub torque_nm: [f64; 3],
+}
+
+/// A rigid body made of a contiguous range of the wall particles, two-way coupled to the
+/// fluid: it translates with one velocity (rotation is not integrated; the torque is
+/// reported), driven by `external_force_n` and the fluid's [`BodyLoad`]. Its particles
+/// are dummy wall particles as in Adami et al. (2012) whose prescribed velocity is the
+/// body's; their extrapolated pressure uses the body force minus the body's
+/// acceleration, taken from the previous rate evaluation (the pressures are needed to
+/// get the load, so the acceleration lags by one evaluation, half a step).
+///
+/// Time stepping (in [`Sph::step`]) is kick-drift-kick like the fluid's: half kick with
+/// the last acceleration, drift of the centre and of every body particle, rates (which
+/// set the new load and acceleration), closing half kick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidBody<const D: usize> {
+    /// Its particles, indices into [`Sph::wall_x`].
+    pub walls: Range<usize>,
+    /// Mass, kg (per metre in 2D). In a reduced-gravity set-up (no gravity on the
+    /// fluid) this is still the full mass `rho_p V`: the fluid's inertia is in the fluid.
+    pub mass_kg: f64,
+    /// External force, N (N/m in 2D), e.g. the submerged weight `(rho_p - rho_f) V g`.
+    pub external_force_n: [f64; D],
+    /// Centre (reference point of the torque), m; moves with the body.
+    pub centre_m: [f64; D],
+    /// Velocity, m/s.
+    pub v_m_s: [f64; D],
+    /// Acceleration at the last rate evaluation, m/s^2.
+    pub a_mps2: [f64; D],
+    /// Hydrodynamic load at the last rate evaluation.
+    pub load: BodyLoad<D>,
+}
+
+impl<const D: usize> RigidBody<D> {
+    /// A body of wall particles `walls` at rest, centre `centre_m`, mass `mass_kg`,
+    /// external force `external_force_n`.
+    pub fn at_rest(
+        walls: Range<usize>,
+        mass_kg: f64,
+        external_force_n: [f64; D],
+        centre_m: [f64; D],
+    ) -> Self {
+        RigidBody {
+            walls,
+            mass_kg,
+            external_force_n,
+            centre_m,
+            v_m_s: [0.0; D],
+            a_mps2: [0.0; D],
+            load: BodyLoad {
+                force_n: [0.0; D],
+                torque_nm: [0.0; 3],
+            },
+        }
+    }
+}
+
 /// Run counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SphStats {
@@ -212,6 +279,16 @@ pub struct Sph<const D: usize> {
     pub t_s: f64,
     pub stats: SphStats,
     rates_fresh: bool,
+    rigid: Option<RigidBody<D>>,
+}
+
+/// `r x f` with `D = 2` vectors embedded in the `x-y` plane.
+#[inline]
+fn cross<const D: usize>(r: &[f64; D], f: &[f64; D]) -> [f64; 3] {
+    let g = |v: &[f64; D], k: usize| if k < D { v[k] } else { 0.0 };
+    let (r0, r1, r2) = (g(r, 0), g(r, 1), g(r, 2));
+    let (f0, f1, f2) = (g(f, 0), g(f, 1), g(f, 2));
+    [r1 * f2 - r2 * f1, r2 * f0 - r0 * f2, r0 * f1 - r1 * f0]
 }
 
 #[inline]
@@ -269,12 +346,51 @@ impl<const D: usize> Sph<D> {
             t_s: 0.0,
             stats: SphStats::default(),
             rates_fresh: false,
+            rigid: None,
         })
     }
 
     /// The kernel.
     pub fn kernel(&self) -> &WendlandC2<D> {
         &self.kernel
+    }
+
+    /// Makes wall particles `body.walls` a moving rigid body (replacing any earlier one):
+    /// their prescribed velocity becomes the body's. Errors if the range is empty or
+    /// outside the walls, or the mass is not positive and finite.
+    pub fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
+        let nw = self.wall_x.len();
+        if body.walls.is_empty() || body.walls.end > nw {
+            return Err(SphError::Setup(format!(
+                "the rigid body's wall particles {:?} must be a non-empty range inside the \
+                 {nw} wall particles; append the body's particles to the walls and pass \
+                 their range",
+                body.walls
+            )));
+        }
+        if !(body.mass_kg.is_finite() && body.mass_kg > 0.0) {
+            return Err(SphError::Setup(format!(
+                "the rigid body's mass {} kg must be positive and finite",
+                body.mass_kg
+            )));
+        }
+        let finite = |v: &[f64; D]| v.iter().all(|c| c.is_finite());
+        if !(finite(&body.external_force_n) && finite(&body.centre_m) && finite(&body.v_m_s)) {
+            return Err(SphError::Setup(format!(
+                "the rigid body's force, centre and velocity must be finite: {body:?}"
+            )));
+        }
+        for w in body.walls.clone() {
+            self.wall_v[w] = body.v_m_s;
+        }
+        self.rigid = Some(body);
+        self.rates_fresh = false;
+        Ok(())
+    }
+
+    /// The rigid body, if any.
+    pub fn rigid_body(&self) -> Option<&RigidBody<D>> {
+        self.rigid.as_ref()
     }
 
     /// Number of fluid particles.
@@ -303,8 +419,12 @@ impl<const D: usize> Sph<D> {
         self.cells.delta(a, b)
     }
 
-    /// Rates `dv/dt`, `drho/dt` at the current state and time `t_s`.
-    pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<(), SphError> {
+    /// Rates `dv/dt`, `drho/dt` at the current state and time `t_s`, and the load on the
+    /// rigid body (zero without one), which also sets the body's load and acceleration.
+    /// The load is summed per fluid particle (its interactions with the body's particles,
+    /// in neighbour order) and then over the fluid particles in index order, so it is the
+    /// same in the parallel and serial modes.
+    pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
         let nf = self.x.len();
         self.all_x.clear();
         self.all_x.extend_from_slice(&self.x);
@@ -319,12 +439,23 @@ impl<const D: usize> Sph<D> {
         let eos = |r: f64| c2 * (r - params.rho0_kg_m3) + params.background_pressure_pa;
 
         // Walls (Adami 2012, eqs. 22-28): Shepard-weighted fluid pressure plus the
-        // hydrostatic term of the body force; no-slip ghost velocity 2 v_w - v~.
+        // hydrostatic term of the body force minus the wall's acceleration (zero for the
+        // fixed walls; the rigid body's from the last evaluation); no-slip ghost velocity
+        // 2 v_w - v~.
         let wall_x = &self.wall_x;
         let wall_v = &self.wall_v;
+        let (rigid_walls, rigid_a, rigid_c) = match &self.rigid {
+            Some(b) => (b.walls.clone(), b.a_mps2, b.centre_m),
+            None => (0..0, [0.0; D], [0.0; D]),
+        };
         let wall = |w: usize| -> (f64, f64, [f64; D]) {
             let xw = &wall_x[w];
-            let g = body(t, xw, &wall_v[w]);
+            let mut g = body(t, xw, &wall_v[w]);
+            if rigid_walls.contains(&w) {
+                for k in 0..D {
+                    g[k] -= rigid_a[k];
+                }
+            }
             let (mut sw, mut sp, mut sr) = (0.0, 0.0, [0.0; D]);
             let mut sv = [0.0; D];
             cells.for_each_neighbour(xw, all_x, support, |j, d, r| {
@@ -368,7 +499,9 @@ impl<const D: usize> Sph<D> {
         let nu4 = 4.0 * params.nu_m2_s;
         let diff = params.density_diffusion * h * params.c0_m_s;
         let no_slip = &self.no_slip;
-        let fluid = |i: usize| -> ([f64; D], f64) {
+        // Per fluid particle: dv/dt, drho/dt, and the force and torque it exerts on the
+        // rigid body (minus its mass times its acceleration due to the body's particles).
+        let fluid = |i: usize| -> ([f64; D], f64, [f64; D], [f64; 3]) {
             let (xi, vi, ri) = (&x[i], &v[i], rho[i]);
             let d_i = match no_slip {
                 NoSlip::Morris { distance, .. } => distance(xi),
@@ -377,6 +510,8 @@ impl<const D: usize> Sph<D> {
             let pi = eos(ri);
             let mut a = body(t, xi, vi);
             let mut dr = 0.0;
+            let mut on_body = [0.0; D];
+            let mut torque = [0.0; 3];
             cells.for_each_neighbour(xi, all_x, support, |j, d, r| {
                 if j == i {
                     return;
@@ -411,23 +546,54 @@ impl<const D: usize> Sph<D> {
                     }
                     _ => std::array::from_fn(|k| vi[k] - vj_visc[k]),
                 };
+                let mut da = [0.0; D];
                 for k in 0..D {
-                    a[k] += pterm * d[k] + vterm * vrel[k];
+                    da[k] = pterm * d[k] + vterm * vrel[k];
+                    a[k] += da[k];
+                }
+                if j >= nf && rigid_walls.contains(&(j - nf)) {
+                    // Newton's third law: the body particle feels -m da.
+                    let f: [f64; D] = std::array::from_fn(|k| -m * da[k]);
+                    let arm = cells.delta(&wall_x[j - nf], &rigid_c);
+                    let tq = cross(&arm, &f);
+                    for k in 0..D {
+                        on_body[k] += f[k];
+                    }
+                    for k in 0..3 {
+                        torque[k] += tq[k];
+                    }
                 }
             });
-            (a, dr)
+            (a, dr, on_body, torque)
         };
-        let out: Vec<([f64; D], f64)> = if params.parallel {
+        type Out<const D: usize> = ([f64; D], f64, [f64; D], [f64; 3]);
+        let out: Vec<Out<D>> = if params.parallel {
             (0..nf).into_par_iter().map(fluid).collect()
         } else {
             (0..nf).map(fluid).collect()
         };
-        for (i, (a, d)) in out.into_iter().enumerate() {
+        let mut load = BodyLoad {
+            force_n: [0.0; D],
+            torque_nm: [0.0; 3],
+        };
+        for (i, (a, d, f, tq)) in out.into_iter().enumerate() {
             self.a[i] = a;
             self.drho[i] = d;
+            for k in 0..D {
+                load.force_n[k] += f[k];
+            }
+            for k in 0..3 {
+                load.torque_nm[k] += tq[k];
+            }
+        }
+        if let Some(b) = &mut self.rigid {
+            b.load = load;
+            for k in 0..D {
+                b.a_mps2[k] = (b.external_force_n[k] + load.force_n[k]) / b.mass_kg;
+            }
         }
         self.rates_fresh = true;
-        Ok(())
+        Ok(load)
     }
 
     /// The adaptive time step for the current state and rates, s.
@@ -445,6 +611,8 @@ impl<const D: usize> Sph<D> {
     }
 
     /// Advances by one adaptive step no longer than `max_dt_s`; returns the step taken.
+    /// A rigid body moves with the fluid (see [`RigidBody`]); if its velocity or centre
+    /// turns non-finite, the error names particle `n_fluid() + walls.start`.
     pub fn step(&mut self, body: &BodyForce<'_, D>, max_dt_s: f64) -> Result<f64, SphError> {
         if !self.rates_fresh {
             self.rates(body)?;
@@ -465,8 +633,44 @@ impl<const D: usize> Sph<D> {
             self.cells.wrap(&mut self.x[i]);
             self.rho[i] += half * self.drho[i];
         }
+        if let Some(b) = &mut self.rigid {
+            let mut shift = [0.0; D];
+            for k in 0..D {
+                b.v_m_s[k] += half * b.a_mps2[k];
+                shift[k] = dt * b.v_m_s[k];
+                b.centre_m[k] += shift[k];
+            }
+            for w in b.walls.clone() {
+                for k in 0..D {
+                    self.wall_x[w][k] += shift[k];
+                }
+                self.cells.wrap(&mut self.wall_x[w]);
+                self.wall_v[w] = b.v_m_s;
+            }
+        }
         self.t_s += dt;
         self.rates(body)?;
+        if let Some(b) = &mut self.rigid {
+            for k in 0..D {
+                b.v_m_s[k] += half * b.a_mps2[k];
+            }
+            if b.v_m_s
+                .iter()
+                .chain(b.centre_m.iter())
+                .any(|c| !c.is_finite())
+            {
+                return Err(SphError::NonFinite {
+                    t_s: self.t_s,
+                    step: self.stats.steps,
+                    particle: self.x.len() + b.walls.start,
+                });
+            }
+            // The body's particles show the end-of-step velocity; the next step's rates
+            // see the next half-step velocity, as the fluid's do.
+            for w in b.walls.clone() {
+                self.wall_v[w] = b.v_m_s;
+            }
+        }
         let mut err: f64 = 0.0;
         let rho0 = self.params.rho0_kg_m3;
         for i in 0..self.x.len() {
