@@ -6,6 +6,7 @@
 pub mod cells;
 pub mod kernel;
 pub mod poiseuille;
+pub mod settling;
 pub mod solver;
 pub mod torus;
 
