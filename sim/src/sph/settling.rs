@@ -69,7 +69,7 @@ pub struct Settling {
     /// Run length in viscous times of the tube, `t_end = duration R_c^2 / nu`. Default
     /// 0.6: the slowest tube mode decays as `exp(-5.78 nu t / R_c^2)`, to 7 % at the
     /// start of the averaging window (0.45) and 3 % at its end; measured, the mean over
-    /// the last quarter changes by 0.13 % from the quarter before at 6 across.
+    /// the last quarter differs by 0.1 % from the quarter before at 4 and 6 across.
     pub duration_viscous_times: f64,
     /// The terminal speed is the time-weighted mean settling speed over this last
     /// fraction of the run. Default 0.25.
@@ -460,10 +460,11 @@ mod tests {
     #[test]
     fn settles_near_the_wall_corrected_stokes_speed_at_4_across() {
         // 4 particles across the sphere (a = 14.77 um volume-equivalent, k = 0.295):
-        // measured +28.6 % (too fast: the support, 1.5 sphere radii, is poorly filled at
-        // the convex surface, so the no-slip coupling is too weak). The ladder in the
-        // report converges at about second order (+11.7 % at 6 across). Bound: the
-        // measured value to within 3 points either way.
+        // measured +27.05 %, too fast: the kernel support (2h = 0.75 of the sphere's
+        // diameter) hangs over the convex surface, so the no-slip coupling is too weak.
+        // The error falls about as 0.5 (h / a)^2 (+11.7 % at 6 across; the example's
+        // ladder). Bound: the measured value to within 1.5 points either way, so that
+        // a change to the coupling that moves it shows up.
         let set = Settling::default();
         let run = set.run(4, None, |_, _| {}).unwrap();
         println!(
@@ -485,7 +486,7 @@ mod tests {
             run.drift
         );
         assert!(
-            run.relative_error > 0.255 && run.relative_error < 0.315,
+            run.relative_error > 0.255 && run.relative_error < 0.285,
             "{}",
             run.relative_error
         );

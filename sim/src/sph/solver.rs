@@ -15,6 +15,12 @@
 //! Every particle's sums run over its neighbours in the cell list's fixed order and
 //! write only that particle's rates, so the parallel (rayon) and serial modes give
 //! bit-identical results.
+//!
+//! A range of the wall particles may be one moving [`RigidBody`] (an otoconium): it
+//! receives the exact reaction of the pressure and viscous forces its particles exert
+//! on the fluid, summed per fluid particle and then in index order (also
+//! bit-identical), and translates with the fluid's kick-drift-kick step. Without one,
+//! every result is bit-identical to the solver without this feature.
 
 // Index loops over small fixed-size arrays read more clearly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
@@ -250,7 +256,8 @@ pub struct SphStats {
     pub dt_s: f64,
 }
 
-/// A weakly compressible SPH fluid with fixed dummy-particle walls.
+/// A weakly compressible SPH fluid with dummy-particle walls, fixed or moving at
+/// prescribed velocities, and optionally one rigid body made of some of them.
 pub struct Sph<const D: usize> {
     pub params: SphParams,
     kernel: WendlandC2<D>,
