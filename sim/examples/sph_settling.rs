@@ -2,10 +2,32 @@
 //! wall-corrected Stokes speed (`vestib_sim::sph::settling`).
 //!
 //! `cargo run --release -p vestib-sim --example sph_settling -- [n ...] [--duration T]
-//! [--tau-c E] [--series]`: `n` particles across the sphere's diameter (default 6 8 10 12), `T` the
-//! run length in viscous times `R_c^2 / nu` (default 0.6), `--tau-c E` the
+//! [--tau-c E] [--series]`: `n` particles across the sphere's diameter (default 6 8 10
+//! 12), `T` the run length in viscous times `R_c^2 / nu` (default 0.6), `--tau-c E` the
 //! compressibility transient that sets c0 (default 0.02), `--series` prints every 50th
 //! sample of the speed history.
+//!
+//! Measured (release, 2 cores, defaults: a_p = 15 um, R_c = 50 um, caps 100 um from the
+//! sphere, 0.6 R_c^2 / nu = 1.76 ms, terminal = mean over the last quarter; error =
+//! terminal / reference - 1, the reference using the lattice sphere's volume-equivalent
+//! radius; wall times marked * ran alongside compiles and tests; the results are
+//! deterministic, identical on a rerun):
+//!
+//! | across | fluid | steps | terminal (um/s) | reference (um/s) | error | wall (s) |
+//! |---:|---:|---:|---:|---:|---:|---:|
+//! | 4 | 4 168 | 551 | 518.70 | 408.26 | +27.05 % | 17.6* (test) |
+//! | 6 | 14 400 | 841 | 485.96 | 434.99 | +11.72 % | 68.4 |
+//! | 8 | 34 192 | 1 122 | 445.15 | 418.99 | +6.24 % | 155.0 |
+//! | 9 | 48 256 | 1 254 | 434.49 | 416.09 | +4.42 % | 402.0* |
+//! | 10 | 65 720 | 1 389 | 434.66 | 420.08 | +3.47 % | 541.0* |
+//! | 12 | 115 376 | 1 672 | 426.54 | 414.78 | +2.83 % | 899.6 |
+//!
+//! The error falls at about second order in `h / a` (too fast: the kernel support hangs
+//! over the sphere's convex surface); 9 across is the coarsest within 5 %. The speed
+//! rings by about +-0.6 % (the sealed tube's compressibility) over the averaging
+//! window; the mean of the last quarter differs from the quarter before by 0.06-0.25 %.
+//! Density error about 1e-4 at every resolution, no fluid particle escaped, the
+//! sphere's centre stays on the axis to 1e-21 m and the torque on it is at rounding.
 
 use std::time::Instant;
 use vestib_sim::sph::settling::Settling;
