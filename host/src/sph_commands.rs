@@ -13,7 +13,7 @@
 //!
 //! [sph]
 //! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus | profile-torus |
-//!                            # profile-canal
+//!                            # profile-canal | otoconium-settling
 //! nu_m2_s = 0.85e-6          # kinematic viscosity (endolymph)
 //! particles_across = 40      # channel width / dx, or tube diameter / dx
 //! levels = [10, 20, 40]      # resolutions of `vestib convergence` (profile-canal:
@@ -41,6 +41,10 @@
 //! ampulla_radius_mm = 0.6    # default: vestib_sim::geometry::CanalDimensions
 //! ampulla_length_mm = 1.2    # taper from the ampulla to the duct
 //! long_time_constant_s = 5   # the cupula's T_l; K = R_duct / T_l (CupulaParams)
+//! # otoconium-settling: a rigid sphere settling on the axis of a sealed tube
+//! # (vestib_sim::sph::settling), particles_across = across the sphere's diameter:
+//! sphere_radius_um = 15      # default 15 (the largest otoconia)
+//! tube_radius_um = 50        # default 50 (k = 0.3)
 //! cupula_force = "duct"      # "duct": the Euler force's and the cupula's circulations
 //!                            # act along the duct; "slab": where they act, the
 //!                            # cupula as a membrane slab (vestib_sim::sph::canal::Gauge)
@@ -59,6 +63,7 @@ use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::motion::profiles::{Profile, ThesisStepParams};
 use vestib_sim::sph::canal::{lumped_response, section_discharge, Canal, Gauge, SealingCupula};
 use vestib_sim::sph::poiseuille::Channel;
+use vestib_sim::sph::settling::Settling;
 use vestib_sim::sph::torus::{reduced_discharge, rotating_frame, Torus};
 use vestib_sim::sph::Sph;
 
@@ -99,6 +104,8 @@ struct SphSpec {
     ampulla_length_mm: Option<f64>,
     long_time_constant_s: Option<f64>,
     cupula_force: Option<String>,
+    sphere_radius_um: Option<f64>,
+    tube_radius_um: Option<f64>,
 }
 
 fn default_nu() -> f64 {
@@ -143,6 +150,7 @@ enum Case {
         cupula: CupulaParams,
         gauge: Gauge,
     },
+    Settling(Settling),
 }
 
 /// The thesis' profile named by `profile = "w1" | "w2"`.
@@ -245,9 +253,26 @@ impl Case {
                     gauge,
                 })
             }
+            "otoconium-settling" => {
+                let d = Settling::default();
+                let um = |v: Option<f64>, key: &str, default_m: f64| match v {
+                    None => Ok(default_m),
+                    v => need(v, key, &s.case).map(|x| x * 1e-6),
+                };
+                let nu_default = default_nu();
+                Ok(Case::Settling(Settling {
+                    sphere_radius_m: um(s.sphere_radius_um, "sphere_radius_um", d.sphere_radius_m)?,
+                    tube_radius_m: um(s.tube_radius_um, "tube_radius_um", d.tube_radius_m)?,
+                    fluid: vestib_sim::otoconia::Fluid {
+                        viscosity_pa_s: d.fluid.viscosity_pa_s * s.nu_m2_s / nu_default,
+                        ..d.fluid
+                    },
+                    ..d
+                }))
+            }
             other => Err(format!(
-                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus, profile-torus or \
-                 profile-canal"
+                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus, profile-torus, \
+                 profile-canal or otoconium-settling"
             )),
         }
     }
@@ -260,11 +285,18 @@ impl Case {
                 torus.tube_radius_m.powi(2) / (5.783 * nu)
             }
             Case::Canal { canal, .. } => canal.dims.duct_radius_m.powi(2) / (5.783 * nu),
+            Case::Settling(s) => s.tube_radius_m.powi(2) / nu,
         }
     }
 
     /// End time of a run, s.
     fn t_end_s(&self, s: &SphSpec) -> Result<f64, String> {
+        if let Case::Settling(st) = self {
+            // Its own default run length (Settling::duration_viscous_times).
+            return Ok(s
+                .t_end_s
+                .unwrap_or(st.duration_viscous_times * self.tau_s(s.nu_m2_s)));
+        }
         let t = match s.t_end_s {
             Some(t) => t,
             None => s.t_end_over_tau * self.tau_s(s.nu_m2_s),
@@ -311,6 +343,29 @@ struct RunResult {
     dx_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     c0_m_s: Option<f64>,
+    /// Otoconium settling: the sphere's terminal speed against the reference.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    settling: Option<SettlingSummary>,
+}
+
+/// The settling sphere's result.
+#[derive(Clone, Debug, serde::Serialize)]
+struct SettlingSummary {
+    /// Terminal speed: the time-weighted mean over the run's last quarter, m/s.
+    terminal_m_s: f64,
+    /// Wall-corrected Stokes speed of the volume-equivalent sphere, m/s.
+    reference_m_s: f64,
+    /// `terminal / reference - 1`.
+    signed_error: f64,
+    /// Volume-equivalent radius of the sphere's particles, m.
+    sphere_radius_m: f64,
+    /// Bohlin's wall factor `lambda_w(a / R_c)`.
+    wall_factor: f64,
+    /// Relative change of the mean from the quarter before the last.
+    drift: f64,
+    /// `v a / nu`.
+    reynolds: f64,
+    sphere_particles: usize,
 }
 
 /// Fluid and wall particles as a `.vtu` point cloud: velocity, density, pressure (the
@@ -408,6 +463,7 @@ impl RunResult {
             cupula_error: None,
             dx_m: Some(sph.params.dx_m),
             c0_m_s: Some(sph.params.c0_m_s),
+            settling: None,
         }
     }
 }
@@ -671,6 +727,69 @@ fn run_case(
             r.cupula_error = Some(worst_v);
             r
         }
+        Case::Settling(st) => {
+            let mut profile = Vec::new();
+            let t_run = case.t_end_s(spec)?;
+            let run = st
+                .run(n, Some(t_run), |sph, state| {
+                    writer.maybe(sph);
+                    if state.t_s >= t_run * (1.0 - 1e-9) {
+                        // The axial velocity across the tube at the sphere's height.
+                        let dx = sph.params.dx_m;
+                        let c = state.centre_m;
+                        profile = sph
+                            .x
+                            .iter()
+                            .zip(&sph.v)
+                            .filter(|(x, _)| (x[2] - c[2]).abs() < dx && x[1].abs() < dx)
+                            .map(|(x, v)| (x[0], v[2], f64::NAN))
+                            .collect();
+                        profile.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    }
+                    pb.set_position((1000.0 * state.t_s / t_run) as u64);
+                    pb.set_message(format!("{} steps", sph.stats.steps));
+                })
+                .map_err(|e| e.to_string())?;
+            let wall_s = t0.elapsed().as_secs_f64();
+            // Every step is a sample; keep about 200 rows.
+            let every = (run.series.len() / 200).max(1);
+            let series = run
+                .series
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| i % every == 0 || *i + 1 == run.series.len())
+                .map(|(_, s)| (s.t_s, s.speed_m_s, s.reference_m_s))
+                .collect();
+            RunResult {
+                particles_across: n,
+                fluid_particles: run.n_fluid,
+                wall_particles: run.n_tube_walls + run.n_sphere,
+                steps: run.steps,
+                wall_s,
+                particle_updates_per_s: (run.n_fluid * run.steps) as f64 / wall_s,
+                error: run.relative_error.abs(),
+                max_density_error: run.max_density_error,
+                max_particles_outside: run.escaped,
+                series,
+                profile,
+                vtk_files: 0,
+                reduced_wall_s: None,
+                cupula: Vec::new(),
+                cupula_error: None,
+                dx_m: Some(run.lattice.dx_m),
+                c0_m_s: Some(run.lattice.c0_m_s),
+                settling: Some(SettlingSummary {
+                    terminal_m_s: run.terminal_m_s,
+                    reference_m_s: run.lattice.reference_m_s,
+                    signed_error: run.relative_error,
+                    sphere_radius_m: run.lattice.sphere_radius_m,
+                    wall_factor: run.lattice.wall_factor,
+                    drift: run.drift,
+                    reynolds: run.reynolds,
+                    sphere_particles: run.n_sphere,
+                }),
+            }
+        }
         Case::Torus { torus, omega_rad_s } => {
             let w = *omega_rad_s;
             let dx = 2.0 * torus.tube_radius_m / n as f64;
@@ -732,6 +851,7 @@ fn write_outputs(
         Case::Channel(_) => ("centreline velocity", "mm/s", 1e3, "y (mm)"),
         Case::Torus { .. } | Case::Profile { .. } => ("discharge", "nl/s", 1e12, "r - R (mm)"),
         Case::Canal { .. } => ("discharge at S1", "nl/s", 1e12, "r - R at S1 (mm)"),
+        Case::Settling(_) => ("settling speed", "um/s", 1e6, "x across the tube (mm)"),
     };
     let mut t = TextTable::new(
         title,
@@ -751,6 +871,7 @@ fn write_outputs(
     let name = match case {
         Case::Channel(_) => "centreline",
         Case::Torus { .. } | Case::Profile { .. } | Case::Canal { .. } => "discharge",
+        Case::Settling(_) => "settling",
     };
     t.write_csv(&dir.join(format!("{name}.csv")))?;
     let ts: Vec<f64> = r.series.iter().map(|s| s.0).collect();
@@ -921,6 +1042,10 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
         Case::Profile { .. } | Case::Canal { .. } => {
             "largest difference of the S1 discharge from the reduced model / its largest |Q|"
         }
+        Case::Settling(_) => {
+            "|terminal settling speed / wall-corrected Stokes speed - 1| (fluid particles \
+             outside: escaped the tube or inside the sphere)"
+        }
     };
     let summary = serde_json::json!({
         "scene": scene.scene.name,
@@ -961,6 +1086,20 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
                 last.1 * 1e15,
                 last.2 * 1e15,
                 100.0 * e
+            );
+        }
+        if let Some(st) = &r.settling {
+            println!(
+                "terminal speed {:.2} um/s, wall-corrected Stokes {:.2} um/s (a = {:.2} um \
+                 volume-equivalent, lambda_w = {:.3}, {} sphere particles); Re = {:.2e}, \
+                 drift of the mean {:.2} %",
+                st.terminal_m_s * 1e6,
+                st.reference_m_s * 1e6,
+                st.sphere_radius_m * 1e6,
+                st.wall_factor,
+                st.sphere_particles,
+                st.reynolds,
+                100.0 * st.drift
             );
         }
         if let Some(w) = r.reduced_wall_s {
