@@ -1,5 +1,6 @@
 //! SPH scenes through `vestib simulate` and `vestib convergence`, against the analytic
-//! Poiseuille start-up series and the thin-torus spin-up Bessel series.
+//! Poiseuille start-up series, the thin-torus spin-up Bessel series, the lumped model of
+//! the canal with its cupula, and wall-corrected Stokes settling.
 
 use serde_json::Value;
 use vestib_tests::{run_vestib, workspace_root};
@@ -138,6 +139,47 @@ fn canal_with_ampulla_and_cupula_against_the_lumped_model() {
     assert!(vs < 0.0 && vr < 0.0, "{vs} {vr}");
     assert!((vs / vr - 1.0).abs() < 0.3, "{vs} vs {vr}");
     for f in ["cupula.csv", "cupula.png", "discharge.csv", "profile.csv"] {
+        assert!(dir.path().join("out").join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn otoconium_settles_through_the_cli() {
+    // The plumbing of the settling scene at 4 particles across the sphere for 0.3 ms
+    // (a sixth of the scene's run; measured 116 % of the reference, against 127 % over
+    // the full run at this coarse resolution): the accuracy at full length is asserted
+    // by vestib_sim::sph::settling's tests and the ladder in BENCHMARKS.md.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("settle.toml");
+    std::fs::write(
+        &p,
+        "[scene]\nname = \"s\"\ndescription = \"settling\"\n[sph]\ncase = \"otoconium-settling\"\nparticles_across = 4\nt_end_s = 0.0003\n",
+    )
+    .unwrap();
+    let v = simulate(dir.path(), &p, &["--vtk-every", "50"]);
+    let run = &v["run"];
+    assert_eq!(run["max_particles_outside"], 0);
+    let st = &run["settling"];
+    let (speed, reference) = (
+        st["terminal_m_s"].as_f64().unwrap(),
+        st["reference_m_s"].as_f64().unwrap(),
+    );
+    // Bohlin's factor at k = 0.295 and the volume-equivalent radius of 32 particles.
+    assert!(
+        (st["wall_factor"].as_f64().unwrap() - 2.329).abs() < 2e-3,
+        "{st}"
+    );
+    assert!(
+        (speed / reference - 1.16).abs() < 0.1,
+        "{speed} {reference}"
+    );
+    for f in [
+        "settling.csv",
+        "settling.png",
+        "profile.csv",
+        "summary.json",
+        "particles-000050.vtu",
+    ] {
         assert!(dir.path().join("out").join(f).exists(), "{f}");
     }
 }

@@ -1080,9 +1080,9 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
             let last = r.cupula.last().copied().unwrap_or_default();
             println!(
                 "cupula volume at the end: SPH {:.3} pl, reduced {:.3} pl; largest difference \
-                 {:.2} % of the reduced model's largest (the weakly compressible ampulla \
-                 sloshes through the cupula's section; raise mach_factor to lower it, see \
-                 vestib_sim::sph::canal)",
+                 {:.2} % of the reduced model's largest (vestib_sim::sph::canal explains \
+                 what limits it: the duct's resolution, and in the slab gauge the sound \
+                 speed)",
                 last.1 * 1e15,
                 last.2 * 1e15,
                 100.0 * e

@@ -48,14 +48,15 @@
 //! pressure gradient along the wide ampulla, the cupula's jump `K V`), the weakly
 //! compressible one must first compress one side of the ampulla and expand the other,
 //! which takes a volume flux through the cupula's section of order `V_ampulla dp /
-//! (rho0 c0^2)`; and the compressed ampulla drains back only through the duct's
-//! resistance, over `R_duct V_ampulla / (rho0 c0^2)`, tens of seconds. The ampulla
-//! holds half of the ring's fluid and the cupula's true displacement is only about
-//! 1.6 pl, so in the slab gauge at `c0 = 10 Omega (R + r_ampulla)` the cupula's volume
-//! runs 50 % ahead of the duct's during w1's rise and ends at an eighth of it; it
-//! needs `c0` forty times the flow speed for 40 % (BENCHMARKS.md). In the duct gauge
-//! each section's drive balances its own resistance, the pressure stays nearly uniform
-//! and the cupula's volume follows the duct's within 3 % at ten times the flow speed.
+//! (rho0 c0^2)`; when the difference eases, the compressed side empties back through
+//! the cupula's section too, not through the duct. The ampulla holds half of the
+//! ring's fluid and the cupula's true displacement is only about 1.6 nl (a 2.7 um apex
+//! deflection), so in the slab gauge at `c0 = 10 Omega (R + r_ampulla)` the cupula's
+//! volume runs 50 % ahead of the duct's during w1's rise and ends at an eighth of it;
+//! it needs `c0` forty times the largest wall speed to be 40 % low (BENCHMARKS.md). In
+//! the duct gauge each section's drive balances its own resistance, the pressure stays
+//! nearly uniform and the cupula's volume follows the duct's within 3 % at ten times
+//! the wall speed.
 
 use super::solver::{Sph, SphError, SphParams};
 use super::torus::rotating_frame;

@@ -129,19 +129,7 @@ impl Torus {
     /// axis), m^3/s, positive counter-clockwise about `z`: particles within `dx` of the
     /// plane, `Q = sum_i v_phi,i V_i / (2 dx)`.
     pub fn discharge(&self, sph: &Sph<3>, phi_rad: f64) -> f64 {
-        let (s, c) = phi_rad.sin_cos();
-        let dx = sph.params.dx_m;
-        let mut q = 0.0;
-        for (i, (x, v)) in sph.x.iter().zip(&sph.v).enumerate() {
-            // Signed distance to the plane and the side of the axis.
-            let along = x[0] * c + x[1] * s;
-            let off = -x[0] * s + x[1] * c;
-            if along > 0.0 && off.abs() < dx {
-                let v_phi = -v[0] * s + v[1] * c;
-                q += v_phi * sph.mass / sph.rho[i];
-            }
-        }
-        q / (2.0 * dx)
+        super::canal::section_discharge(sph, phi_rad, 2.0 * sph.params.dx_m)
     }
 
     /// Discharge averaged over all sections, m^3/s, positive counter-clockwise: since
