@@ -68,6 +68,15 @@ fn torus_spin_up_and_convergence_ladder() {
     // Discharge within 5 % of |Q(0)| of the Bessel series at 8 particles across.
     assert!(e < 0.05, "{e}");
     assert_eq!(v["run"]["max_particles_outside"], 0);
+    // The same spin-up in the inertial frame (turning walls, fluid at rest) agrees
+    // with the rotating frame's run to 0.5 % of |Q(0)| (measured: the ladders agree to
+    // 0.05 points, BENCHMARKS.md).
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, format!("{text}frame = \"inertial\"\n")).unwrap();
+    let vi = simulate(dir.path(), &p, &[]);
+    let ei = vi["run"]["error"].as_f64().unwrap();
+    assert!((ei - e).abs() < 0.005, "{ei} vs {e}");
+    assert_eq!(vi["run"]["max_particles_outside"], 0);
     let p = dir.path().join("channel.toml");
     std::fs::write(
         &p,

@@ -30,6 +30,7 @@
 //! major_radius_mm = 3.2
 //! tube_radius_mm = 0.16
 //! omega_rad_s = 1.0          # angular velocity step at t = 0
+//! frame = "rotating"         # or "inertial": turning walls, fluid at rest (comparison)
 //! # profile-torus (the torus geometry keys above, and):
 //! profile = "w1"             # the thesis' w1 or w2 (pi/2 rad/s), compared with the
 //!                            # reduced axisymmetric model
@@ -104,6 +105,7 @@ struct SphSpec {
     ampulla_length_mm: Option<f64>,
     long_time_constant_s: Option<f64>,
     cupula_force: Option<String>,
+    frame: Option<String>,
     sphere_radius_um: Option<f64>,
     tube_radius_um: Option<f64>,
 }
@@ -139,6 +141,7 @@ enum Case {
     Torus {
         torus: Torus,
         omega_rad_s: f64,
+        inertial: bool,
     },
     Profile {
         torus: Torus,
@@ -197,6 +200,16 @@ impl Case {
                     tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
                 },
                 omega_rad_s: need(s.omega_rad_s, "omega_rad_s", &s.case)?,
+                inertial: match s.frame.as_deref() {
+                    None | Some("rotating") => false,
+                    Some("inertial") => true,
+                    Some(other) => {
+                        return Err(format!(
+                            "[sph] frame = \"{other}\": use \"rotating\" (the default) or \
+                             \"inertial\""
+                        ))
+                    }
+                },
             }),
             "profile-torus" => {
                 let torus = Torus {
@@ -790,7 +803,83 @@ fn run_case(
                 }),
             }
         }
-        Case::Torus { torus, omega_rad_s } => {
+        Case::Torus {
+            torus,
+            omega_rad_s,
+            inertial: true,
+        } => {
+            let w = *omega_rad_s;
+            let dx = 2.0 * torus.tube_radius_m / n as f64;
+            let (mut sph, initial) = torus
+                .spin_up_inertial(dx, spec.nu_m2_s, w, spec.mach_factor)
+                .map_err(|e| format!("SPH set-up: {e}"))?;
+            let q0 = torus.spin_up_discharge(w, spec.nu_m2_s, 0.0).abs();
+            let mut worst: f64 = 0.0;
+            // Positions and velocities relative to the turning tube, in its own frame.
+            let in_tube = |s: &Sph<3>, i: usize| -> ([f64; 3], [f64; 3]) {
+                let (sn, cs) = (-w * s.t_s).sin_cos();
+                let (x, v) = (s.x[i], s.v[i]);
+                let rel = [v[0] + w * x[1], v[1] - w * x[0], v[2]];
+                (
+                    [cs * x[0] - sn * x[1], sn * x[0] + cs * x[1], x[2]],
+                    [cs * rel[0] - sn * rel[1], sn * rel[0] + cs * rel[1], rel[2]],
+                )
+            };
+            let leaks = |s: &Sph<3>| {
+                (0..s.n_fluid())
+                    .filter(|&i| {
+                        torus.tube_distance(&in_tube(s, i).0) > torus.tube_radius_m + 0.5 * dx
+                    })
+                    .count()
+            };
+            let mut theta = 0.0;
+            series.push((
+                0.0,
+                torus.relative_mean_discharge(&sph, w),
+                torus.spin_up_discharge(w, spec.nu_m2_s, 0.0),
+            ));
+            for k in 1..=samples {
+                let target = t_end * k as f64 / samples as f64;
+                Torus::run_inertial(&mut sph, &initial, &|_| w, &mut theta, target, |s| {
+                    outside = outside.max(leaks(s));
+                    writer.maybe(s);
+                })
+                .map_err(|e| e.to_string())?;
+                let q = torus.relative_mean_discharge(&sph, w);
+                let qa = torus.spin_up_discharge(w, spec.nu_m2_s, sph.t_s);
+                worst = worst.max((q - qa).abs() / q0);
+                series.push((sph.t_s, q, qa));
+                pb.set_position((1000.0 * target / t_end) as u64);
+                pb.set_message(format!("{} steps", sph.stats.steps));
+            }
+            let t_end_run = sph.t_s;
+            let mut pts: Vec<(f64, f64, f64)> = (0..sph.n_fluid())
+                .map(|i| in_tube(&sph, i))
+                .filter(|(x, _)| x[0] > 0.0 && x[1].abs() < dx && x[2].abs() < dx)
+                .map(|(x, v)| {
+                    let r = x[0] - torus.major_radius_m;
+                    (
+                        r,
+                        v[1],
+                        torus.spin_up_velocity(w, spec.nu_m2_s, r.abs(), t_end_run),
+                    )
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            RunResult::of(
+                &sph,
+                n,
+                t0.elapsed().as_secs_f64(),
+                worst,
+                outside,
+                series,
+                pts,
+                None,
+            )
+        }
+        Case::Torus {
+            torus, omega_rad_s, ..
+        } => {
             let w = *omega_rad_s;
             let dx = 2.0 * torus.tube_radius_m / n as f64;
             let mut sph = torus

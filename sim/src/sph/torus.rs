@@ -105,6 +105,79 @@ impl Torus {
         Ok(sph)
     }
 
+    /// The inertial-frame spin-up (for comparison with the rotating frame): fluid at rest,
+    /// walls turning at `omega_rad_s` about `z` from `t = 0` (their velocity `Omega z x
+    /// r`; move them with [`Torus::turn_walls`]); `c0 = mach_factor Omega R`. Returns the
+    /// SPH set-up and the walls' initial positions.
+    pub fn spin_up_inertial(
+        &self,
+        dx: f64,
+        nu_m2_s: f64,
+        omega_rad_s: f64,
+        mach_factor: f64,
+    ) -> Result<(Sph<3>, Vec<[f64; 3]>), SphError> {
+        let c0 = mach_factor * omega_rad_s.abs() * (self.major_radius_m + self.tube_radius_m);
+        let mut sph = self.filled(dx, nu_m2_s, c0)?;
+        let initial = sph.wall_x.clone();
+        Self::turn_walls(&mut sph, &initial, 0.0, omega_rad_s);
+        Ok((sph, initial))
+    }
+
+    /// Puts the walls at their `initial` positions turned by `theta_rad` about `z`, moving
+    /// at `Omega z x r`. The walls' centripetal acceleration (`Omega^2 R`, a pressure
+    /// change of `rho Omega^2 R dx` over a wall layer) is left out of their pressure
+    /// extrapolation.
+    pub fn turn_walls(sph: &mut Sph<3>, initial: &[[f64; 3]], theta_rad: f64, omega_rad_s: f64) {
+        let (s, c) = theta_rad.sin_cos();
+        for (w, p) in initial.iter().enumerate() {
+            let x = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
+            sph.wall_x[w] = x;
+            sph.wall_v[w] = [-omega_rad_s * x[1], omega_rad_s * x[0], 0.0];
+        }
+    }
+
+    /// Like [`Torus::mean_discharge`] for the velocity relative to walls turning at
+    /// `omega_rad_s` (inertial frame), m^3/s.
+    pub fn relative_mean_discharge(&self, sph: &Sph<3>, omega_rad_s: f64) -> f64 {
+        let mut q = 0.0;
+        for (i, (x, v)) in sph.x.iter().zip(&sph.v).enumerate() {
+            let r2 = x[0] * x[0] + x[1] * x[1];
+            if r2 > 0.0 {
+                // v_phi / rho_xy, less the walls' Omega.
+                q += ((x[0] * v[1] - x[1] * v[0]) / r2 - omega_rad_s) * sph.mass / sph.rho[i];
+            }
+        }
+        q / (2.0 * PI)
+    }
+
+    /// Runs the inertial frame to `t_end_s` with the walls turning at `omega(t)` (rad/s)
+    /// from their `initial` positions, their angle `theta` (rad, carried in and out)
+    /// advanced by the trapezoidal rule; the walls are put where they are at the end of
+    /// each step before its rates are evaluated. `each` after every step.
+    pub fn run_inertial(
+        sph: &mut Sph<3>,
+        initial: &[[f64; 3]],
+        omega: &dyn Fn(f64) -> f64,
+        theta_rad: &mut f64,
+        t_end_s: f64,
+        mut each: impl FnMut(&Sph<3>),
+    ) -> Result<(), SphError> {
+        let still = |_t: f64, _x: &[f64; 3], _v: &[f64; 3]| [0.0; 3];
+        if sph.stats.steps == 0 && sph.t_s == 0.0 {
+            sph.rates(&still)?;
+        }
+        while sph.t_s < t_end_s * (1.0 - 1e-12) {
+            // The step the solver will take (it depends on the fluid only).
+            let t = sph.t_s;
+            let dt = sph.time_step().min(t_end_s - t);
+            *theta_rad += 0.5 * (omega(t) + omega(t + dt)) * dt;
+            Self::turn_walls(sph, initial, *theta_rad, omega(t + dt));
+            sph.step(&still, dt)?;
+            each(sph);
+        }
+        Ok(())
+    }
+
     /// The torus filled with fluid at rest relative to the canal (3 wall layers), sound
     /// speed `c0_m_s`.
     pub fn filled(&self, dx: f64, nu_m2_s: f64, c0_m_s: f64) -> Result<Sph<3>, SphError> {
@@ -313,6 +386,58 @@ mod tests {
         assert_eq!(a, [0.0, -2.0, 0.0]);
         let a = rotating_frame(0.0, 3.0, &[1.0, 0.0, 0.0], &[0.0, 0.0, 0.0]);
         assert_eq!(a, [0.0, -3.0, 0.0]);
+    }
+
+    #[test]
+    fn inertial_frame_spin_up_follows_the_bessel_series() {
+        // The same spin-up with turning walls and the fluid at rest in the inertial
+        // frame, a / dx = 3, c0 = 20 Omega R (measured: 3.0 % and 1.7 % of Q(0) at 0.75
+        // and 1.5 time constants).
+        let torus = Torus {
+            major_radius_m: 3.2e-3,
+            tube_radius_m: 0.16e-3,
+        };
+        let (w, nu) = (1.0, 0.85e-6);
+        let dx = torus.tube_radius_m / 3.0;
+        let (mut sph, initial) = torus.spin_up_inertial(dx, nu, w, 20.0).unwrap();
+        let tau = torus.tube_radius_m.powi(2) / (5.783 * nu);
+        let q0 = torus.spin_up_discharge(w, nu, 0.0).abs();
+        let mut leaks = 0;
+        let mut worst: f64 = 0.0;
+        let mut theta = 0.0;
+        for k in 1..=2 {
+            Torus::run_inertial(
+                &mut sph,
+                &initial,
+                &|_| w,
+                &mut theta,
+                k as f64 * 0.75 * tau,
+                |s| {
+                    // The tube turns; measure leaks in the tube's own frame.
+                    let (sn, cs) = (-w * s.t_s).sin_cos();
+                    let back =
+                        s.x.iter()
+                            .filter(|x| {
+                                let p = [cs * x[0] - sn * x[1], sn * x[0] + cs * x[1], x[2]];
+                                torus.tube_distance(&p) > torus.tube_radius_m + 0.5 * dx
+                            })
+                            .count();
+                    leaks = leaks.max(back);
+                },
+            )
+            .unwrap();
+            let q = torus.relative_mean_discharge(&sph, w);
+            let qa = torus.spin_up_discharge(w, nu, sph.t_s);
+            let e = (q - qa).abs() / q0;
+            println!(
+                "inertial t = {:.4} s: Q = {q:.4e}, series {qa:.4e}, error {:.2} % of Q(0)",
+                sph.t_s,
+                100.0 * e
+            );
+            worst = worst.max(e);
+        }
+        assert_eq!(leaks, 0);
+        assert!(worst < 0.045, "{worst}");
     }
 
     #[test]
