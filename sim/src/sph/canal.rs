@@ -99,21 +99,19 @@ impl Canal {
         (d - r) / (1.0 + slope * slope).sqrt()
     }
 
-    /// Fluid volume `R int_0^2pi pi r(phi)^2 dphi`, m^3 (Simpson's rule, 4096 panels).
-    pub fn volume_m3(&self) -> f64 {
+    /// `int_0^2pi f(r(phi)) dphi` of a function of the lumen radius (midpoint rule, 4096
+    /// panels: spectrally accurate for the periodic integrand).
+    fn around(&self, f: impl Fn(f64) -> f64) -> f64 {
         let n = 4096;
         let h = 2.0 * PI / n as f64;
-        let f = |phi: f64| PI * self.lumen_radius(phi).powi(2);
-        let mut s = f(0.0) + f(2.0 * PI);
-        for k in 1..n {
-            s += if k % 2 == 1 { 4.0 } else { 2.0 } * f(k as f64 * h);
-        }
-        self.dims.major_radius_m * s * h / 3.0
+        (0..n)
+            .map(|k| h * f(self.lumen_radius((k as f64 + 0.5) * h)))
+            .sum()
     }
 
-    /// Volume of the half ring on one side of the plane through the cupula and S1, m^3.
-    pub fn half_volume_m3(&self) -> f64 {
-        0.5 * self.volume_m3()
+    /// Fluid volume `R int_0^2pi pi r(phi)^2 dphi`, m^3.
+    pub fn volume_m3(&self) -> f64 {
+        self.dims.major_radius_m * self.around(|r| PI * r * r)
     }
 
     /// Fluid and wall particles on a cubic lattice of spacing `dx` (nodes at half
@@ -222,30 +220,18 @@ impl Canal {
     /// inertance `M = rho R int dphi / (pi r^2)` and the Poiseuille resistance
     /// `R = 8 mu R int dphi / (pi r^4)` integrated along the ring's own lumen.
     pub fn lumped(&self, rho_kg_m3: f64, mu_pa_s: f64, k_pa_m3: f64) -> SecondOrderSystem {
-        let n = 4096;
-        let h = 2.0 * PI / n as f64;
-        let (mut m, mut r) = (0.0, 0.0);
-        for k in 0..n {
-            let a = self.lumen_radius((k as f64 + 0.5) * h);
-            m += h / (PI * a * a);
-            r += h / (PI * a.powi(4));
-        }
         let big_r = self.dims.major_radius_m;
         SecondOrderSystem {
-            m: rho_kg_m3 * big_r * m,
-            r: 8.0 * mu_pa_s * big_r * r,
+            m: rho_kg_m3 * big_r * self.around(|a| 1.0 / (PI * a * a)),
+            r: 8.0 * mu_pa_s * big_r * self.around(|a| 1.0 / (PI * a.powi(4))),
             k: k_pa_m3,
         }
     }
 
     /// The [`Gauge::Duct`] of this ring.
     pub fn duct_gauge(&self) -> Gauge {
-        let n = 4096;
-        let h = 2.0 * PI / n as f64;
         Gauge::Duct {
-            inv_r4_integral: (0..n)
-                .map(|k| h * self.lumen_radius((k as f64 + 0.5) * h).powi(-4))
-                .sum(),
+            inv_r4_integral: self.around(|r| r.powi(-4)),
         }
     }
 
