@@ -10,40 +10,11 @@
 use crate::frame::AxisRemap;
 use crate::math::{is_finite3, Vec3};
 use crate::sample::{ImuSample, SampleFlags};
+use crate::units::{AccUnit, GyroUnit};
 use core::fmt;
 
 /// Standard acceleration of gravity, m/s^2: exact by definition (3rd CGPM, 1901).
 pub const STANDARD_GRAVITY_MPS2: f32 = 9.80665;
-
-/// What unit the raw accelerometer values are in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AccUnit {
-    /// Analog output voltage, V (BIOPAC-style); needs offset (V at 0 g) and V/g.
-    Volts,
-    /// Integer ADC counts; needs offset (counts at 0 g) and counts/g.
-    AdcCounts,
-    /// Already in g (standard gravities).
-    G,
-    /// Already in m/s^2.
-    Mps2,
-}
-
-/// What unit raw gyroscope values are in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GyroUnit {
-    DegPerS,
-    RadPerS,
-}
-
-impl GyroUnit {
-    /// Factor from this unit to rad/s.
-    pub fn to_rad_s(self) -> f32 {
-        match self {
-            Self::DegPerS => core::f32::consts::PI / 180.0,
-            Self::RadPerS => 1.0,
-        }
-    }
-}
 
 /// Offset and sensitivity of one accelerometer axis, in the raw unit.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -51,9 +51,10 @@ pub mod math;
 pub mod motion;
 pub mod quat;
 pub mod sample;
+pub mod units;
 pub mod wire;
 
-pub use calibrate::{AccUnit, Calibration, GyroUnit, STANDARD_GRAVITY_MPS2};
+pub use calibrate::{Calibration, STANDARD_GRAVITY_MPS2};
 pub use frame::{AxisRemap, SignedAxis};
 pub use math::Vec3;
 pub use motion::{
@@ -61,6 +62,7 @@ pub use motion::{
 };
 pub use quat::Quat;
 pub use sample::{ImuSample, SampleFlags};
+pub use units::{AccUnit, GyroUnit, TimeUnit, UnknownUnit};
 
 #[cfg(test)]
 mod memory_docs {

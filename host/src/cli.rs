@@ -516,7 +516,7 @@ pub struct InputArgs {
     pub gyro_unit: Option<vestib_firmware::GyroUnit>,
     /// Unit of the time column: s, ms, us.
     #[arg(long, value_name = "UNIT", value_parser = parse_time_unit)]
-    pub time_unit: Option<crate::recording::TimeUnit>,
+    pub time_unit: Option<vestib_firmware::TimeUnit>,
     /// Sample rate when the file has no time column, Hz.
     #[arg(long, value_name = "HZ")]
     pub rate_hz: Option<f64>,
@@ -654,16 +654,7 @@ pub struct CalibrateArgs {
 }
 
 fn parse_acc_unit(s: &str) -> Result<vestib_firmware::AccUnit, String> {
-    use vestib_firmware::AccUnit::*;
-    match s.to_ascii_lowercase().as_str() {
-        "v" | "volt" | "volts" => Ok(Volts),
-        "counts" | "adc" => Ok(AdcCounts),
-        "g" => Ok(G),
-        "m/s2" | "m/s^2" | "mps2" => Ok(Mps2),
-        _ => Err(format!(
-            "`{s}` is not an accelerometer unit; use V, counts, g or m/s2"
-        )),
-    }
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
 }
 
 fn parse_side(s: &str) -> Result<vestib_sim::motion::Side, String> {
@@ -678,21 +669,11 @@ fn parse_key_value(s: &str) -> Result<(String, String), String> {
 }
 
 fn parse_gyro_unit(s: &str) -> Result<vestib_firmware::GyroUnit, String> {
-    match s.to_ascii_lowercase().as_str() {
-        "deg/s" | "dps" => Ok(vestib_firmware::GyroUnit::DegPerS),
-        "rad/s" => Ok(vestib_firmware::GyroUnit::RadPerS),
-        _ => Err(format!("`{s}` is not a gyroscope unit; use deg/s or rad/s")),
-    }
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
 }
 
-fn parse_time_unit(s: &str) -> Result<crate::recording::TimeUnit, String> {
-    use crate::recording::TimeUnit::*;
-    match s.to_ascii_lowercase().as_str() {
-        "s" => Ok(Seconds),
-        "ms" => Ok(Milliseconds),
-        "us" | "µs" => Ok(Microseconds),
-        _ => Err(format!("`{s}` is not a time unit; use s, ms or us")),
-    }
+fn parse_time_unit(s: &str) -> Result<vestib_firmware::TimeUnit, String> {
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
 }
 
 fn parse_integrator(s: &str) -> Result<vestib_sim::integrate::IntegratorKind, String> {

@@ -37,7 +37,7 @@
 
 use super::cobs;
 use super::crc::crc32c;
-use crate::calibrate::{AccUnit, GyroUnit};
+use crate::units::{AccUnit, GyroUnit};
 use core::fmt;
 
 /// First byte of every frame.

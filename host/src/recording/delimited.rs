@@ -20,8 +20,7 @@
 //!    options overriding them.
 
 use super::{
-    check_timing, median_step_s, parse_acc_unit, parse_gyro_unit, ReadError, Recording,
-    RecordingMeta, SkippedRecord, TimeUnit, ACC_UNIT_CHOICES, GYRO_UNIT_CHOICES, TIME_UNIT_CHOICES,
+    check_timing, median_step_s, ReadError, Recording, RecordingMeta, SkippedRecord, TimeUnit,
 };
 use std::convert::Infallible;
 use std::fmt;
@@ -587,8 +586,8 @@ fn split_unit(name: &str) -> (&str, Option<&str>) {
         }
     }
     if let Some((base, suffix)) = name.rsplit_once('_') {
-        let known = parse_acc_unit(suffix).is_some()
-            || parse_gyro_unit(suffix).is_some()
+        let known = AccUnit::parse(suffix).is_some()
+            || GyroUnit::parse(suffix).is_some()
             || TimeUnit::parse(suffix).is_some();
         if known && !base.is_empty() {
             return (base, Some(suffix));
@@ -983,8 +982,8 @@ impl Context<'_, '_> {
             None => self.unit_of(
                 &cols.acc,
                 ACC,
-                parse_acc_unit,
-                &format!("--acc-unit {ACC_UNIT_CHOICES}"),
+                AccUnit::parse,
+                &format!("--acc-unit {}", AccUnit::CHOICES),
             )?,
         };
         let gyro_unit = match (cols.gyro, opts.gyro_unit) {
@@ -993,8 +992,8 @@ impl Context<'_, '_> {
             (Some(g), None) => Some(self.unit_of(
                 &g,
                 GYRO,
-                parse_gyro_unit,
-                &format!("--gyro-unit {GYRO_UNIT_CHOICES}"),
+                GyroUnit::parse,
+                &format!("--gyro-unit {}", GyroUnit::CHOICES),
             )?),
         };
         let time_unit = match (cols.time, opts.time_unit) {
@@ -1004,7 +1003,7 @@ impl Context<'_, '_> {
                 &[t],
                 TIME,
                 TimeUnit::parse,
-                &format!("--time-unit {TIME_UNIT_CHOICES}"),
+                &format!("--time-unit {}", TimeUnit::CHOICES),
             )?),
         };
         Ok((acc_unit, gyro_unit, time_unit))

@@ -12,26 +12,8 @@ pub use wav::{read_wav, write_wav, WavSidecar};
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+pub use vestib_firmware::TimeUnit;
 use vestib_firmware::{AccUnit, GyroUnit};
-
-/// Time unit of a time column.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TimeUnit {
-    Seconds,
-    Milliseconds,
-    Microseconds,
-}
-
-impl TimeUnit {
-    /// Factor from this unit to seconds.
-    pub fn to_seconds(self) -> f64 {
-        match self {
-            Self::Seconds => 1.0,
-            Self::Milliseconds => 1e-3,
-            Self::Microseconds => 1e-6,
-        }
-    }
-}
 
 /// What is known about a recording besides its samples. Every field is optional
 /// because generic files say little; the command line fills the gaps.
@@ -200,97 +182,6 @@ pub fn check_timing(t_s: &[f64], lines: Option<&[usize]>) -> Vec<TimingIssue> {
     out
 }
 
-/// Accepted spellings of the accelerometer unit, for messages and `--help`.
-pub const ACC_UNIT_CHOICES: &str = "V|counts|g|m/s2";
-/// Accepted spellings of the gyroscope unit, for messages and `--help`.
-pub const GYRO_UNIT_CHOICES: &str = "deg/s|rad/s";
-/// Accepted spellings of the time unit, for messages and `--help`.
-pub const TIME_UNIT_CHOICES: &str = "s|ms|us";
-
-/// Parses an accelerometer unit: `V`, `counts`, `g`, `m/s2` and common variants
-/// (`volts`, `adc`, `m/s^2`, `m/s²`, `mps2`, ...), case-insensitive (`G` is g too).
-pub fn parse_acc_unit(s: &str) -> Option<AccUnit> {
-    let s = s.trim().to_ascii_lowercase();
-    match s.as_str() {
-        "v" | "volt" | "volts" => Some(AccUnit::Volts),
-        "counts" | "count" | "adc" | "lsb" => Some(AccUnit::AdcCounts),
-        "g" | "gee" => Some(AccUnit::G),
-        "m/s2" | "m/s^2" | "m/s\u{b2}" | "m s-2" | "m*s^-2" | "ms-2" | "mps2" | "ms2" => {
-            Some(AccUnit::Mps2)
-        }
-        _ => None,
-    }
-}
-
-/// The canonical spelling of an accelerometer unit (`V`, `counts`, `g`, `m/s2`), as
-/// written to files and accepted by [`parse_acc_unit`].
-pub fn acc_unit_name(unit: AccUnit) -> &'static str {
-    match unit {
-        AccUnit::Volts => "V",
-        AccUnit::AdcCounts => "counts",
-        AccUnit::G => "g",
-        AccUnit::Mps2 => "m/s2",
-    }
-}
-
-/// Parses a gyroscope unit: `deg/s`, `rad/s` and common variants (`dps`, `°/s`,
-/// `rad/sec`, ...), case-insensitive.
-pub fn parse_gyro_unit(s: &str) -> Option<GyroUnit> {
-    let s = s.trim().to_lowercase();
-    match s.as_str() {
-        "deg/s" | "dps" | "\u{b0}/s" | "\u{ba}/s" | "deg/sec" | "degrees/s" | "degree/s"
-        | "deg s-1" | "deg*s^-1" | "degs" | "degps" => Some(GyroUnit::DegPerS),
-        "rad/s" | "rad/sec" | "radians/s" | "rad s-1" | "rad*s^-1" | "rads" | "radps" => {
-            Some(GyroUnit::RadPerS)
-        }
-        _ => None,
-    }
-}
-
-/// The canonical spelling of a gyroscope unit (`deg/s`, `rad/s`).
-pub fn gyro_unit_name(unit: GyroUnit) -> &'static str {
-    match unit {
-        GyroUnit::DegPerS => "deg/s",
-        GyroUnit::RadPerS => "rad/s",
-    }
-}
-
-impl TimeUnit {
-    /// Parses `s`, `ms`, `us` and variants (`sec`, `msec`, `µs`, `μs`,
-    /// `usec`, ...), case-insensitive.
-    pub fn parse(s: &str) -> Option<Self> {
-        let s = s.trim().to_lowercase();
-        match s.as_str() {
-            "s" | "sec" | "secs" | "second" | "seconds" => Some(Self::Seconds),
-            "ms" | "msec" | "msecs" | "millisecond" | "milliseconds" => Some(Self::Milliseconds),
-            "us" | "\u{b5}s" | "\u{3bc}s" | "usec" | "usecs" | "microsecond" | "microseconds" => {
-                Some(Self::Microseconds)
-            }
-            _ => None,
-        }
-    }
-
-    /// The canonical spelling (`s`, `ms`, `us`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Seconds => "s",
-            Self::Milliseconds => "ms",
-            Self::Microseconds => "us",
-        }
-    }
-
-    /// A time stamp in this unit -> seconds. Divides by 1e3 or 1e6 rather than
-    /// multiplying by 1e-3 or 1e-6, so an integer count of ms or us gives the same
-    /// `f64` as parsing the decimal number of seconds.
-    pub fn value_to_seconds(self, t: f64) -> f64 {
-        match self {
-            Self::Seconds => t,
-            Self::Milliseconds => t / 1e3,
-            Self::Microseconds => t / 1e6,
-        }
-    }
-}
-
 /// Options that apply to every reader (from the command line).
 #[derive(Clone, Debug, Default)]
 pub struct ReadOptions {
@@ -337,63 +228,6 @@ pub fn read_recording(path: &Path, opts: &ReadOptions) -> Result<Recording, Read
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn unit_spellings() {
-        for s in ["V", "v", "volts"] {
-            assert_eq!(parse_acc_unit(s), Some(AccUnit::Volts), "{s}");
-        }
-        for s in ["counts", "ADC"] {
-            assert_eq!(parse_acc_unit(s), Some(AccUnit::AdcCounts), "{s}");
-        }
-        for s in ["g", "G"] {
-            assert_eq!(parse_acc_unit(s), Some(AccUnit::G), "{s}");
-        }
-        for s in ["m/s2", "m/s^2", "m/s²", "mps2"] {
-            assert_eq!(parse_acc_unit(s), Some(AccUnit::Mps2), "{s}");
-        }
-        for s in ["deg/s", "dps", "°/s", "DEG/S"] {
-            assert_eq!(parse_gyro_unit(s), Some(GyroUnit::DegPerS), "{s}");
-        }
-        for s in ["rad/s", "rads"] {
-            assert_eq!(parse_gyro_unit(s), Some(GyroUnit::RadPerS), "{s}");
-        }
-        for s in ["s", "sec"] {
-            assert_eq!(TimeUnit::parse(s), Some(TimeUnit::Seconds), "{s}");
-        }
-        assert_eq!(TimeUnit::parse("ms"), Some(TimeUnit::Milliseconds));
-        for s in ["us", "µs", "μs", "usec"] {
-            assert_eq!(TimeUnit::parse(s), Some(TimeUnit::Microseconds), "{s}");
-        }
-        for s in ["mg", "furlongs", ""] {
-            assert_eq!(parse_acc_unit(s), None, "{s}");
-            assert_eq!(parse_gyro_unit(s), None, "{s}");
-            assert_eq!(TimeUnit::parse(s), None, "{s}");
-        }
-        for u in [
-            AccUnit::Volts,
-            AccUnit::AdcCounts,
-            AccUnit::G,
-            AccUnit::Mps2,
-        ] {
-            assert_eq!(parse_acc_unit(acc_unit_name(u)), Some(u));
-        }
-        for u in [GyroUnit::DegPerS, GyroUnit::RadPerS] {
-            assert_eq!(parse_gyro_unit(gyro_unit_name(u)), Some(u));
-        }
-        let units = [
-            TimeUnit::Seconds,
-            TimeUnit::Milliseconds,
-            TimeUnit::Microseconds,
-        ];
-        for u in units {
-            assert_eq!(TimeUnit::parse(u.name()), Some(u));
-        }
-        assert_eq!(
-            TimeUnit::Microseconds.value_to_seconds(392093562.0),
-            392.093562
-        );
-    }
 
     #[test]
     fn read_recording_picks_the_reader() {

@@ -29,13 +29,10 @@
 use super::delimited::{
     check_rate_option, excerpt, is_skippable, number_error, parse_number, strip_bom, Line, Lines,
 };
-use super::{
-    acc_unit_name, check_timing, gyro_unit_name, parse_acc_unit, parse_gyro_unit, DelimitedOptions,
-    ReadError, Recording, RecordingMeta, SkippedRecord, ACC_UNIT_CHOICES, GYRO_UNIT_CHOICES,
-};
+use super::{check_timing, DelimitedOptions, ReadError, Recording, RecordingMeta, SkippedRecord};
 use std::io::{self, Write};
 use std::path::Path;
-use vestib_firmware::AxisRemap;
+use vestib_firmware::{AccUnit, AxisRemap, GyroUnit};
 
 /// The start of the first line of a vestib recording; the version follows it.
 pub const VESTIB_FORMAT_TAG: &str = "# vestib-recording";
@@ -319,18 +316,18 @@ fn apply_meta(meta: &mut RecordingMeta, key: &str, value: &str) -> Result<(), (S
                 Some(r.ok_or_else(|| bad("a positive number of Hz", Some("--rate-hz")))?[0]);
         }
         "acc_unit" => {
-            let u = parse_acc_unit(value).ok_or_else(|| {
+            let u = AccUnit::parse(value).ok_or_else(|| {
                 bad(
-                    &format!("one of {}", ACC_UNIT_CHOICES.replace('|', ", ")),
+                    &format!("one of {}", AccUnit::CHOICES.replace('|', ", ")),
                     Some("--acc-unit"),
                 )
             })?;
             meta.acc_unit = Some(u);
         }
         "gyro_unit" => {
-            let u = parse_gyro_unit(value).ok_or_else(|| {
+            let u = GyroUnit::parse(value).ok_or_else(|| {
                 bad(
-                    &format!("one of {}", GYRO_UNIT_CHOICES.replace('|', ", ")),
+                    &format!("one of {}", GyroUnit::CHOICES.replace('|', ", ")),
                     Some("--gyro-unit"),
                 )
             })?;
@@ -397,7 +394,7 @@ fn known_meta_text(meta: &RecordingMeta) -> Vec<(&'static str, String)> {
         out.push(("rate_hz", format!("{r}")));
     }
     if let Some(u) = meta.acc_unit {
-        out.push(("acc_unit", acc_unit_name(u).to_string()));
+        out.push(("acc_unit", u.name().to_string()));
     }
     if let Some(v) = meta.acc_offset {
         out.push(("acc_offset", three(v)));
@@ -409,7 +406,7 @@ fn known_meta_text(meta: &RecordingMeta) -> Vec<(&'static str, String)> {
         out.push(("acc_full_scale", format!("{lo},{hi}")));
     }
     if let Some(u) = meta.gyro_unit {
-        out.push(("gyro_unit", gyro_unit_name(u).to_string()));
+        out.push(("gyro_unit", u.name().to_string()));
     }
     if let Some(p) = &meta.placement {
         out.push(("placement", p.clone()));

@@ -22,10 +22,7 @@
 //! Every channel must be listed in `acc_channels`, `gyro_channels` or
 //! `ignored_channels`, so that no data is dropped silently.
 
-use super::{
-    acc_unit_name, check_timing, gyro_unit_name, parse_acc_unit, parse_gyro_unit, ReadError,
-    Recording, RecordingMeta, SkippedRecord, ACC_UNIT_CHOICES, GYRO_UNIT_CHOICES,
-};
+use super::{check_timing, ReadError, Recording, RecordingMeta, SkippedRecord};
 use serde::{Deserialize, Serialize};
 use std::ffi::OsString;
 use std::io;
@@ -241,19 +238,20 @@ fn units(
                 "float samples are in acc_unit"
             };
             return Err(err(format!("`acc_unit` is missing: {why}"))
-                .hint(format!("add \"acc_unit\": one of {ACC_UNIT_CHOICES}")));
+                .hint(format!("add \"acc_unit\": one of {}", AccUnit::CHOICES)));
         }
-        Some(text) => parse_acc_unit(text).ok_or_else(|| {
+        Some(text) => AccUnit::parse(text).ok_or_else(|| {
             err(format!(
-                "`acc_unit` \"{text}\" is not one of {ACC_UNIT_CHOICES}"
+                "`acc_unit` \"{text}\" is not one of {}",
+                AccUnit::CHOICES
             ))
-            .hint(format!("use one of {ACC_UNIT_CHOICES}"))
+            .hint(format!("use one of {}", AccUnit::CHOICES))
         })?,
     };
     if raw_counts && acc != AccUnit::AdcCounts {
         return Err(err(format!(
             "integer samples without `scale` are raw ADC counts, but `acc_unit` is {}",
-            acc_unit_name(acc)
+            acc.name()
         ))
         .hint("add `scale` (acc unit per count, per channel) or set \"acc_unit\": \"counts\""));
     }
@@ -262,7 +260,7 @@ fn units(
         (Some(_), None) => {
             return Err(
                 err("`gyro_channels` are given but `gyro_unit` is missing".into())
-                    .hint(format!("add \"gyro_unit\": one of {GYRO_UNIT_CHOICES}")),
+                    .hint(format!("add \"gyro_unit\": one of {}", GyroUnit::CHOICES)),
             )
         }
         (Some(_), Some(_)) if raw_counts => {
@@ -271,11 +269,12 @@ fn units(
             )
             .hint("add `scale` (gyro unit per count for the gyro channels)"))
         }
-        (Some(_), Some(text)) => Some(parse_gyro_unit(text).ok_or_else(|| {
+        (Some(_), Some(text)) => Some(GyroUnit::parse(text).ok_or_else(|| {
             err(format!(
-                "`gyro_unit` \"{text}\" is not one of {GYRO_UNIT_CHOICES}"
+                "`gyro_unit` \"{text}\" is not one of {}",
+                GyroUnit::CHOICES
             ))
-            .hint(format!("use one of {GYRO_UNIT_CHOICES}"))
+            .hint(format!("use one of {}", GyroUnit::CHOICES))
         })?),
     };
     Ok((acc, gyro))
@@ -479,7 +478,7 @@ fn sidecar_for(rec: &Recording) -> io::Result<WavSidecar> {
     })?;
     let gyro_unit = match (&rec.gyro, m.gyro_unit) {
         (None, _) => None,
-        (Some(_), Some(u)) => Some(gyro_unit_name(u).to_string()),
+        (Some(_), Some(u)) => Some(u.name().to_string()),
         (Some(_), None) => {
             return Err(invalid(
                 "the gyroscope unit is unknown; the WAV sidecar needs gyro_unit".into(),
@@ -500,7 +499,7 @@ fn sidecar_for(rec: &Recording) -> io::Result<WavSidecar> {
     }
     let t0 = rec.t_s.first().copied().unwrap_or(0.0);
     Ok(WavSidecar {
-        acc_unit: Some(acc_unit_name(acc_unit).to_string()),
+        acc_unit: Some(acc_unit.name().to_string()),
         acc_channels: Some([0, 1, 2]),
         gyro_channels: rec.gyro.as_ref().map(|_| [3, 4, 5]),
         gyro_unit,

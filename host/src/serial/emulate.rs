@@ -87,7 +87,7 @@ impl Samples {
                              send it as --protocol csv (the reader then needs \
                              --acc-offset/--acc-sensitivity), or add the calibration to \
                              the file's metadata",
-                            crate::recording::acc_unit_name(u)
+                            u.name()
                         ))
                     }
                 }
@@ -121,16 +121,9 @@ impl Samples {
     /// What `vestib stream` needs to be told about CSV lines, which carry no units.
     fn csv_hint(&self) -> String {
         let m = &self.rec.meta;
-        let mut flags = format!(
-            "--protocol csv --acc-unit {}",
-            crate::recording::acc_unit_name(self.acc_unit)
-        );
+        let mut flags = format!("--protocol csv --acc-unit {}", self.acc_unit.name());
         if let Some(u) = self.gyro_unit {
-            let _ = write!(
-                flags,
-                " --gyro-unit {}",
-                crate::recording::gyro_unit_name(u)
-            );
+            let _ = write!(flags, " --gyro-unit {}", u.name());
         }
         if let (AccUnit::Volts | AccUnit::AdcCounts, Some(o), Some(s)) =
             (self.acc_unit, m.acc_offset, m.acc_sensitivity)

@@ -10,7 +10,7 @@
 //! half-written line behind.
 
 use super::{Layout, WireSample};
-use crate::recording::{acc_unit_name, gyro_unit_name, VESTIB_FORMAT_TAG};
+use crate::recording::VESTIB_FORMAT_TAG;
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, Write};
@@ -69,9 +69,9 @@ impl Recorder {
     fn header(&mut self, layout: Layout) {
         let p = &mut self.pending;
         let _ = writeln!(p, "{VESTIB_FORMAT_TAG} v1");
-        let _ = writeln!(p, "# acc_unit: {}", acc_unit_name(layout.acc_unit));
+        let _ = writeln!(p, "# acc_unit: {}", layout.acc_unit.name());
         if let Some(u) = layout.gyro_unit {
-            let _ = writeln!(p, "# gyro_unit: {}", gyro_unit_name(u));
+            let _ = writeln!(p, "# gyro_unit: {}", u.name());
         }
         for (k, v) in &self.meta {
             let v = v.trim();
