@@ -2,9 +2,9 @@
 //! same recording (the AGD file it exported), every epoch and axis; and the `vestib
 //! counts` command writes them.
 
-use vestib::actigraph::read_agd;
 use vestib::cli::InputArgs;
-use vestib::pa_commands::{counts, read_raw};
+use vestib::study::counts::{counts, read_raw};
+use vestib::study::devices::read_agd;
 use vestib_tests::{run_vestib, shared_data};
 
 #[test]

@@ -110,8 +110,8 @@ fn check_rate(rate: u16) {
         let want = expected(&json, rate, epoch_s);
         let got = rust_counts(rate, epoch_s, &raw);
         // What `vestib counts` computes (batched, flushed at the end): the same.
-        let host = vestib::pa_commands::counts(
-            &vestib::pa_commands::RawForCounts {
+        let host = vestib::study::counts::counts(
+            &vestib::study::counts::RawForCounts {
                 rate_hz: rate as f64,
                 start_s: 0.0,
                 samples_g: raw.clone(),

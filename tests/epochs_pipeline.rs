@@ -72,7 +72,7 @@ fn epochs_command_on_actilife_agd_and_on_vestib_counts() {
     // Minute 1 = epochs 1-12 summed: axis 1 is the sum of ActiLife's first twelve.
     let first: Vec<&str> = minutes.lines().nth(1).unwrap().split(',').collect();
     assert_eq!(first[0], "2023-06-13 08:34:00");
-    let agd_rec = vestib::actigraph::read_agd(&agd).unwrap();
+    let agd_rec = vestib::study::devices::read_agd(&agd).unwrap();
     let s: u32 = agd_rec.axis1[..12].iter().sum();
     assert_eq!(first[2].parse::<u32>().unwrap(), s);
     assert!(dir.path().join("out/example5sec.png").exists());

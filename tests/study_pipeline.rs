@@ -352,7 +352,7 @@ fn whole_chain_recovers_the_truth_and_finds_the_built_in_effect() {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let fit = vestib::stats::logit(&y, &x, &names, Default::default()).unwrap();
+    let fit = vestib::study::stats::logit(&y, &x, &names, Default::default()).unwrap();
     let coefs = report["logit"]["coefficients"].as_array().unwrap();
     for (c, want) in coefs.iter().zip(&fit.coefficients) {
         close(c["b"].as_f64().unwrap(), want.b, 1e-9, "report logit b");

@@ -8,8 +8,8 @@ use rayon::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
-use vestib::actigraph::EpochRecording;
-use vestib::study_epochs::{minutes, summarize, NonWearRule, StudyParams};
+use vestib::study::devices::EpochRecording;
+use vestib::study::epochs::{minutes, summarize, NonWearRule, StudyParams};
 use vestib_firmware::epochs::CutPoints;
 
 fn week(seed: u64) -> EpochRecording {

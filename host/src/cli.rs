@@ -370,8 +370,8 @@ pub struct EpochsArgs {
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Non-wear rule.
-    #[arg(long, value_enum, default_value_t = crate::study_epochs::NonWearRule::Troiano)]
-    pub nonwear: crate::study_epochs::NonWearRule,
+    #[arg(long, value_enum, default_value_t = crate::study::epochs::NonWearRule::Troiano)]
+    pub nonwear: crate::study::epochs::NonWearRule,
     /// Hours of wear for a valid day (thesis 8; NHANES 10).
     #[arg(long, default_value_t = 8.0)]
     pub min_wear_h: f64,

@@ -2,7 +2,7 @@
 
 use crate::cli::{CalibrateArgs, InputArgs, MotionArgs, SynthArgs};
 use crate::motion::{self, CalibrationOverrides, MotionConfig};
-use crate::plot::{self, Panel, Series};
+use crate::output::plot::{self, Panel, Series};
 use crate::recording::{self, ColumnSpec, DelimitedOptions, ReadOptions, Recording};
 use crate::synth::{self, SensorModel};
 use std::path::{Path, PathBuf};

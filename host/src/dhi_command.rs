@@ -3,12 +3,12 @@
 
 use crate::cli::DhiArgs;
 use crate::commands::CmdResult;
-use crate::dhi;
-use crate::table::TextTable;
+use crate::output::text_table::TextTable;
+use crate::study::dhi;
 
 pub fn run(a: &DhiArgs) -> CmdResult {
     let scale: dhi::Scale = a.scale.parse().map_err(|e| format!("--scale: {e}"))?;
-    let bands = crate::study_report::parse_bands(&a.bands)?;
+    let bands = crate::study::report::parse_bands(&a.bands)?;
     let scored = dhi::score_file(&a.file, scale, &bands).map_err(|e| e.to_string())?;
     for w in &scored.warnings {
         eprintln!("warning: {}: {w}", a.file.display());

@@ -18,31 +18,27 @@
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-pub mod actigraph;
-pub mod axivity;
 pub mod cli;
 pub mod commands;
-pub mod dhi;
 pub mod dhi_command;
 pub mod kinematics;
 pub mod modal_commands;
 pub mod modal_output;
 pub mod modal_plot;
 pub mod motion;
-pub mod pa_commands;
-pub mod plot;
+pub mod output;
 pub mod recording;
 pub mod serial;
 pub mod sim_commands;
 pub mod sim_output;
 pub mod sph_commands;
-pub mod stats;
 pub mod stats_commands;
-pub mod study_epochs;
-pub mod study_report;
+pub mod study;
 pub mod synth;
-pub mod synth_cohort;
 pub mod table;
 pub mod testdata;
 pub mod tone;
 pub mod vtk;
+
+// Until the simulation outputs move into `output/`: their old paths.
+pub use output::plot;

@@ -5,8 +5,9 @@
 
 use crate::cli::{StatsArgs, StatsTest};
 use crate::commands::CmdResult;
-use crate::stats;
-use crate::table::{spss, Table, TextTable};
+use crate::output::text_table::{spss, TextTable};
+use crate::study::stats;
+use crate::table::Table;
 use serde_json::json;
 use std::time::Instant;
 

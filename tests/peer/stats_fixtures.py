@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Reference ("peer") fixtures for `vestib::stats` (host/src/stats/).
+"""Reference ("peer") fixtures for `vestib::study::stats` (host/src/study/stats/).
 
-The Rust unit tests in host/src/stats/*.rs read the JSON files this script
+The Rust unit tests in host/src/study/stats/*.rs read the JSON files this script
 writes to tests/fixtures/stats/ and compare every number to 1e-8 relative
 (1e-12 absolute near zero). CI has no Python: the JSON files are committed,
 this script only regenerates them.
@@ -37,7 +37,7 @@ What comes from where:
   The linear-by-linear statistic (N-1) r^2 is computed here with numpy
   (no scipy function exists for it).
 * Hosmer-Lemeshow: statsmodels has no Hosmer-Lemeshow test, so the grouping
-  rule documented in host/src/stats/hosmer_lemeshow.rs is re-implemented
+  rule documented in host/src/study/stats/hosmer_lemeshow.rs is re-implemented
   INDEPENDENTLY below (`hl_independent`, numpy only, written from the prose
   description, not from the Rust code). For information only, the SAS
   PROC LOGISTIC LACKFIT grouping rule is also computed (`hl_sas_rule`); the

@@ -1,9 +1,9 @@
 //! `vestib counts`: ActiGraph activity counts from a raw recording (GT3X, Axivity CWA,
 //! ActiLife RAW CSV or any raw CSV in g), with the firmware's count algorithm.
 
-use crate::actigraph;
 use crate::cli::CountsArgs;
 use crate::commands::{read, CmdResult};
+use crate::study::devices;
 use std::io::Write;
 use std::path::Path;
 use vestib_firmware::activity::{ActivityCounter, CountsParams};
@@ -40,7 +40,7 @@ pub fn read_raw(
         .is_some_and(|e| e.eq_ignore_ascii_case("cwa"));
     let (rate_hz, start_s, xyz, timezone, filled, warnings, default_order) = if is_cwa {
         // Axivity AX3/AX6: X, Y, Z in g; no ActiGraph axis naming.
-        let r = crate::axivity::read_cwa(path).map_err(|e| e.to_string())?;
+        let r = crate::study::devices::cwa::read_cwa(path).map_err(|e| e.to_string())?;
         let xyz: Vec<[f64; 3]> = r.acc_g.iter().map(|v| v.map(|c| c as f64)).collect();
         let n = xyz.len();
         (
@@ -53,7 +53,7 @@ pub fn read_raw(
             "x,y,z",
         )
     } else if is_gt3x {
-        let r = actigraph::read_gt3x(path).map_err(|e| e.to_string())?;
+        let r = devices::read_gt3x(path).map_err(|e| e.to_string())?;
         let xyz: Vec<[f64; 3]> = r.acc_g.iter().map(|v| v.map(|c| c as f64)).collect();
         let filled = r.filled.clone();
         (

@@ -2,7 +2,7 @@
 //!
 //! [`read_cwa`] turns a `.cwa` file into a [`CwaRecording`]: one uniform stream of
 //! acceleration in g (and angular rate in deg/s for AX6), shaped like
-//! `actigraph::RawRecording`, so it can go into the same ActiGraph-style counts
+//! [`super::RawRecording`], so it can go into the same ActiGraph-style counts
 //! code.
 //!
 //! # Format, as implemented (OpenMovement `cwa.h`, `cwa-convert` / `omconvert`)
@@ -64,7 +64,7 @@
 //!   device's clock drift; no resampling).
 //! * No data blocks at all is an error.
 
-use crate::actigraph::epoch_csv::days_from_civil;
+use crate::study::devices::epoch_csv::days_from_civil;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -15,10 +15,11 @@
 
 use crate::cli::{NoDizzinessScore, StudyArgs};
 use crate::commands::CmdResult;
-use crate::dhi;
-use crate::stats;
+use crate::output::text_table::{spss, TextTable};
 use crate::stats_commands as sc;
-use crate::table::{spss, Table, TextTable};
+use crate::study::dhi;
+use crate::study::stats;
+use crate::table::Table;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -555,17 +556,17 @@ pub fn run(a: &StudyArgs) -> CmdResult {
     };
     let (light, vig) = (pts(1), pts(3));
     let fig = a.out_dir.join("dhi_vs_pa.png");
-    crate::plot::plot_scatter(
+    crate::output::plot::plot_scatter(
         &fig,
         "DHI score against light (A) and vigorous (B) PA",
         &[
-            crate::plot::ScatterPanel {
+            crate::output::plot::ScatterPanel {
                 title: "A: light PA",
                 x_label: "light PA (min/day)",
                 y_label: "DHI score",
                 points: &light,
             },
-            crate::plot::ScatterPanel {
+            crate::output::plot::ScatterPanel {
                 title: "B: vigorous PA",
                 x_label: "vigorous PA (min/day)",
                 y_label: "DHI score",

@@ -31,7 +31,7 @@ pub fn average_ranks(values: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::testutil::{fixture, nums};
+    use crate::study::stats::testutil::{fixture, nums};
 
     #[test]
     fn ranks_match_scipy_rankdata() {

@@ -10,7 +10,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Crosstab {
     /// Categories of the first variable (rows), sorted as in
-    /// [`crate::stats::frequencies`] (numerically when all are numbers).
+    /// [`crate::study::stats::frequencies`] (numerically when all are numbers).
     pub row_labels: Vec<String>,
     /// Categories of the second variable (columns), sorted likewise.
     pub col_labels: Vec<String>,
@@ -434,7 +434,7 @@ pub fn chi_square(counts: &[Vec<u64>]) -> Result<ChiSquareTests> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::testutil::{close, fixture, num};
+    use crate::study::stats::testutil::{close, fixture, num};
     use serde_json::Value;
 
     fn table(v: &Value) -> Vec<Vec<u64>> {

@@ -77,7 +77,7 @@ pub struct HosmerLemeshow {
 ///
 /// # Errors
 /// Length mismatch; y not 0/1 or p_hat outside [0, 1] or non-finite (NaN not
-/// allowed: pass the used rows only, e.g. [`crate::stats::Logit::used_rows`]);
+/// allowed: pass the used rows only, e.g. [`crate::study::stats::Logit::used_rows`]);
 /// `groups < 3`; fewer than 3 groups formed (df would be < 1); a group whose
 /// expected count of 0 or 1 is zero.
 pub fn hosmer_lemeshow(y: &[f64], p_hat: &[f64], groups: usize) -> Result<HosmerLemeshow> {
@@ -190,8 +190,8 @@ pub fn hosmer_lemeshow(y: &[f64], p_hat: &[f64], groups: usize) -> Result<Hosmer
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::logit::{logit, LogitOptions};
-    use crate::stats::testutil::{close, fixture, num, nums};
+    use crate::study::stats::logit::{logit, LogitOptions};
+    use crate::study::stats::testutil::{close, fixture, num, nums};
     use serde_json::Value;
 
     fn check(h: &HosmerLemeshow, want: &Value) {

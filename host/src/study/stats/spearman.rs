@@ -251,7 +251,7 @@ pub fn spearman_permutation(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::testutil::{close, fixture, num, nums};
+    use crate::study::stats::testutil::{close, fixture, num, nums};
 
     #[test]
     fn matches_scipy_spearmanr() {

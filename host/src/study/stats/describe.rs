@@ -279,7 +279,7 @@ pub fn frequencies(values: &[String]) -> Vec<Frequency> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::testutil::{close, fixture, num, nums};
+    use crate::study::stats::testutil::{close, fixture, num, nums};
 
     #[test]
     fn descriptives_match_numpy() {

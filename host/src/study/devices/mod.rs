@@ -1,5 +1,6 @@
-//! ActiGraph files: raw acceleration from `.gt3x` and epoch counts from `.agd`.
+//! The files accelerometer studies come in: raw acceleration and epoch counts.
 //!
+//! ActiGraph:
 //! - [`read_gt3x`]: a `.gt3x` zip (`info.txt` + `log.bin` records) to
 //!   [`RawRecording`], acceleration in g, axes in X, Y, Z order.
 //! - [`read_agd`]: an ActiLife `.agd` SQLite database to [`EpochRecording`], counts
@@ -10,9 +11,13 @@
 //! seconds"): ActiGraph stores local wall time, and the offset, when the file says it,
 //! is in `timezone`. Formats: actigraph/GT3X-File-Format on GitHub (README.md,
 //! LogRecords/Activity.md, info.txt.md), checked against pygt3x.
+//!
+//! Also ActiLife's epoch CSV export ([`read_epoch_csv`]), Axivity's `.cwa` raw files
+//! ([`cwa`]) and vestib's own counts CSV ([`read_counts_csv`]).
 
 mod agd;
-pub(crate) mod epoch_csv;
+pub mod cwa;
+pub mod epoch_csv;
 mod gt3x;
 
 pub use agd::{read_agd, EpochRecording};

@@ -195,9 +195,9 @@ fn day_plan(rng: &mut StdRng, light: f64, moderate: f64, vigorous: f64) -> (DayP
 /// DHI answers (0-4 each) summing to `total`, each point going to a non-full item with
 /// weight 3 (physical), 2 (functional) or 1 (emotional).
 fn spread_dhi(rng: &mut StdRng, total: u32) -> [u8; 25] {
-    let weight = |item: usize| match crate::dhi::subscale_of(item as u8) {
-        Some(crate::dhi::Subscale::Physical) => 3.0,
-        Some(crate::dhi::Subscale::Functional) => 2.0,
+    let weight = |item: usize| match crate::study::dhi::subscale_of(item as u8) {
+        Some(crate::study::dhi::Subscale::Physical) => 3.0,
+        Some(crate::study::dhi::Subscale::Functional) => 2.0,
         _ => 1.0,
     };
     let mut a = [0u8; 25];

@@ -10,9 +10,9 @@
 //! that zone and every minute's local date follows it, so the days around a change are
 //! 23 h and 25 h long. Without it, days are split at the device clock's midnight.
 
-use crate::actigraph::{self, EpochRecording};
 use crate::cli::EpochsArgs;
 use crate::commands::CmdResult;
+use crate::study::devices::{self, EpochRecording};
 use chrono::{DateTime, NaiveDate, NaiveDateTime, TimeZone};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -108,7 +108,7 @@ pub fn read_epochs(path: &Path) -> Result<EpochRecording, String> {
         .unwrap_or("")
         .to_ascii_lowercase();
     match ext.as_str() {
-        "agd" => actigraph::read_agd(path).map_err(|e| e.to_string()),
+        "agd" => devices::read_agd(path).map_err(|e| e.to_string()),
         _ => {
             let head = if ext == "gz" {
                 read_gzip_text(path)?
@@ -119,9 +119,9 @@ pub fn read_epochs(path: &Path) -> Result<EpochRecording, String> {
             if head.starts_with("timestamp,axis1,axis2,axis3") {
                 read_vestib_counts(path, &head)
             } else if ext == "gz" {
-                actigraph::epoch_csv::read_epoch_csv_text(path, &head).map_err(|e| e.to_string())
+                devices::epoch_csv::read_epoch_csv_text(path, &head).map_err(|e| e.to_string())
             } else {
-                actigraph::read_epoch_csv(path).map_err(|e| e.to_string())
+                devices::read_epoch_csv(path).map_err(|e| e.to_string())
             }
         }
     }
@@ -447,7 +447,7 @@ fn write_minutes(path: &Path, mins: &[Minute]) -> Result<(), String> {
         writeln!(
             w,
             "{},{},{},{},{},{},{},{},{},{},{}",
-            crate::pa_commands::format_clock(m.clock_s),
+            crate::study::counts::format_clock(m.clock_s),
             m.local_date,
             m.counts[0],
             m.counts[1],
@@ -474,34 +474,34 @@ fn plot_week(path: &Path, name: &str, mins: &[Minute]) -> Result<(), String> {
         .collect();
     let class: Vec<f64> = mins.iter().map(|m| m.intensity as u8 as f64).collect();
     let panels = [
-        crate::plot::Panel {
+        crate::output::plot::Panel {
             y_label: "axis 1 counts/min",
-            series: vec![crate::plot::Series {
+            series: vec![crate::output::plot::Series {
                 label: "counts/min",
                 t_s: &t,
                 y: &cpm,
-                color: crate::plot::BLUE_,
+                color: crate::output::plot::BLUE_,
             }],
         },
-        crate::plot::Panel {
+        crate::output::plot::Panel {
             y_label: "worn (1) / intensity (0-3)",
             series: vec![
-                crate::plot::Series {
+                crate::output::plot::Series {
                     label: "worn",
                     t_s: &t,
                     y: &wear,
-                    color: crate::plot::GREEN_,
+                    color: crate::output::plot::GREEN_,
                 },
-                crate::plot::Series {
+                crate::output::plot::Series {
                     label: "intensity class",
                     t_s: &t,
                     y: &class,
-                    color: crate::plot::ORANGE_,
+                    color: crate::output::plot::ORANGE_,
                 },
             ],
         },
     ];
-    crate::plot::plot_panels(
+    crate::output::plot::plot_panels(
         path,
         &format!("{name} (x axis: days from the start)"),
         &panels,

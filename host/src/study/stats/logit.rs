@@ -803,7 +803,7 @@ fn check_collinearity(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::testutil::{close, fixture, num, nums};
+    use crate::study::stats::testutil::{close, fixture, num, nums};
     use serde_json::Value;
 
     fn strings(v: &[&str]) -> Vec<String> {
