@@ -22,7 +22,7 @@ pub fn run(a: &DhiArgs) -> CmdResult {
         );
     }
     if let Some(out) = &a.out {
-        dhi::write_scores_csv(out, &scored.scores).map_err(|e| e.to_string())?;
+        crate::output::dhi::write_scores_csv(out, &scored.scores).map_err(|e| e.to_string())?;
     }
     let summary = dhi::summary(&scored.scores, &bands);
     if a.json {

@@ -2,5 +2,53 @@
 //! SPSS lays them out, CSV, JSON, PNG/SVG plots, VTK files). The library modules
 //! compute; these modules only format and write.
 
+pub mod dhi;
 pub mod plot;
 pub mod text_table;
+
+use std::path::{Path, PathBuf};
+
+/// Why an output could not be written: the file and what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Creating or writing the file failed.
+    #[error(
+        "{}: cannot write the file: {source}\n  hint: check that the folder exists and \
+         that you may write there",
+        path.display()
+    )]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Drawing a figure failed, or its file name asks for a format vestib cannot draw.
+    #[error("{}: {message}", path.display())]
+    Plot {
+        /// The figure's file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl OutputError {
+    /// A write error of `path`.
+    pub fn write(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+        move |source| OutputError::Write {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// A CSV error as the write error of `path` (the csv crate's errors are I/O errors
+/// when writing).
+pub(crate) fn csv_error(path: &Path) -> impl FnOnce(csv::Error) -> OutputError + '_ {
+    move |e| OutputError::Write {
+        path: path.to_path_buf(),
+        source: e.into(),
+    }
+}

@@ -5,9 +5,10 @@
 //!
 //! 1. **Lines**: `\n` or `\r\n` ends a line; blank lines and comment lines (`#`, `//`)
 //!    are skipped anywhere. A leading UTF-8 byte-order mark is ignored.
-//! 2. **Delimiter** (unless [`DelimitedOptions::delimiter`]): comma, tab, semicolon or
-//!    runs of whitespace, whichever splits the first lines into the longest block of
-//!    consistent numeric rows (ties in that order).
+//! 2. **Delimiter** (unless [`DelimitedOptions::delimiter`]): comma, semicolon, tab or
+//!    runs of whitespace ([`RECORDING_DELIMITERS`]), whichever splits the first lines
+//!    into the longest block of consistent numeric rows (ties in that order).
+//!    Values are numbers or the missing-value tokens of [`crate::table::cells`] (NaN).
 //! 3. **Data block**: the longest run of rows with the same field count of which at
 //!    least half (and at least two) fields are numbers, extended upwards over numeric
 //!    rows with another field count (reported as malformed rows). Anything before it is
@@ -22,6 +23,8 @@
 use super::{
     check_timing, median_step_s, ReadError, Recording, RecordingMeta, SkippedRecord, TimeUnit,
 };
+use crate::table::cells::{parse_sample_value, unquote};
+use crate::table::delimiter::{Delimiter, DelimiterError, RECORDING_DELIMITERS};
 use std::convert::Infallible;
 use std::fmt;
 use std::path::Path;
@@ -181,29 +184,6 @@ pub(super) fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
-/// A field without one pair of surrounding double quotes.
-fn unquote(field: &str) -> &str {
-    if field.len() >= 2 && field.starts_with('"') && field.ends_with('"') {
-        &field[1..field.len() - 1]
-    } else {
-        field
-    }
-}
-
-/// A number field: anything Rust's `f64` parser takes (`1.5`, `-2e-3`, `inf`, `NaN`),
-/// or `NA` / `N/A` (case-insensitive) as NaN. Surrounding quotes are ignored.
-pub(super) fn parse_number(field: &str) -> Option<f64> {
-    let f = unquote(field);
-    match f.parse::<f64>() {
-        Ok(v) => Some(v),
-        Err(_) => is_nan_token(f).then_some(f64::NAN),
-    }
-}
-
-fn is_nan_token(f: &str) -> bool {
-    f.eq_ignore_ascii_case("nan") || f.eq_ignore_ascii_case("na") || f.eq_ignore_ascii_case("n/a")
-}
-
 /// The error for a field that is not a number, with a hint fitted to what it holds.
 #[cold]
 pub(super) fn number_error(
@@ -264,76 +244,18 @@ pub(super) fn check_rate_option(path: &Path, opts: &DelimitedOptions) -> Result<
     }
 }
 
-/// How fields are separated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Delim {
-    /// One ASCII byte; fields are trimmed, and a `"` quoted field may hold the byte.
-    Byte(u8),
-    /// Runs of spaces and tabs; leading and trailing whitespace is ignored.
-    Whitespace,
-}
-
-/// The delimiters tried, in order of preference on a tie.
-const CANDIDATES: [Delim; 4] = [
-    Delim::Byte(b','),
-    Delim::Byte(b'\t'),
-    Delim::Byte(b';'),
-    Delim::Whitespace,
-];
-
-impl Delim {
-    /// The delimiter of `--delimiter`: `b' '` is runs of whitespace.
-    fn from_option(path: &Path, b: u8) -> Result<Self, ReadError> {
-        match b {
-            b' ' => Ok(Self::Whitespace),
-            b'\n' | b'\r' | b'"' => Err(ReadError::new(
-                path,
-                format!("{:?} cannot separate fields", b as char),
-            )
-            .hint("pass --delimiter with one of , ; | or a tab or space")),
-            _ if b.is_ascii() => Ok(Self::Byte(b)),
-            _ => Err(
-                ReadError::new(path, format!("the delimiter byte 0x{b:02x} is not ASCII"))
-                    .hint("pass --delimiter with one ASCII character such as , ; | or a tab"),
-            ),
-        }
-    }
-
-    fn name(self) -> String {
-        match self {
-            Self::Byte(b',') => "comma".into(),
-            Self::Byte(b'\t') => "tab".into(),
-            Self::Byte(b';') => "semicolon".into(),
-            Self::Byte(b) => format!("`{}`", b as char),
-            Self::Whitespace => "whitespace".into(),
-        }
-    }
-
-    /// Splits `line` into `out` (cleared first), without allocating once `out` is big
-    /// enough.
-    fn split<'a>(self, line: &'a str, out: &mut Vec<&'a str>) {
-        out.clear();
-        match self {
-            Self::Whitespace => out.extend(line.split_ascii_whitespace()),
-            Self::Byte(b) if line.contains('"') => split_quoted(line, b, out),
-            Self::Byte(b) => out.extend(line.split(b as char).map(str::trim_ascii)),
-        }
-    }
-}
-
-/// Splits on `delim` outside double quotes.
-fn split_quoted<'a>(line: &'a str, delim: u8, out: &mut Vec<&'a str>) {
-    let mut start = 0;
-    let mut quoted = false;
-    for (i, &c) in line.as_bytes().iter().enumerate() {
-        if c == b'"' {
-            quoted = !quoted;
-        } else if c == delim && !quoted {
-            out.push(line[start..i].trim_ascii());
-            start = i + 1;
-        }
-    }
-    out.push(line[start..].trim_ascii());
+/// The delimiter of `--delimiter` (`b' '` is runs of white space), as an error that
+/// names the file and the fix.
+fn delimiter_option(path: &Path, b: u8) -> Result<Delimiter, ReadError> {
+    Delimiter::from_byte(b).map_err(|e| {
+        let hint = match e {
+            DelimiterError::Reserved(_) => "pass --delimiter with one of , ; | or a tab or space",
+            DelimiterError::NotAscii(_) => {
+                "pass --delimiter with one ASCII character such as , ; | or a tab"
+            }
+        };
+        ReadError::new(path, e.to_string()).hint(hint)
+    })
 }
 
 // ---------------------------------------------------------------------------------
@@ -341,7 +263,7 @@ fn split_quoted<'a>(line: &'a str, delim: u8, out: &mut Vec<&'a str>) {
 
 /// Where the data is and how it is split.
 struct Layout<'a> {
-    delim: Delim,
+    delim: Delimiter,
     /// Fields per data row.
     fields: usize,
     /// The first data row.
@@ -366,9 +288,14 @@ struct LineClass {
     numeric: bool,
 }
 
-fn classify<'a>(line: &'a str, delim: Delim, buf: &mut Vec<&'a str>) -> LineClass {
+fn classify<'a>(line: &'a str, delim: Delimiter, buf: &mut Vec<&'a str>) -> LineClass {
     delim.split(line, buf);
-    let numbers = buf.iter().filter(|f| parse_number(f).is_some()).count();
+    // An empty field is a missing value in a data row, but does not make a line look
+    // like one.
+    let numbers = buf
+        .iter()
+        .filter(|f| !f.is_empty() && parse_sample_value(f).is_some())
+        .count();
     LineClass {
         fields: buf.len(),
         numeric: numbers >= 2 && 2 * numbers >= buf.len(),
@@ -377,7 +304,7 @@ fn classify<'a>(line: &'a str, delim: Delim, buf: &mut Vec<&'a str>) -> LineClas
 
 /// A candidate data block under one delimiter.
 struct Block {
-    delim: Delim,
+    delim: Delimiter,
     /// Index into the significant lines.
     start: usize,
     fields: usize,
@@ -435,9 +362,9 @@ fn detect_layout<'a>(
                 .hint("check that the recording was saved completely"),
         );
     };
-    let delims: Vec<Delim> = match opts.delimiter {
-        Some(b) => vec![Delim::from_option(path, b)?],
-        None => CANDIDATES.to_vec(),
+    let delims: Vec<Delimiter> = match opts.delimiter {
+        Some(b) => vec![delimiter_option(path, b)?],
+        None => RECORDING_DELIMITERS.to_vec(),
     };
     let mut buf = Vec::new();
     let mut best: Option<Block> = None;
@@ -1188,7 +1115,7 @@ fn parse_row(
     }
     let num = |c: usize| -> Result<f64, RowProblem> {
         let field = fields[c];
-        parse_number(field).ok_or_else(|| {
+        parse_sample_value(field).ok_or_else(|| {
             if !line.terminated && field.is_empty() {
                 RowProblem::Truncated(truncated(line, c, k))
             } else {
@@ -1238,7 +1165,7 @@ fn field_count_error(ctx: &Context, line: &Line, found: usize) -> ReadError {
     .hint(format!(
         "fields are {} separated; fix or delete the line: every row needs a value (or \
              NaN) for every column",
-        ctx.layout.delim.name()
+        ctx.layout.delim
     ))
 }
 

@@ -27,9 +27,10 @@
 //!   `gyro_unit`, sensor axes.
 
 use super::delimited::{
-    check_rate_option, excerpt, is_skippable, number_error, parse_number, strip_bom, Line, Lines,
+    check_rate_option, excerpt, is_skippable, number_error, strip_bom, Line, Lines,
 };
 use super::{check_timing, DelimitedOptions, ReadError, Recording, RecordingMeta, SkippedRecord};
+use crate::table::cells::parse_sample_value;
 use std::io::{self, Write};
 use std::path::Path;
 use vestib_firmware::{AccUnit, AxisRemap, GyroUnit};
@@ -177,7 +178,7 @@ fn read_rows(
         }
         let mut v = [0.0f64; 7];
         for (c, field) in fields.iter().enumerate() {
-            v[c] = parse_number(field)
+            v[c] = parse_sample_value(field)
                 .ok_or_else(|| number_error(path, line.number, c + 1, Some(names[c]), field))?;
         }
         rec.t_s.push(v[0]);
