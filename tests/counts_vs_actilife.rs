@@ -2,7 +2,7 @@
 //! same recording (the AGD file it exported), every epoch and axis; and the `vestib
 //! counts` command writes them.
 
-use vestib::cli::InputArgs;
+use vestib::recording::ReadOptions;
 use vestib::study::counts::{counts, read_raw};
 use vestib::study::devices::read_agd;
 use vestib_tests::{run_vestib, shared_data};
@@ -16,7 +16,7 @@ fn gt3x_counts_equal_actilife_agd_exactly() {
     ) else {
         return;
     };
-    let raw = read_raw(&gt3x, None, &InputArgs::default()).unwrap();
+    let raw = read_raw(&gt3x, None, &ReadOptions::default()).unwrap();
     assert_eq!(raw.axis_names, ["y", "x", "z"]);
     let ours = counts(&raw, 5).unwrap();
     let actilife = read_agd(&agd).unwrap();

@@ -410,10 +410,10 @@ pub struct CountsArgs {
     /// Epoch length, s.
     #[arg(long, default_value_t = 60)]
     pub epoch_s: u16,
-    /// Output axis order for non-ActiGraph files, e.g. `y,x,z` (ActiGraph files use
-    /// ActiLife's Axis1 = Y, Axis2 = X, Axis3 = Z).
-    #[arg(long, value_name = "A,B,C")]
-    pub axis_order: Option<String>,
+    /// Output axis order, e.g. `y,x,z`. Default: ActiLife's Axis1 = Y, Axis2 = X,
+    /// Axis3 = Z for ActiGraph files, x,y,z for the others.
+    #[arg(long, value_name = "A,B,C", value_parser = parse_from_str::<crate::study::counts::AxisOrder>)]
+    pub axis_order: Option<crate::study::counts::AxisOrder>,
     /// Output CSV (`timestamp, axis1, axis2, axis3, vm`). Default: <FILE stem>.counts<N>s.csv.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
@@ -655,6 +655,30 @@ pub struct CalibrateArgs {
 
 fn parse_acc_unit(s: &str) -> Result<vestib_firmware::AccUnit, String> {
     s.parse().map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// Any `FromStr` type whose error displays, as a clap value parser.
+fn parse_from_str<T: std::str::FromStr>(s: &str) -> Result<T, String>
+where
+    T::Err: std::fmt::Display,
+{
+    s.parse::<T>().map_err(|e| e.to_string())
+}
+
+impl CountsArgs {
+    /// The validated settings of `vestib counts`.
+    pub fn settings(&self) -> Result<crate::commands::counts::Counts, String> {
+        Ok(crate::commands::counts::Counts {
+            file: self.file.clone(),
+            settings: crate::study::counts::CountsSettings {
+                epoch_s: self.epoch_s,
+                axis_order: self.axis_order,
+                read: crate::commands::read_options(&self.input)?,
+            },
+            out: self.out.clone(),
+            json: self.json,
+        })
+    }
 }
 
 fn parse_side(s: &str) -> Result<vestib_sim::motion::Side, String> {

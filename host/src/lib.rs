@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cli;
+pub mod clock;
 pub mod commands;
 pub mod dhi_command;
 pub mod kinematics;

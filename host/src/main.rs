@@ -13,7 +13,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => vestib::sim_commands::simulate(a),
         Command::Replay(a) => vestib::sim_commands::replay(a),
         Command::Convergence(a) => vestib::sim_commands::convergence(a),
-        Command::Counts(a) => vestib::study::counts::run(a),
+        Command::Counts(a) => a.settings().and_then(|s| commands::counts::run(&s)),
         Command::Epochs(a) => vestib::study::epochs::run(a),
         Command::Dhi(a) => vestib::dhi_command::run(a),
         Command::Stats(a) => vestib::stats_commands::run(a),

@@ -1,7 +1,7 @@
 //! The head-motion pipeline over a whole recording: raw samples -> calibration ->
 //! one estimator -> a table of estimates, a summary, CSV and plots.
 
-use crate::recording::{Recording, TimingIssue};
+use crate::recording::Recording;
 use std::fmt;
 use std::io::Write;
 use vestib_firmware::filter::{Biquad3, BiquadKind, ButterworthParams};
@@ -404,23 +404,4 @@ pub fn write_motion_csv<W: Write>(w: W, run: &MotionRun) -> std::io::Result<()> 
         writeln!(w, ",{}", names.join("|"))?;
     }
     w.flush()
-}
-
-/// One line per timing issue, for the report.
-pub fn describe_timing(issue: &TimingIssue) -> String {
-    match issue {
-        TimingIssue::NonMonotonic { index, line, dt_s } => format!(
-            "sample {index}{}: time does not increase (step {dt_s:.6} s)",
-            line.map(|l| format!(" (line {l})")).unwrap_or_default()
-        ),
-        TimingIssue::Gap {
-            index,
-            line,
-            dt_s,
-            median_dt_s,
-        } => format!(
-            "sample {index}{}: gap of {dt_s:.4} s (median step {median_dt_s:.4} s)",
-            line.map(|l| format!(" (line {l})")).unwrap_or_default()
-        ),
-    }
 }

@@ -2,6 +2,7 @@
 //! SPSS lays them out, CSV, JSON, PNG/SVG plots, VTK files). The library modules
 //! compute; these modules only format and write.
 
+pub mod counts;
 pub mod dhi;
 pub mod plot;
 pub mod text_table;

@@ -76,6 +76,65 @@ pub enum TimingIssue {
     },
 }
 
+impl fmt::Display for TimingIssue {
+    /// One line for the report: `sample 12 (line 14): gap of 0.0400 s (median step
+    /// 0.0050 s)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let at = |index: &usize, line: &Option<usize>| {
+            format!(
+                "sample {index}{}",
+                line.map(|l| format!(" (line {l})")).unwrap_or_default()
+            )
+        };
+        match self {
+            TimingIssue::NonMonotonic { index, line, dt_s } => write!(
+                f,
+                "{}: time does not increase (step {dt_s:.6} s)",
+                at(index, line)
+            ),
+            TimingIssue::Gap {
+                index,
+                line,
+                dt_s,
+                median_dt_s,
+            } => write!(
+                f,
+                "{}: gap of {dt_s:.4} s (median step {median_dt_s:.4} s)",
+                at(index, line)
+            ),
+        }
+    }
+}
+
+/// How many timing issues [`Recording::warnings`] lists before counting the rest.
+pub const TIMING_ISSUES_SHOWN: usize = 5;
+
+impl Recording {
+    /// What a reader got past, one line each, for the user: every skipped record,
+    /// the first [`TIMING_ISSUES_SHOWN`] timing issues and how many more there are.
+    pub fn warnings(&self) -> Vec<String> {
+        let src = self.source.display();
+        let mut out: Vec<String> = self
+            .skipped
+            .iter()
+            .map(|s| format!("{src}, line {}: skipped: {}", s.line, s.reason))
+            .collect();
+        out.extend(
+            self.timing
+                .iter()
+                .take(TIMING_ISSUES_SHOWN)
+                .map(|issue| format!("{src}: {issue}")),
+        );
+        if self.timing.len() > TIMING_ISSUES_SHOWN {
+            out.push(format!(
+                "{src}: {} more timing issues",
+                self.timing.len() - TIMING_ISSUES_SHOWN
+            ));
+        }
+        out
+    }
+}
+
 /// A record that a reader skipped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkippedRecord {
@@ -186,6 +245,16 @@ pub fn check_timing(t_s: &[f64], lines: Option<&[usize]>) -> Vec<TimingIssue> {
 #[derive(Clone, Debug, Default)]
 pub struct ReadOptions {
     pub delimited: DelimitedOptions,
+}
+
+/// [`read_recording`], and an error when the file holds no sample.
+pub fn read_samples(path: &Path, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    let rec = read_recording(path, opts)?;
+    if rec.t_s.is_empty() {
+        return Err(ReadError::new(path, "no samples found")
+            .hint("check that the file holds a header and rows of numbers"));
+    }
+    Ok(rec)
 }
 
 /// Reads a recording of any supported layout: `.wav` -> [`read_wav`]; a text file whose

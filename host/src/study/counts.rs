@@ -1,128 +1,234 @@
-//! `vestib counts`: ActiGraph activity counts from a raw recording (GT3X, Axivity CWA,
-//! ActiLife RAW CSV or any raw CSV in g), with the firmware's count algorithm.
+//! Raw acceleration -> ActiGraph activity counts, with the firmware's count algorithm
+//! (the one ActiLife uses, open-sourced by ActiGraph; `vestib_firmware::activity`).
+//!
+//! [`count_file`] is the pipeline: [`read_raw`] (GT3X, Axivity CWA, ActiLife RAW CSV
+//! or any raw CSV in g or m/s^2, with its axes in the output order) -> [`counts`] of
+//! every complete epoch -> a [`CountsRun`], which `vestib counts` writes and the study
+//! pipeline turns into epochs ([`CountsRun::to_epochs`]).
 
-use crate::cli::CountsArgs;
-use crate::commands::{read, CmdResult};
-use crate::study::devices;
-use std::io::Write;
-use std::path::Path;
+use crate::recording::{self, ReadError, ReadOptions};
+use crate::study::devices::{self, cwa::CwaError, DeviceFileError, EpochRecording};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use vestib_firmware::activity::{ActivityCounter, CountsParams};
+use vestib_firmware::{AccUnit, STANDARD_GRAVITY_MPS2};
 
 /// Raw acceleration ready for counting: samples in the order of the output axes.
+#[derive(Clone, Debug)]
 pub struct RawForCounts {
+    /// Sample rate, Hz.
     pub rate_hz: f64,
     /// Start on the device's clock, s since 1970 (local time as the device keeps it).
     pub start_s: f64,
+    /// Acceleration, g, output axes 1, 2, 3.
     pub samples_g: Vec<[f64; 3]>,
-    /// Names of the three output axes.
+    /// Names of the three output axes (`y`, `x`, `z` for ActiGraph files).
     pub axis_names: [String; 3],
+    /// The device's time zone as its file states it.
     pub timezone: Option<String>,
     /// Per raw sample: filled in by the reader (idle sleep), not recorded.
     pub filled: Vec<bool>,
+    /// What the reader got past, each naming the file.
     pub warnings: Vec<String>,
+}
+
+/// Device warnings as sentences that name the file.
+fn named(path: &Path, warnings: Vec<String>) -> Vec<String> {
+    warnings
+        .into_iter()
+        .map(|w| format!("{}: {w}", path.display()))
+        .collect()
+}
+
+/// The order of the three output axes, e.g. `y,x,z` (ActiLife's Axis1 = Y, Axis2 = X,
+/// Axis3 = Z): `order[k]` is the input axis (0 = x, 1 = y, 2 = z) of output axis k.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AxisOrder(pub [usize; 3]);
+
+impl AxisOrder {
+    /// x, y, z as they are.
+    pub const XYZ: Self = Self([0, 1, 2]);
+    /// ActiLife's Axis1, Axis2, Axis3 = Y, X, Z.
+    pub const ACTILIFE: Self = Self([1, 0, 2]);
+    /// The axis names, x, y, z.
+    pub const NAMES: [&'static str; 3] = ["x", "y", "z"];
+
+    /// The names of the output axes in this order.
+    pub fn names(self) -> [String; 3] {
+        self.0.map(|i| Self::NAMES[i].to_string())
+    }
+}
+
+impl FromStr for AxisOrder {
+    type Err = String;
+    /// `y,x,z`: each of x, y, z once, case-insensitive.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let idx: Vec<usize> = s
+            .split(',')
+            .map(|p| {
+                let p = p.trim();
+                Self::NAMES
+                    .iter()
+                    .position(|n| n.eq_ignore_ascii_case(p))
+                    .ok_or_else(|| format!("`{s}`: `{p}` is not x, y or z (example: y,x,z)"))
+            })
+            .collect::<Result<_, _>>()?;
+        let order: [usize; 3] = idx
+            .try_into()
+            .map_err(|_| format!("`{s}`: give three axes, e.g. y,x,z"))?;
+        if order[0] == order[1] || order[1] == order[2] || order[0] == order[2] {
+            return Err(format!("`{s}`: each of x, y, z must appear once"));
+        }
+        Ok(Self(order))
+    }
+}
+
+impl fmt::Display for AxisOrder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.names().join(","))
+    }
+}
+
+/// How to count a file.
+#[derive(Clone, Debug)]
+pub struct CountsSettings {
+    /// Epoch length, s (1-3600).
+    pub epoch_s: u16,
+    /// Output axis order; default ActiLife's y, x, z for ActiGraph files, x, y, z for
+    /// the others.
+    pub axis_order: Option<AxisOrder>,
+    /// How to read a raw CSV (columns, units, rate).
+    pub read: ReadOptions,
+}
+
+/// Why a raw file could not be counted.
+#[derive(Debug, thiserror::Error)]
+pub enum CountsError {
+    /// A raw CSV could not be read.
+    #[error(transparent)]
+    Recording(#[from] ReadError),
+    /// A GT3X file could not be read.
+    #[error(transparent)]
+    Device(#[from] DeviceFileError),
+    /// A CWA file could not be read.
+    #[error(transparent)]
+    Cwa(#[from] CwaError),
+    /// Counts need acceleration in g.
+    #[error("{}: counts need acceleration in g or m/s2, not {unit}\n  hint: pass --acc-unit g or m/s2 if the values are in one of them", path.display())]
+    Unit {
+        /// The file.
+        path: PathBuf,
+        /// The unit it is in.
+        unit: AccUnit,
+    },
+    /// No rate in the file and none given.
+    #[error("{}: the sample rate is not known; pass --rate-hz", path.display())]
+    NoRate {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The count algorithm runs at whole rates of 30-100 Hz and epochs of 1-3600 s.
+    #[error("{}: {message}", path.display())]
+    Counter {
+        /// The file.
+        path: PathBuf,
+        /// The firmware's reason.
+        message: String,
+    },
 }
 
 /// Reads a raw file for counting. ActiGraph files give ActiLife's axis order
 /// (Axis1 = Y, Axis2 = X, Axis3 = Z); other files keep their column order unless
-/// `axis_order` (e.g. `y,x,z`) says otherwise.
+/// `axis_order` says otherwise.
 pub fn read_raw(
     path: &Path,
-    axis_order: Option<&str>,
-    input: &crate::cli::InputArgs,
-) -> Result<RawForCounts, String> {
-    let is_gt3x = path
+    axis_order: Option<AxisOrder>,
+    read: &ReadOptions,
+) -> Result<RawForCounts, CountsError> {
+    let ext = path
         .extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gt3x"));
-    let is_cwa = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("cwa"));
-    let (rate_hz, start_s, xyz, timezone, filled, warnings, default_order) = if is_cwa {
-        // Axivity AX3/AX6: X, Y, Z in g; no ActiGraph axis naming.
-        let r = crate::study::devices::cwa::read_cwa(path).map_err(|e| e.to_string())?;
-        let xyz: Vec<[f64; 3]> = r.acc_g.iter().map(|v| v.map(|c| c as f64)).collect();
-        let n = xyz.len();
-        (
-            r.sample_rate_hz,
-            r.start_unix_s,
-            xyz,
-            None,
-            vec![false; n],
-            r.warnings,
-            "x,y,z",
-        )
-    } else if is_gt3x {
-        let r = devices::read_gt3x(path).map_err(|e| e.to_string())?;
-        let xyz: Vec<[f64; 3]> = r.acc_g.iter().map(|v| v.map(|c| c as f64)).collect();
-        let filled = r.filled.clone();
-        (
-            r.sample_rate_hz,
-            r.start_unix_s,
-            xyz,
-            r.timezone.clone(),
-            filled,
-            r.warnings.clone(),
-            "y,x,z",
-        )
-    } else {
-        // ActiLife RAW CSV: line 1 says "... ActiLife v6.13.4 ... at 30 Hz ..." and the
-        // values are in g; take the rate from there unless the user gave one.
-        let mut input = input.clone();
-        if let Some(hz) = actilife_raw_rate(path) {
-            input.rate_hz = input.rate_hz.or(Some(hz));
-            input.acc_unit = input.acc_unit.or(Some(vestib_firmware::AccUnit::G));
-        }
-        let input = &input;
-        let rec = read(path, input)?;
-        let unit = input.acc_unit.or(rec.meta.acc_unit);
-        let scale = match unit {
-            Some(vestib_firmware::AccUnit::G) | None => 1.0,
-            Some(vestib_firmware::AccUnit::Mps2) => {
-                1.0 / vestib_firmware::STANDARD_GRAVITY_MPS2 as f64
-            }
-            Some(u) => {
-                return Err(format!(
-                    "{}: counts need acceleration in g or m/s2, not {u:?}",
-                    path.display()
-                ))
-            }
-        };
-        let rate = rec
-            .meta
-            .rate_hz
-            .or_else(|| crate::recording::median_step_s(&rec.t_s).map(|h| 1.0 / h))
-            .ok_or_else(|| {
-                format!(
-                    "{}: the sample rate is not known; pass --rate-hz",
-                    path.display()
-                )
-            })?;
-        let xyz = rec.acc.iter().map(|v| v.map(|c| c * scale)).collect();
-        (
-            rate,
-            rec.t_s.first().copied().unwrap_or(0.0),
-            xyz,
-            None,
-            vec![false; rec.acc.len()],
-            Vec::new(),
-            "x,y,z",
-        )
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let (mut raw, default_order) = match ext.as_str() {
+        "cwa" => (read_cwa(path)?, AxisOrder::XYZ),
+        "gt3x" => (read_gt3x(path)?, AxisOrder::ACTILIFE),
+        _ => (read_raw_csv(path, read)?, AxisOrder::XYZ),
     };
-    let order = parse_order(axis_order.unwrap_or(default_order))?;
-    let names = ["x", "y", "z"];
-    let samples_g = xyz
-        .iter()
-        .map(|v| [v[order[0]], v[order[1]], v[order[2]]])
-        .collect();
+    let order = axis_order.unwrap_or(default_order);
+    for v in &mut raw.samples_g {
+        let xyz = *v;
+        *v = order.0.map(|i| xyz[i]);
+    }
+    raw.axis_names = order.names();
+    Ok(raw)
+}
+
+/// Axivity AX3/AX6: X, Y, Z in g; no ActiGraph axis naming.
+fn read_cwa(path: &Path) -> Result<RawForCounts, CountsError> {
+    let r = devices::cwa::read_cwa(path)?;
+    Ok(RawForCounts {
+        rate_hz: r.sample_rate_hz,
+        start_s: r.start_unix_s,
+        samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
+        axis_names: AxisOrder::XYZ.names(),
+        timezone: None,
+        filled: vec![false; r.acc_g.len()],
+        warnings: named(path, r.warnings),
+    })
+}
+
+fn read_gt3x(path: &Path) -> Result<RawForCounts, CountsError> {
+    let r = devices::read_gt3x(path)?;
+    Ok(RawForCounts {
+        rate_hz: r.sample_rate_hz,
+        start_s: r.start_unix_s,
+        samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
+        axis_names: AxisOrder::XYZ.names(),
+        timezone: r.timezone,
+        filled: r.filled,
+        warnings: named(path, r.warnings),
+    })
+}
+
+/// A raw CSV (ActiLife RAW CSV export or any delimited file) in g or m/s^2.
+fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
+    // ActiLife RAW CSV: line 1 says "... ActiLife v6.13.4 ... at 30 Hz ..." and the
+    // values are in g; take the rate from there unless the user gave one.
+    let mut read = read.clone();
+    if let Some(hz) = actilife_raw_rate(path) {
+        let d = &mut read.delimited;
+        d.rate_hz = d.rate_hz.or(Some(hz));
+        d.acc_unit = d.acc_unit.or(Some(AccUnit::G));
+    }
+    let rec = recording::read_samples(path, &read)?;
+    let unit = read.delimited.acc_unit.or(rec.meta.acc_unit);
+    let scale = match unit {
+        Some(AccUnit::G) | None => 1.0,
+        Some(AccUnit::Mps2) => 1.0 / STANDARD_GRAVITY_MPS2 as f64,
+        Some(unit) => {
+            return Err(CountsError::Unit {
+                path: path.to_path_buf(),
+                unit,
+            })
+        }
+    };
+    let rate_hz = rec
+        .meta
+        .rate_hz
+        .or_else(|| recording::median_step_s(&rec.t_s).map(|h| 1.0 / h))
+        .ok_or_else(|| CountsError::NoRate {
+            path: path.to_path_buf(),
+        })?;
     Ok(RawForCounts {
         rate_hz,
-        start_s,
-        samples_g,
-        axis_names: order.map(|i| names[i].to_string()),
-        timezone,
-        filled,
-        warnings,
+        start_s: rec.t_s.first().copied().unwrap_or(0.0),
+        samples_g: rec.acc.iter().map(|v| v.map(|c| c * scale)).collect(),
+        axis_names: AxisOrder::XYZ.names(),
+        timezone: None,
+        filled: vec![false; rec.acc.len()],
+        warnings: rec.warnings(),
     })
 }
 
@@ -140,29 +246,6 @@ pub fn actilife_raw_rate(path: &Path) -> Option<f64> {
         .windows(3)
         .find(|w| w[0] == "at" && w[2].starts_with("Hz"))
         .and_then(|w| w[1].parse().ok())
-}
-
-fn parse_order(s: &str) -> Result<[usize; 3], String> {
-    let idx: Vec<usize> = s
-        .split(',')
-        .map(|p| match p.trim().to_ascii_lowercase().as_str() {
-            "x" => Ok(0),
-            "y" => Ok(1),
-            "z" => Ok(2),
-            other => Err(format!(
-                "--axis-order `{s}`: `{other}` is not x, y or z (example: y,x,z)"
-            )),
-        })
-        .collect::<Result<_, _>>()?;
-    let order: [usize; 3] = idx
-        .try_into()
-        .map_err(|_| format!("--axis-order `{s}`: give three axes, e.g. y,x,z"))?;
-    if order[0] == order[1] || order[1] == order[2] || order[0] == order[2] {
-        return Err(format!(
-            "--axis-order `{s}`: each of x, y, z must appear once"
-        ));
-    }
-    Ok(order)
 }
 
 /// Counts of every complete epoch (the incomplete last one is dropped, as agcounts and
@@ -187,114 +270,88 @@ pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, String>
     Ok(out)
 }
 
-/// `YYYY-MM-DD HH:MM:SS` of seconds since 1970 on the device's clock (proleptic
-/// Gregorian calendar; Hinnant's civil-from-days).
-pub fn format_clock(t_s: f64) -> String {
-    let secs = t_s.floor() as i64;
-    let (days, sod) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
-        sod / 3600,
-        sod % 3600 / 60,
-        sod % 60
-    )
+/// A raw file and its counts.
+#[derive(Clone, Debug)]
+pub struct CountsRun {
+    /// The file.
+    pub path: PathBuf,
+    /// The samples counted.
+    pub raw: RawForCounts,
+    /// Epoch length, s.
+    pub epoch_s: u16,
+    /// Counts of axes 1, 2, 3 per complete epoch.
+    pub epochs: Vec<[u32; 3]>,
 }
 
-pub fn run(a: &CountsArgs) -> CmdResult {
-    let raw = read_raw(&a.file, a.axis_order.as_deref(), &a.input)?;
-    for w in &raw.warnings {
-        eprintln!("warning: {}: {w}", a.file.display());
+/// The counting pipeline: read, reorder the axes, count.
+pub fn count_file(path: &Path, settings: &CountsSettings) -> Result<CountsRun, CountsError> {
+    let raw = read_raw(path, settings.axis_order, &settings.read)?;
+    let epochs = counts(&raw, settings.epoch_s).map_err(|message| CountsError::Counter {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    Ok(CountsRun {
+        path: path.to_path_buf(),
+        raw,
+        epoch_s: settings.epoch_s,
+        epochs,
+    })
+}
+
+impl CountsRun {
+    /// Device-clock start of epoch `i`, s since 1970.
+    pub fn epoch_start_s(&self, i: usize) -> f64 {
+        self.raw.start_s + i as f64 * f64::from(self.epoch_s)
     }
-    let epochs = counts(&raw, a.epoch_s)?;
-    let out = a.out.clone().unwrap_or_else(|| {
-        let stem = a
-            .file
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("counts");
-        a.file
-            .with_file_name(format!("{stem}.counts{}s.csv", a.epoch_s))
-    });
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?,
-    );
-    let io = |e: std::io::Error| format!("{}: {e}", out.display());
-    writeln!(w, "timestamp,axis1,axis2,axis3,vm,filled_samples").map_err(io)?;
-    let per_epoch = (raw.rate_hz * a.epoch_s as f64).round() as usize;
-    let mut totals = [0u64; 3];
-    for (i, c) in epochs.iter().enumerate() {
-        let vm = c.iter().map(|v| (*v as f64).powi(2)).sum::<f64>().sqrt();
-        let t = raw.start_s + i as f64 * a.epoch_s as f64;
-        // Filled samples among the raw samples of this epoch's span.
-        let span =
-            (i * per_epoch).min(raw.filled.len())..((i + 1) * per_epoch).min(raw.filled.len());
-        let filled = raw.filled[span].iter().filter(|f| **f).count();
-        writeln!(
-            w,
-            "{},{},{},{},{vm:.3},{filled}",
-            format_clock(t),
-            c[0],
-            c[1],
-            c[2]
-        )
-        .map_err(io)?;
-        for k in 0..3 {
-            totals[k] += c[k] as u64;
+
+    /// Raw samples of epoch `i` that the reader filled in.
+    pub fn filled_in_epoch(&self, i: usize) -> u32 {
+        let per_epoch = (self.raw.rate_hz * f64::from(self.epoch_s)).round() as usize;
+        let n = self.raw.filled.len();
+        let span = (i * per_epoch).min(n)..((i + 1) * per_epoch).min(n);
+        self.raw.filled[span].iter().filter(|f| **f).count() as u32
+    }
+
+    /// Total counts per axis.
+    pub fn totals(&self) -> [u64; 3] {
+        let mut t = [0u64; 3];
+        for c in &self.epochs {
+            for k in 0..3 {
+                t[k] += u64::from(c[k]);
+            }
+        }
+        t
+    }
+
+    /// Raw samples the reader filled in.
+    pub fn filled_samples(&self) -> usize {
+        self.raw.filled.iter().filter(|f| **f).count()
+    }
+
+    /// The counts as an epoch recording, as if read back from `vestib counts` output
+    /// (the reader's warnings stay in `raw.warnings`).
+    pub fn to_epochs(&self) -> EpochRecording {
+        let n = self.epochs.len();
+        EpochRecording {
+            epoch_s: u32::from(self.epoch_s),
+            start_unix_s: self.raw.start_s,
+            timezone: self.raw.timezone.clone(),
+            serial: None,
+            axis1: self.epochs.iter().map(|c| c[0]).collect(),
+            axis2: self.epochs.iter().map(|c| c[1]).collect(),
+            axis3: self.epochs.iter().map(|c| c[2]).collect(),
+            steps: None,
+            timestamps_unix_s: (0..n).map(|i| self.epoch_start_s(i)).collect(),
+            filled_samples: Some((0..n).map(|i| self.filled_in_epoch(i)).collect()),
+            settings: Vec::new(),
+            warnings: Vec::new(),
         }
     }
-    w.flush().map_err(io)?;
-    if a.json {
-        let j = serde_json::json!({
-            "file": a.file.display().to_string(),
-            "sample_rate_hz": raw.rate_hz,
-            "epoch_s": a.epoch_s,
-            "epochs": epochs.len(),
-            "axes": raw.axis_names,
-            "timezone": raw.timezone,
-            "filled_samples": raw.filled.iter().filter(|f| **f).count(),
-            "totals": totals,
-            "out": out.display().to_string(),
-        });
-        println!("{j}");
-    } else {
-        println!(
-            "{}: {} samples at {} Hz -> {} epochs of {} s (axis1..3 = {}), total counts {:?}{}",
-            a.file.display(),
-            raw.samples_g.len(),
-            raw.rate_hz,
-            epochs.len(),
-            a.epoch_s,
-            raw.axis_names.join(","),
-            totals,
-            raw.timezone
-                .as_ref()
-                .map(|z| format!(", device time zone {z}"))
-                .unwrap_or_default()
-        );
-        println!("wrote {}", out.display());
-    }
-    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn clock_format() {
-        assert_eq!(format_clock(0.0), "1970-01-01 00:00:00");
-        assert_eq!(format_clock(1_686_645_240.0), "2023-06-13 08:34:00");
-        assert_eq!(format_clock(951_782_400.0), "2000-02-29 00:00:00");
-    }
 
     #[test]
     fn actilife_raw_csv_is_read_with_its_rate() {
@@ -318,7 +375,7 @@ mod tests {
         }
         std::fs::write(&p, text).unwrap();
         assert_eq!(actilife_raw_rate(&p), Some(30.0));
-        let raw = read_raw(&p, None, &crate::cli::InputArgs::default()).unwrap();
+        let raw = read_raw(&p, None, &ReadOptions::default()).unwrap();
         assert_eq!(raw.rate_hz, 30.0);
         assert_eq!(raw.samples_g.len(), 600);
         let c = counts(&raw, 10).unwrap();
@@ -328,8 +385,11 @@ mod tests {
 
     #[test]
     fn axis_orders() {
-        assert_eq!(parse_order("y,x,z").unwrap(), [1, 0, 2]);
-        assert!(parse_order("x,x,z").is_err());
-        assert!(parse_order("x,y").is_err());
+        assert_eq!("y,x,z".parse(), Ok(AxisOrder([1, 0, 2])));
+        assert_eq!("Y, X, Z".parse::<AxisOrder>(), Ok(AxisOrder::ACTILIFE));
+        assert!("x,x,z".parse::<AxisOrder>().is_err());
+        assert!("x,y".parse::<AxisOrder>().is_err());
+        assert!("x,y,w".parse::<AxisOrder>().is_err());
+        assert_eq!(AxisOrder::ACTILIFE.to_string(), "y,x,z");
     }
 }

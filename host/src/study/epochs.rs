@@ -11,9 +11,10 @@
 //! 23 h and 25 h long. Without it, days are split at the device clock's midnight.
 
 use crate::cli::EpochsArgs;
+use crate::clock::naive_of;
 use crate::commands::CmdResult;
 use crate::study::devices::{self, EpochRecording};
-use chrono::{DateTime, NaiveDate, NaiveDateTime, TimeZone};
+use chrono::{NaiveDate, TimeZone};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::Write;
@@ -100,130 +101,10 @@ pub struct Participant {
     pub timezone: String,
 }
 
-/// Reads any supported epoch file.
-pub fn read_epochs(path: &Path) -> Result<EpochRecording, String> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    match ext.as_str() {
-        "agd" => devices::read_agd(path).map_err(|e| e.to_string()),
-        _ => {
-            let head = if ext == "gz" {
-                read_gzip_text(path)?
-            } else {
-                std::fs::read_to_string(path)
-                    .map_err(|e| format!("{}: cannot read: {e}", path.display()))?
-            };
-            if head.starts_with("timestamp,axis1,axis2,axis3") {
-                read_vestib_counts(path, &head)
-            } else if ext == "gz" {
-                devices::epoch_csv::read_epoch_csv_text(path, &head).map_err(|e| e.to_string())
-            } else {
-                devices::read_epoch_csv(path).map_err(|e| e.to_string())
-            }
-        }
-    }
-}
-
-/// The text of a gzip-compressed file (`.csv.gz`).
-fn read_gzip_text(path: &Path) -> Result<String, String> {
-    use std::io::Read;
-    let file =
-        std::fs::File::open(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let mut text = String::new();
-    flate2::read::MultiGzDecoder::new(std::io::BufReader::new(file))
-        .read_to_string(&mut text)
-        .map_err(|e| {
-            format!(
-                "{}: not a readable gzip text file ({e}); decompress it or check it is complete",
-                path.display()
-            )
-        })?;
-    Ok(text)
-}
-
-/// Parses `YYYY-MM-DD HH:MM:SS` as device-clock seconds since 1970.
-pub fn parse_clock(s: &str) -> Option<f64> {
-    let t = NaiveDateTime::parse_from_str(s.trim(), "%Y-%m-%d %H:%M:%S").ok()?;
-    Some(t.and_utc().timestamp() as f64)
-}
-
-fn read_vestib_counts(path: &Path, text: &str) -> Result<EpochRecording, String> {
-    let mut ts = Vec::new();
-    let (mut a1, mut a2, mut a3) = (Vec::new(), Vec::new(), Vec::new());
-    let has_filled = text
-        .lines()
-        .next()
-        .is_some_and(|h| h.split(',').nth(5) == Some("filled_samples"));
-    let mut filled_v = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = |what: &str| format!("{}, line {}: {what}", path.display(), i + 1);
-        if f.len() < 4 {
-            return Err(bad("expected timestamp,axis1,axis2,axis3[,vm]"));
-        }
-        ts.push(
-            parse_clock(f[0])
-                .ok_or_else(|| bad(&format!("`{}` is not a YYYY-MM-DD HH:MM:SS time", f[0])))?,
-        );
-        let n = |k: usize| {
-            f[k].trim()
-                .parse::<u32>()
-                .map_err(|_| bad(&format!("column {}: `{}` is not a count", k + 1, f[k])))
-        };
-        a1.push(n(1)?);
-        a2.push(n(2)?);
-        a3.push(n(3)?);
-        if has_filled {
-            if f.len() < 6 {
-                return Err(bad("expected a filled_samples column as in the header"));
-            }
-            filled_v.push(n(5)?);
-        }
-    }
-    let filled = has_filled.then_some(filled_v);
-    if ts.len() < 2 {
-        return Err(format!(
-            "{}: needs at least two epochs to know their length",
-            path.display()
-        ));
-    }
-    let epoch = (ts[1] - ts[0]).round();
-    if epoch < 1.0 {
-        return Err(format!(
-            "{}: epochs are not increasing in time",
-            path.display()
-        ));
-    }
-    Ok(EpochRecording {
-        epoch_s: epoch as u32,
-        start_unix_s: ts[0],
-        timezone: None,
-        serial: None,
-        axis1: a1,
-        axis2: a2,
-        axis3: a3,
-        steps: None,
-        timestamps_unix_s: ts,
-        settings: Vec::new(),
-        warnings: Vec::new(),
-        filled_samples: filled,
-    })
-}
-
 /// The local date of a device-clock time: with a zone, the device's start is read as
 /// that zone's local time and later instants follow the zone's offset changes.
 fn local_dates(clock_s: &[f64], tz: Option<chrono_tz::Tz>) -> Vec<NaiveDate> {
-    let naive = |t: f64| {
-        DateTime::from_timestamp(t.floor() as i64, 0)
-            .map(|d| d.naive_utc())
-            .unwrap_or_default()
-    };
+    let naive = naive_of;
     match (tz, clock_s.first()) {
         (Some(tz), Some(&t0)) => {
             let start_local = naive(t0);
@@ -447,7 +328,7 @@ fn write_minutes(path: &Path, mins: &[Minute]) -> Result<(), String> {
         writeln!(
             w,
             "{},{},{},{},{},{},{},{},{},{},{}",
-            crate::study::counts::format_clock(m.clock_s),
+            crate::clock::format_clock(m.clock_s),
             m.local_date,
             m.counts[0],
             m.counts[1],
@@ -539,7 +420,7 @@ pub fn run(a: &EpochsArgs) -> CmdResult {
         .par_iter()
         .map(|f| {
             let r = (|| {
-                let rec = read_epochs(f)?;
+                let rec = devices::read_epochs(f).map_err(|e| e.to_string())?;
                 for w in &rec.warnings {
                     eprintln!("warning: {}: {w}", f.display());
                 }
@@ -619,6 +500,7 @@ fn parse_cutpoints(s: &str) -> Result<CutPoints, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::clock::parse_clock;
 
     fn minute_stream(start: &str, n: usize, cpm: impl Fn(usize) -> u32) -> EpochRecording {
         let t0 = parse_clock(start).unwrap();

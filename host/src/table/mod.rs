@@ -290,6 +290,11 @@ impl<'t> Reader<'t> {
         self.header_line
     }
 
+    /// The first cell of a headerless table's first row, before it is read.
+    pub fn first_cell(&self) -> Option<&str> {
+        self.pending.as_ref().and_then(|(_, rec)| rec.get(0))
+    }
+
     /// The delimiter in use.
     pub fn delimiter(&self) -> u8 {
         self.delimiter

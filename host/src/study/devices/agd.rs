@@ -6,66 +6,18 @@
 //! timestamps in .NET ticks of local time. Axis1 is the device's Y (vertical on the
 //! hip), Axis2 its X, Axis3 its Z.
 
-use super::{dotnet_ticks_to_unix_s, ActigraphError, Location};
+use super::{dotnet_ticks_to_unix_s, DeviceFileError, EpochRecording, Location};
 use rusqlite::{Connection, OpenFlags};
 use std::collections::HashMap;
 use std::path::Path;
-
-/// Epoch counts from an `.agd` file.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct EpochRecording {
-    /// Epoch length, s (`settings.epochlength`).
-    pub epoch_s: u32,
-    /// `settings.startdatetime`, local Unix seconds (the first row's time when the
-    /// setting is absent).
-    pub start_unix_s: f64,
-    /// Time zone setting as written, when the file has one.
-    pub timezone: Option<String>,
-    /// `settings.deviceserial`.
-    pub serial: Option<String>,
-    /// ActiLife Axis1 (device Y) counts per epoch.
-    pub axis1: Vec<u32>,
-    /// ActiLife Axis2 (device X) counts per epoch.
-    pub axis2: Vec<u32>,
-    /// ActiLife Axis3 (device Z) counts per epoch.
-    pub axis3: Vec<u32>,
-    /// Steps per epoch, when the `data` table has a `steps` column.
-    pub steps: Option<Vec<u32>>,
-    /// Start of each epoch, local Unix seconds, ascending.
-    pub timestamps_unix_s: Vec<f64>,
-    /// Raw samples per epoch that the reader filled in (idle sleep), when known
-    /// (`vestib counts` output carries them; ActiLife files do not).
-    pub filled_samples: Option<Vec<u32>>,
-    /// Every `settings` row, name and value, in settingID order.
-    pub settings: Vec<(String, String)>,
-    /// Problems the reader got past: gaps, count mismatches.
-    pub warnings: Vec<String>,
-}
-
-impl EpochRecording {
-    /// Number of epochs.
-    pub fn len(&self) -> usize {
-        self.axis1.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.axis1.is_empty()
-    }
-
-    /// Vector magnitude of epoch `i`'s counts, sqrt(a1^2 + a2^2 + a3^2).
-    pub fn vector_magnitude(&self, i: usize) -> f64 {
-        let [a, b, c] = [self.axis1[i], self.axis2[i], self.axis3[i]].map(f64::from);
-        (a * a + b * b + c * c).sqrt()
-    }
-}
 
 /// Setting names that have been seen holding a time zone in `.agd` files.
 const TIMEZONE_SETTINGS: [&str; 3] = ["timezone", "TimeZone", "time zone"];
 
 /// Reads an `.agd` file's settings and its `data` rows in timestamp order.
-pub fn read_agd(path: &Path) -> Result<EpochRecording, ActigraphError> {
+pub fn read_agd(path: &Path) -> Result<EpochRecording, DeviceFileError> {
     if !path.is_file() {
-        return Err(ActigraphError::new(path, "no such file")
+        return Err(DeviceFileError::new(path, "no such file")
             .hint("check the path; an .agd file is exported by ActiLife"));
     }
     let db = Connection::open_with_flags(
@@ -82,7 +34,7 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, ActigraphError> {
 
     let epoch_s = {
         let raw = lookup.get("epochlength").ok_or_else(|| {
-            ActigraphError::new(path, "settings has no 'epochlength' row")
+            DeviceFileError::new(path, "settings has no 'epochlength' row")
                 .at(Location::Setting("epochlength".into()))
                 .hint("re-export the file from ActiLife; the epoch length is needed to place epochs in time")
         })?;
@@ -91,7 +43,7 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, ActigraphError> {
             .ok()
             .filter(|s| *s > 0)
             .ok_or_else(|| {
-                ActigraphError::new(
+                DeviceFileError::new(
                     path,
                     format!("epochlength '{raw}': expected a positive whole number of seconds"),
                 )
@@ -104,7 +56,7 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, ActigraphError> {
                 .parse::<i64>()
                 .map(dotnet_ticks_to_unix_s)
                 .map_err(|_| {
-                    ActigraphError::new(
+                    DeviceFileError::new(
                         path,
                         format!("startdatetime '{raw}': expected .NET ticks (an integer)"),
                     )
@@ -143,13 +95,13 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, ActigraphError> {
     Ok(rec)
 }
 
-fn sqlite_error(path: &Path, what: &str, e: rusqlite::Error) -> ActigraphError {
-    ActigraphError::new(path, what.to_owned())
+fn sqlite_error(path: &Path, what: &str, e: rusqlite::Error) -> DeviceFileError {
+    DeviceFileError::new(path, what.to_owned())
         .caused_by(e)
         .hint("an .agd file is an SQLite database written by ActiLife; check that this is one and that it is not truncated")
 }
 
-fn read_settings(path: &Path, db: &Connection) -> Result<Vec<(String, String)>, ActigraphError> {
+fn read_settings(path: &Path, db: &Connection) -> Result<Vec<(String, String)>, DeviceFileError> {
     let mut stmt = db
         .prepare("SELECT settingName, settingValue FROM settings ORDER BY settingID")
         .map_err(|e| sqlite_error(path, "cannot read the settings table", e))?;
@@ -165,7 +117,11 @@ fn read_settings(path: &Path, db: &Connection) -> Result<Vec<(String, String)>, 
         .map_err(|e| sqlite_error(path, "cannot read the settings table", e))
 }
 
-fn read_data(path: &Path, db: &Connection, rec: &mut EpochRecording) -> Result<(), ActigraphError> {
+fn read_data(
+    path: &Path,
+    db: &Connection,
+    rec: &mut EpochRecording,
+) -> Result<(), DeviceFileError> {
     let columns: Vec<String> = {
         let mut stmt = db
             .prepare("SELECT name FROM pragma_table_info('data')")
@@ -178,7 +134,7 @@ fn read_data(path: &Path, db: &Connection, rec: &mut EpochRecording) -> Result<(
     };
     for need in ["datatimestamp", "axis1", "axis2", "axis3"] {
         if !columns.iter().any(|c| c == need) {
-            return Err(ActigraphError::new(
+            return Err(DeviceFileError::new(
                 path,
                 format!(
                     "the data table has no '{need}' column (columns: {})",
@@ -214,13 +170,13 @@ fn read_data(path: &Path, db: &Connection, rec: &mut EpochRecording) -> Result<(
             sqlite_error(path, "dataTimestamp: expected .NET ticks (an integer)", e).at(at.clone())
         })?;
         rec.timestamps_unix_s.push(dotnet_ticks_to_unix_s(ticks));
-        let count = |i: usize, name: &str| -> Result<u32, ActigraphError> {
+        let count = |i: usize, name: &str| -> Result<u32, DeviceFileError> {
             let v: Option<f64> = row.get(i).map_err(|e| {
                 sqlite_error(path, &format!("{name}: expected a number"), e).at(at.clone())
             })?;
             match v {
                 Some(v) if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 => Ok(v as u32),
-                other => Err(ActigraphError::new(
+                other => Err(DeviceFileError::new(
                     path,
                     format!("{name} is {other:?}; expected a whole number of counts >= 0"),
                 )

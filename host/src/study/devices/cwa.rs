@@ -64,7 +64,6 @@
 //!   device's clock drift; no resampling).
 //! * No data blocks at all is an error.
 
-use crate::study::devices::epoch_csv::days_from_civil;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -125,7 +124,8 @@ pub fn decode_rate_code(code: u8) -> (f64, u32) {
     (freq, range)
 }
 
-/// Packed CWA timestamp to Unix seconds (clock taken as UTC). `None` for 0.
+/// Packed CWA timestamp to Unix seconds (clock taken as UTC). `None` for 0 and for a
+/// date that does not exist (a damaged block).
 pub fn decode_timestamp(v: u32) -> Option<i64> {
     if v == 0 {
         return None;
@@ -136,7 +136,8 @@ pub fn decode_timestamp(v: u32) -> Option<i64> {
     let hour = i64::from((v >> 12) & 0x1f);
     let min = i64::from((v >> 6) & 0x3f);
     let sec = i64::from(v & 0x3f);
-    Some(days_from_civil(year, month, day) * 86400 + hour * 3600 + min * 60 + sec)
+    let days = crate::clock::days_since_1970(year, month, day)?;
+    Some(days * 86400 + hour * 3600 + min * 60 + sec)
 }
 
 fn u16_at(b: &[u8], o: usize) -> u16 {

@@ -9,7 +9,8 @@
 //! rows may start with Date, Time; the count columns are Axis1, Axis2, Axis3 and,
 //! for modes 61 and 12 as listed by other readers, Steps comes fourth in mode 61.
 
-use super::{ActigraphError, EpochRecording, Location};
+use super::{DeviceFileError, EpochRecording, Location};
+use crate::table::{self, Options, TableError};
 use std::path::Path;
 
 const HEADER_LINES: usize = 10;
@@ -28,9 +29,9 @@ const HEADER_KEYS: [&str; 8] = [
 
 /// Reads an ActiLife epoch CSV file into an [`EpochRecording`] (no time zone: the
 /// export does not state one). Header key/value lines go to `settings`.
-pub fn read_epoch_csv(path: &Path) -> Result<EpochRecording, ActigraphError> {
+pub fn read_epoch_csv(path: &Path) -> Result<EpochRecording, DeviceFileError> {
     let bytes = std::fs::read(path).map_err(|e| {
-        ActigraphError::new(path, "cannot read the file")
+        DeviceFileError::new(path, "cannot read the file")
             .caused_by(e)
             .hint("check the path and that the file is readable")
     })?;
@@ -38,22 +39,63 @@ pub fn read_epoch_csv(path: &Path) -> Result<EpochRecording, ActigraphError> {
 }
 
 /// [`read_epoch_csv`] on text already read (e.g. decompressed); `path` names it in
-/// errors.
-pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, ActigraphError> {
-    let lines: Vec<&str> = text
-        .lines()
-        .map(|l| l.trim_start_matches('\u{feff}').trim_end_matches('\r'))
-        .collect();
-    let at = |line: usize| Location::Line { entry: None, line };
+/// errors. The ten header lines, then the rows through the one table reader.
+pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, DeviceFileError> {
+    let text = text.trim_start_matches('\u{feff}');
+    let (preamble, body_offset) = split_preamble(path, text)?;
+    let mut rec = EpochRecording::default();
+    let header = read_header(path, &preamble, &mut rec)?;
+    let mut reader = rows_reader(path, &text[body_offset..])?;
+    let layout = match &mut reader {
+        Some(r) => column_layout(path, r, header.mode, &mut rec)?,
+        None => Layout::default(),
+    };
+    if let Some(r) = &mut reader {
+        read_rows(path, r, &layout, &header, &mut rec)?;
+    }
+    finish(&mut rec, &layout, header.start_s);
+    Ok(rec)
+}
 
+/// The ten header lines (CR and byte-order mark removed) and the byte offset of the
+/// line after them.
+fn split_preamble<'t>(
+    path: &Path,
+    text: &'t str,
+) -> Result<(Vec<&'t str>, usize), DeviceFileError> {
+    let mut lines = Vec::with_capacity(HEADER_LINES);
+    let mut offset = 0;
+    for line in text.split_inclusive('\n').take(HEADER_LINES) {
+        offset += line.len();
+        lines.push(line.trim_end_matches(['\n', '\r']));
+    }
     if lines.len() < HEADER_LINES || !lines[0].contains("ActiGraph") {
-        return Err(ActigraphError::new(
+        return Err(DeviceFileError::new(
             path,
             "expected ActiLife's 10 header lines starting '------------ Data File Created By ActiGraph'",
         )
         .at(at(1))
         .hint("export the epoch file from ActiLife with its header, or read the data with the generic CSV reader"));
     }
+    Ok((lines, offset))
+}
+
+/// What the header lines say.
+struct Header {
+    date_format: String,
+    order: DateOrder,
+    /// Start Date + Start Time, device-clock seconds since 1970.
+    start_s: Option<f64>,
+    /// `Mode = N` of the battery line.
+    mode: Option<u32>,
+}
+
+/// Reads the header's key/value lines into `rec` (serial, epoch length, settings).
+fn read_header(
+    path: &Path,
+    lines: &[&str],
+    rec: &mut EpochRecording,
+) -> Result<Header, DeviceFileError> {
     let date_format = lines[0]
         .split("date format")
         .nth(1)
@@ -61,12 +103,10 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
         .unwrap_or("M/d/yyyy")
         .to_owned();
     let order = DateOrder::from_format(&date_format).ok_or_else(|| {
-        ActigraphError::new(path, format!("unknown date format '{date_format}'"))
+        DeviceFileError::new(path, format!("unknown date format '{date_format}'"))
             .at(at(1))
             .hint("expected a format such as M/d/yyyy or dd/MM/yyyy")
     })?;
-
-    let mut rec = EpochRecording::default();
     let mut start_date = None;
     let mut start_time = None;
     let mut mode = None;
@@ -79,10 +119,8 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
         if let Some(v) = value_after("Serial Number") {
             rec.serial = Some(v.to_owned()).filter(|v| !v.is_empty());
         } else if let Some(v) = value_after("Start Time") {
-            start_time = Some((
-                parse_hms(v).ok_or_else(|| bad(path, line_no, "Start Time", v, "HH:MM:SS"))?,
-                line_no,
-            ));
+            start_time =
+                Some(parse_hms(v).ok_or_else(|| bad(path, line_no, "Start Time", v, "HH:MM:SS"))?);
         } else if let Some(v) = value_after("Start Date") {
             start_date = Some(
                 order
@@ -113,87 +151,117 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
     }
     if rec.epoch_s == 0 {
         return Err(
-            ActigraphError::new(path, "no 'Epoch Period (hh:mm:ss)' header line")
+            DeviceFileError::new(path, "no 'Epoch Period (hh:mm:ss)' header line")
                 .at(at(5))
                 .hint(
                     "the epoch length is needed to place epochs in time; re-export from ActiLife",
                 ),
         );
     }
-    let header_start = match (start_date, start_time) {
-        (Some(d), Some((t, _))) => Some(d as f64 * 86_400.0 + t as f64),
+    let start_s = match (start_date, start_time) {
+        (Some(d), Some(t)) => Some(d as f64 * 86_400.0 + t as f64),
         _ => None,
     };
+    Ok(Header {
+        date_format,
+        order,
+        start_s,
+        mode,
+    })
+}
 
-    // Column layout.
-    let mut first_data = HEADER_LINES;
-    let names: Option<Vec<String>> = lines.get(HEADER_LINES).and_then(|l| {
-        l.split(',')
-            .next()
-            .filter(|f| f.trim().chars().any(|c| c.is_ascii_alphabetic()))
-            .map(|_| {
-                l.split(',')
-                    .map(|f| f.trim().to_ascii_lowercase())
-                    .collect()
-            })
-    });
-    let layout = match &names {
-        Some(n) => {
-            first_data += 1;
-            let find = |name: &str| n.iter().position(|c| c == name);
-            let axis1 = find("axis1").ok_or_else(|| {
-                ActigraphError::new(
-                    path,
-                    format!("column header has no Axis1 (columns: {})", n.join(", ")),
-                )
-                .at(at(HEADER_LINES + 1))
-            })?;
-            Layout {
-                date_time: find("date").zip(find("time")),
-                axes: [Some(axis1), find("axis2"), find("axis3")],
-                steps: find("steps"),
-            }
-        }
-        None => {
-            let sample = lines.get(first_data).copied().unwrap_or("");
-            let dated = sample
-                .split(',')
-                .next()
-                .is_some_and(|f| f.contains('/') || f.contains('.') || f.contains('-'));
-            let o = if dated { 2 } else { 0 };
-            let ncols = sample.split(',').count();
-            let three = ncols >= o + 3;
-            let steps = (mode == Some(61) && ncols >= o + 4).then_some(o + 3);
-            rec.warnings.push(format!(
-                "no column-header line; read columns as {}Axis1{}{} (mode {})",
-                if dated { "Date, Time, " } else { "" },
-                if three { ", Axis2, Axis3" } else { "" },
-                if steps.is_some() { ", Steps" } else { "" },
-                mode.map_or("unknown".to_owned(), |m| m.to_string())
-            ));
-            Layout {
-                date_time: dated.then_some((0, 1)),
-                axes: [Some(o), three.then_some(o + 1), three.then_some(o + 2)],
-                steps,
-            }
-        }
+/// The rows after the header: with a column-header line when the first field of the
+/// first line holds a letter, else numbered columns. `None` when there are no rows.
+fn rows_reader<'t>(
+    path: &'t Path,
+    body: &'t str,
+) -> Result<Option<table::Reader<'t>>, DeviceFileError> {
+    let first = body.lines().find(|l| !l.trim().is_empty());
+    let Some(first) = first else {
+        return Ok(None);
     };
+    let named = first
+        .split([',', ';', '\t'])
+        .next()
+        .is_some_and(|f| f.trim().chars().any(|c| c.is_ascii_alphabetic()));
+    let opts = Options {
+        no_header: !named,
+        ..Options::default()
+    };
+    table::Reader::new(path, body, HEADER_LINES + 1, opts)
+        .map(Some)
+        .map_err(|e| table_error(path, e))
+}
 
+/// Where the date, time, counts and steps are: by name after a column-header line,
+/// else by position (Date, Time when the first field looks like a date; Steps fourth
+/// in mode 61, as other readers list it).
+fn column_layout(
+    path: &Path,
+    reader: &table::Reader,
+    mode: Option<u32>,
+    rec: &mut EpochRecording,
+) -> Result<Layout, DeviceFileError> {
+    let names: Vec<String> = reader
+        .headers()
+        .iter()
+        .map(|h| h.to_ascii_lowercase())
+        .collect();
+    if names.first().is_some_and(|n| n != "1") {
+        let find = |name: &str| names.iter().position(|c| c == name);
+        let axis1 = find("axis1").ok_or_else(|| {
+            DeviceFileError::new(
+                path,
+                format!("column header has no Axis1 (columns: {})", names.join(", ")),
+            )
+            .at(at(reader.header_line()))
+        })?;
+        return Ok(Layout {
+            date_time: find("date").zip(find("time")),
+            axes: [Some(axis1), find("axis2"), find("axis3")],
+            steps: find("steps"),
+        });
+    }
+    let ncols = names.len();
+    let dated = reader
+        .first_cell()
+        .is_some_and(|f| f.contains('/') || f.contains('.') || f.contains('-'));
+    let o = if dated { 2 } else { 0 };
+    let three = ncols >= o + 3;
+    let steps = (mode == Some(61) && ncols >= o + 4).then_some(o + 3);
+    rec.warnings.push(format!(
+        "no column-header line; read columns as {}Axis1{}{} (mode {})",
+        if dated { "Date, Time, " } else { "" },
+        if three { ", Axis2, Axis3" } else { "" },
+        if steps.is_some() { ", Steps" } else { "" },
+        mode.map_or("unknown".to_owned(), |m| m.to_string())
+    ));
+    Ok(Layout {
+        date_time: dated.then_some((0, 1)),
+        axes: [Some(o), three.then_some(o + 1), three.then_some(o + 2)],
+        steps,
+    })
+}
+
+/// Every row's counts, steps and time into `rec`.
+fn read_rows(
+    path: &Path,
+    reader: &mut table::Reader,
+    layout: &Layout,
+    header: &Header,
+    rec: &mut EpochRecording,
+) -> Result<(), DeviceFileError> {
     let mut steps = Vec::new();
-    for (i, line) in lines.iter().enumerate().skip(first_data) {
-        let line_no = i + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let count = |col: usize, name: &str| -> Result<u32, ActigraphError> {
-            let f = fields.get(col).copied().unwrap_or("");
+    while let Some((line_no, fields)) = reader.next_row().map_err(|e| table_error(path, e))? {
+        let cell = |col: usize| fields.get(col).unwrap_or("");
+        let count = |col: usize, name: &str| -> Result<u32, DeviceFileError> {
+            let f = cell(col);
             f.parse::<f64>()
                 .ok()
                 .filter(|v| *v >= 0.0 && v.fract() == 0.0 && *v <= u32::MAX as f64)
                 .map(|v| v as u32)
                 .ok_or_else(|| {
-                    ActigraphError::new(
+                    DeviceFileError::new(
                         path,
                         format!(
                             "{name} '{f}' in column {}: expected a whole number of counts >= 0",
@@ -214,18 +282,18 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
         }
         let t = match layout.date_time {
             Some((dc, tc)) => {
-                let d = fields.get(dc).copied().unwrap_or("");
-                let tm = fields.get(tc).copied().unwrap_or("");
-                let day = order
+                let (d, tm) = (cell(dc), cell(tc));
+                let day = header
+                    .order
                     .parse(d)
-                    .ok_or_else(|| bad(path, line_no, "Date", d, &date_format))?;
+                    .ok_or_else(|| bad(path, line_no, "Date", d, &header.date_format))?;
                 let s = parse_hms(tm).ok_or_else(|| bad(path, line_no, "Time", tm, "HH:MM:SS"))?;
                 day as f64 * 86_400.0 + s as f64
             }
-            None => match header_start {
+            None => match header.start_s {
                 Some(s) => s + rec.timestamps_unix_s.len() as f64 * rec.epoch_s as f64,
                 None => {
-                    return Err(ActigraphError::new(
+                    return Err(DeviceFileError::new(
                         path,
                         "rows have no Date/Time and the header has no Start Date/Start Time",
                     )
@@ -237,6 +305,11 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
         rec.timestamps_unix_s.push(t);
     }
     rec.steps = layout.steps.map(|_| steps);
+    Ok(())
+}
+
+/// The start, and warnings about missing axes and irregular epochs.
+fn finish(rec: &mut EpochRecording, layout: &Layout, header_start: Option<f64>) {
     if layout.axes[1].is_none() {
         rec.warnings
             .push("only Axis1 is present; Axis2 and Axis3 are set to 0".into());
@@ -260,9 +333,45 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, Ac
             ));
         }
     }
-    Ok(rec)
 }
 
+/// A line of the file.
+fn at(line: usize) -> Location {
+    Location::Line { entry: None, line }
+}
+
+/// The table reader's error (wrong number of fields, quoting) as this reader's.
+fn table_error(path: &Path, e: TableError) -> DeviceFileError {
+    match e {
+        TableError::FieldCount {
+            line,
+            found,
+            expected,
+            header_line,
+            delimiter,
+            ..
+        } => DeviceFileError::new(
+            path,
+            format!("expected {expected} fields as on line {header_line}, found {found}"),
+        )
+        .at(at(line))
+        .hint(format!(
+            "check for a missing or extra delimiter ({delimiter}) on that line, or a \
+             truncated file"
+        )),
+        TableError::Syntax { line, message, .. } => {
+            let e = DeviceFileError::new(path, format!("cannot read the CSV: {message}"))
+                .hint("check the quoting of that line");
+            match line {
+                Some(l) => e.at(at(l)),
+                None => e,
+            }
+        }
+        other => DeviceFileError::new(path, "the epoch rows cannot be read").caused_by(other),
+    }
+}
+
+#[derive(Default)]
 struct Layout {
     /// Date and Time column indices.
     date_time: Option<(usize, usize)>,
@@ -271,8 +380,8 @@ struct Layout {
     steps: Option<usize>,
 }
 
-fn bad(path: &Path, line: usize, what: &str, value: &str, expected: &str) -> ActigraphError {
-    ActigraphError::new(path, format!("{what} '{value}': expected {expected}"))
+fn bad(path: &Path, line: usize, what: &str, value: &str, expected: &str) -> DeviceFileError {
+    DeviceFileError::new(path, format!("{what} '{value}': expected {expected}"))
         .at(Location::Line { entry: None, line })
 }
 
@@ -321,19 +430,8 @@ impl DateOrder {
         let get = |k: u8| nums[self.0.iter().position(|c| *c == k).unwrap()];
         let (y, m, d) = (get(b'y'), get(b'M'), get(b'd'));
         let y = if y < 100 { 2000 + y } else { y };
-        ((1..=12).contains(&m) && (1..=31).contains(&d)).then(|| days_from_civil(y, m, d))
+        crate::clock::days_since_1970(y, m, d)
     }
-}
-
-/// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm).
-pub(crate) fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
 }
 
 #[cfg(test)]
@@ -435,12 +533,5 @@ Current Battery Voltage: 4.19     Mode = 61\r\n\
             "{e}"
         );
         assert!(e.hint.is_some());
-    }
-
-    #[test]
-    fn civil_days() {
-        assert_eq!(days_from_civil(1970, 1, 1), 0);
-        assert_eq!(days_from_civil(2023, 6, 13), 19_521);
-        assert_eq!(days_from_civil(2000, 3, 1), 11_017);
     }
 }

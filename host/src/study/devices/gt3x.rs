@@ -16,7 +16,7 @@
 //! the last sample and flagged in [`RawRecording::filled`], as ActiLife and pygt3x
 //! do. [`RawRecording::acc_g`] is always in X, Y, Z order.
 
-use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, ActigraphError, Location};
+use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, DeviceFileError, Location};
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;
@@ -122,27 +122,27 @@ impl RawRecording {
 /// every `log.bin` record. Records with a bad checksum are skipped with a warning; a
 /// truncated `log.bin` keeps the complete records and warns; idle-sleep gaps are
 /// filled with the last sample and flagged.
-pub fn read_gt3x(path: &Path) -> Result<RawRecording, ActigraphError> {
+pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
     let file = File::open(path).map_err(|e| {
-        ActigraphError::new(path, "cannot open the file")
+        DeviceFileError::new(path, "cannot open the file")
             .caused_by(e)
             .hint("check the path and that the file is readable")
     })?;
     let mut zip = zip::ZipArchive::new(BufReader::new(file)).map_err(|e| {
-        ActigraphError::new(path, "not a readable zip archive; a .gt3x file is a zip")
+        DeviceFileError::new(path, "not a readable zip archive; a .gt3x file is a zip")
             .caused_by(e)
             .hint("the file may be truncated or not a .gt3x; re-export it from ActiLife or the device")
     })?;
 
     let info_text = {
         let mut entry = zip.by_name("info.txt").map_err(|e| {
-            ActigraphError::new(path, "the archive has no info.txt")
+            DeviceFileError::new(path, "the archive has no info.txt")
                 .caused_by(e)
                 .hint("a .gt3x holds info.txt and log.bin; this may be another zip file")
         })?;
         let mut bytes = Vec::new();
         entry.read_to_end(&mut bytes).map_err(|e| {
-            ActigraphError::new(path, "cannot read info.txt")
+            DeviceFileError::new(path, "cannot read info.txt")
                 .at(Location::Entry("info.txt".into()))
                 .caused_by(e)
         })?;
@@ -156,7 +156,7 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, ActigraphError> {
         zip.by_name("activity.bin")
             .and_then(|mut e| e.read_to_end(&mut bytes).map_err(zip::result::ZipError::Io))
             .map_err(|e| {
-                ActigraphError::new(path, "cannot read activity.bin")
+                DeviceFileError::new(path, "cannot read activity.bin")
                     .at(Location::Entry("activity.bin".into()))
                     .caused_by(e)
             })?;
@@ -165,7 +165,7 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, ActigraphError> {
     let log = match zip.by_name("log.bin") {
         Ok(entry) => entry,
         Err(e) => {
-            return Err(ActigraphError::new(path, "the archive has no log.bin")
+            return Err(DeviceFileError::new(path, "the archive has no log.bin")
                 .caused_by(e)
                 .hint("a .gt3x holds info.txt and log.bin (or activity.bin for devices before firmware 2.5); re-export the file"));
         }
@@ -230,7 +230,7 @@ impl Info {
         rec
     }
 
-    fn parse(path: &Path, text: &str) -> Result<Self, ActigraphError> {
+    fn parse(path: &Path, text: &str) -> Result<Self, DeviceFileError> {
         let mut info = Info::default();
         let mut rate: Option<(f64, usize)> = None;
         let mut scale: Option<f64> = None;
@@ -249,14 +249,14 @@ impl Info {
             match key.trim() {
                 "Sample Rate" => {
                     let hz: f64 = value.parse().map_err(|_| {
-                        ActigraphError::new(
+                        DeviceFileError::new(
                             path,
                             format!("Sample Rate '{value}' is not a number; expected Hz, e.g. 100"),
                         )
                         .at(at_line(line_no))
                     })?;
                     if !(hz > 0.0 && hz.fract() == 0.0 && hz <= 10_000.0) {
-                        return Err(ActigraphError::new(
+                        return Err(DeviceFileError::new(
                             path,
                             format!("Sample Rate {value} Hz: expected a positive whole number of Hz"),
                         )
@@ -267,7 +267,7 @@ impl Info {
                 }
                 "Acceleration Scale" => {
                     let s: f64 = value.parse().ok().filter(|s: &f64| *s > 0.0).ok_or_else(|| {
-                        ActigraphError::new(
+                        DeviceFileError::new(
                             path,
                             format!("Acceleration Scale '{value}': expected a positive number of counts per g, e.g. 256.0"),
                         )
@@ -277,7 +277,7 @@ impl Info {
                 }
                 "Start Date" => {
                     let ticks: i64 = value.parse().map_err(|_| {
-                        ActigraphError::new(
+                        DeviceFileError::new(
                             path,
                             format!("Start Date '{value}': expected .NET ticks (an integer)"),
                         )
@@ -294,7 +294,7 @@ impl Info {
             }
         }
         let Some((hz, _)) = rate else {
-            return Err(ActigraphError::new(path, "info.txt has no 'Sample Rate: <Hz>' line")
+            return Err(DeviceFileError::new(path, "info.txt has no 'Sample Rate: <Hz>' line")
                 .at(Location::Entry("info.txt".into()))
                 .hint("the sample rate is needed to place samples in time; the file may be damaged"));
         };

@@ -16,16 +16,117 @@
 //! ([`cwa`]) and vestib's own counts CSV ([`read_counts_csv`]).
 
 mod agd;
+pub mod counts_csv;
 pub mod cwa;
 pub mod epoch_csv;
 mod gt3x;
 
-pub use agd::{read_agd, EpochRecording};
+pub use agd::read_agd;
+pub use counts_csv::read_counts_csv_text;
 pub use epoch_csv::read_epoch_csv;
 pub use gt3x::{read_gt3x, RawRecording, DEFAULT_SCALE_GT3X_PLUS, DEFAULT_SCALE_LINK};
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+/// Epoch counts, whichever file they came from (`.agd`, ActiLife epoch CSV, `vestib
+/// counts` output).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpochRecording {
+    /// Epoch length, s (`.agd`: `settings.epochlength`).
+    pub epoch_s: u32,
+    /// The recording's start, local Unix seconds (`.agd`: `settings.startdatetime`;
+    /// the first row's time when the file does not say).
+    pub start_unix_s: f64,
+    /// Time zone setting as written, when the file has one.
+    pub timezone: Option<String>,
+    /// The device's serial number (`.agd`: `settings.deviceserial`).
+    pub serial: Option<String>,
+    /// ActiLife Axis1 (device Y) counts per epoch.
+    pub axis1: Vec<u32>,
+    /// ActiLife Axis2 (device X) counts per epoch.
+    pub axis2: Vec<u32>,
+    /// ActiLife Axis3 (device Z) counts per epoch.
+    pub axis3: Vec<u32>,
+    /// Steps per epoch, when the `data` table has a `steps` column.
+    pub steps: Option<Vec<u32>>,
+    /// Start of each epoch, local Unix seconds, ascending.
+    pub timestamps_unix_s: Vec<f64>,
+    /// Raw samples per epoch that the reader filled in (idle sleep), when known
+    /// (`vestib counts` output carries them; ActiLife files do not).
+    pub filled_samples: Option<Vec<u32>>,
+    /// The file's settings, name and value, in file order (`.agd`: every `settings`
+    /// row in settingID order; epoch CSV: the header lines).
+    pub settings: Vec<(String, String)>,
+    /// Problems the reader got past: gaps, count mismatches.
+    pub warnings: Vec<String>,
+}
+
+impl EpochRecording {
+    /// Number of epochs.
+    pub fn len(&self) -> usize {
+        self.axis1.len()
+    }
+
+    /// Whether there are no epochs.
+    pub fn is_empty(&self) -> bool {
+        self.axis1.is_empty()
+    }
+
+    /// Vector magnitude of epoch `i`'s counts, sqrt(a1^2 + a2^2 + a3^2).
+    pub fn vector_magnitude(&self, i: usize) -> f64 {
+        let [a, b, c] = [self.axis1[i], self.axis2[i], self.axis3[i]].map(f64::from);
+        (a * a + b * b + c * c).sqrt()
+    }
+}
+
+/// Reads any supported epoch file: `.agd`, an ActiLife epoch CSV or a `vestib counts`
+/// CSV, either of the two also gzip-compressed (`.csv.gz`).
+pub fn read_epochs(path: &Path) -> Result<EpochRecording, DeviceFileError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if ext == "agd" {
+        return read_agd(path);
+    }
+    let bytes = if ext == "gz" {
+        read_gzip(path)?
+    } else {
+        std::fs::read(path).map_err(|e| {
+            DeviceFileError::new(path, "cannot read the file")
+                .caused_by(e)
+                .hint("check the path and that the file is readable")
+        })?
+    };
+    let text = crate::table::text_of(path, bytes)
+        .map_err(|e| DeviceFileError::new(path, "not a text epoch file").caused_by(e))?;
+    if counts_csv::is_counts_csv(&text) {
+        read_counts_csv_text(path, &text)
+    } else {
+        epoch_csv::read_epoch_csv_text(path, &text)
+    }
+}
+
+/// The bytes of a gzip-compressed file (`.csv.gz`; several members are read as one).
+fn read_gzip(path: &Path) -> Result<Vec<u8>, DeviceFileError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| {
+        DeviceFileError::new(path, "cannot read the file")
+            .caused_by(e)
+            .hint("check the path and that the file is readable")
+    })?;
+    let mut bytes = Vec::new();
+    flate2::read::MultiGzDecoder::new(std::io::BufReader::new(file))
+        .read_to_end(&mut bytes)
+        .map_err(|e| {
+            DeviceFileError::new(path, "not a readable gzip file")
+                .caused_by(e)
+                .hint("decompress it or check it is complete")
+        })?;
+    Ok(bytes)
+}
 
 /// Seconds from 0001-01-01 (the .NET `DateTime` epoch) to 1970-01-01.
 pub const DOTNET_EPOCH_TO_UNIX_S: i64 = 62_135_596_800;
@@ -100,7 +201,7 @@ impl fmt::Display for Location {
 /// A failure reading an ActiGraph file: which file, where in it, what was expected,
 /// and what to do about it.
 #[derive(Debug, thiserror::Error)]
-pub struct ActigraphError {
+pub struct DeviceFileError {
     pub path: PathBuf,
     pub location: Option<Location>,
     /// What went wrong and what was expected.
@@ -112,7 +213,7 @@ pub struct ActigraphError {
     pub source: Option<Box<dyn std::error::Error + Send + Sync + 'static>>,
 }
 
-impl fmt::Display for ActigraphError {
+impl fmt::Display for DeviceFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.path.display())?;
         if let Some(loc) = &self.location {
@@ -129,7 +230,7 @@ impl fmt::Display for ActigraphError {
     }
 }
 
-impl ActigraphError {
+impl DeviceFileError {
     pub fn new(path: &Path, message: impl Into<String>) -> Self {
         Self {
             path: path.to_path_buf(),
@@ -178,7 +279,7 @@ mod tests {
 
     #[test]
     fn errors_name_file_place_and_hint() {
-        let e = ActigraphError::new(Path::new("a.gt3x"), "bad checksum")
+        let e = DeviceFileError::new(Path::new("a.gt3x"), "bad checksum")
             .at(Location::Record {
                 index: 3,
                 offset: 120,

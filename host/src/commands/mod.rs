@@ -1,5 +1,7 @@
 //! One function per subcommand: validated arguments in, files and a report out.
 
+pub mod counts;
+
 use crate::cli::{CalibrateArgs, InputArgs, MotionArgs, SynthArgs};
 use crate::motion::{self, CalibrationOverrides, MotionConfig};
 use crate::output::plot::{self, Panel, Series};
@@ -19,7 +21,7 @@ fn columns3(flag: &str, s: &str) -> Result<[ColumnSpec; 3], String> {
         .map_err(|_| format!("--{flag} `{s}`: expected three columns separated by commas"))
 }
 
-fn read_options(a: &InputArgs) -> Result<ReadOptions, String> {
+pub fn read_options(a: &InputArgs) -> Result<ReadOptions, String> {
     Ok(ReadOptions {
         delimited: DelimitedOptions {
             acc: a.acc.as_deref().map(|s| columns3("acc", s)).transpose()?,
@@ -35,32 +37,9 @@ fn read_options(a: &InputArgs) -> Result<ReadOptions, String> {
 }
 
 pub fn read(path: &Path, a: &InputArgs) -> Result<Recording, String> {
-    let rec = recording::read_recording(path, &read_options(a)?).map_err(|e| e.to_string())?;
-    if rec.t_s.is_empty() {
-        return Err(format!("{}: no samples found", path.display()));
-    }
-    for s in &rec.skipped {
-        eprintln!(
-            "warning: {}, line {}: skipped: {}",
-            path.display(),
-            s.line,
-            s.reason
-        );
-    }
-    let shown = 5;
-    for issue in rec.timing.iter().take(shown) {
-        eprintln!(
-            "warning: {}: {}",
-            path.display(),
-            motion::describe_timing(issue)
-        );
-    }
-    if rec.timing.len() > shown {
-        eprintln!(
-            "warning: {}: {} more timing issues",
-            path.display(),
-            rec.timing.len() - shown
-        );
+    let rec = recording::read_samples(path, &read_options(a)?).map_err(|e| e.to_string())?;
+    for w in rec.warnings() {
+        eprintln!("warning: {w}");
     }
     Ok(rec)
 }

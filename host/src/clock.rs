@@ -1,0 +1,85 @@
+//! Device clocks and the calendar, in one place (on `chrono`).
+//!
+//! Accelerometers keep their owner's local wall time without a zone: ActiGraph,
+//! Axivity and vestib's own counts files all give times that way. vestib carries such
+//! a time as **device-clock seconds since 1970**: the wall time written as if it were
+//! UTC (so 2023-06-13 08:34:00 on the device is 1686645240 whatever its zone). A zone,
+//! when known, is applied only where days are split (`study::epochs`).
+
+use chrono::{DateTime, NaiveDate, NaiveDateTime};
+
+/// The text form of a device-clock time, `YYYY-MM-DD HH:MM:SS`.
+pub const CLOCK_FORMAT: &str = "%Y-%m-%d %H:%M:%S";
+
+/// `YYYY-MM-DD HH:MM:SS` of device-clock seconds since 1970 (the whole second at or
+/// before `t_s`). Times chrono cannot represent (beyond +-262 000 years, or NaN) are
+/// written as the number of seconds.
+pub fn format_clock(t_s: f64) -> String {
+    let secs = t_s.floor();
+    if !(secs >= i64::MIN as f64 && secs <= i64::MAX as f64) {
+        return format!("{t_s}");
+    }
+    match DateTime::from_timestamp(secs as i64, 0) {
+        Some(t) => t.naive_utc().format(CLOCK_FORMAT).to_string(),
+        None => format!("{t_s}"),
+    }
+}
+
+/// Device-clock seconds since 1970 of `YYYY-MM-DD HH:MM:SS`.
+pub fn parse_clock(s: &str) -> Option<f64> {
+    let t = NaiveDateTime::parse_from_str(s.trim(), CLOCK_FORMAT).ok()?;
+    Some(t.and_utc().timestamp() as f64)
+}
+
+/// Days since 1970-01-01 of a proleptic Gregorian date; `None` for a date that does
+/// not exist (month 13, February 30).
+pub fn days_since_1970(year: i64, month: i64, day: i64) -> Option<i64> {
+    let date = NaiveDate::from_ymd_opt(
+        i32::try_from(year).ok()?,
+        u32::try_from(month).ok()?,
+        u32::try_from(day).ok()?,
+    )?;
+    let epoch = NaiveDate::from_ymd_opt(1970, 1, 1)?;
+    Some((date - epoch).num_days())
+}
+
+/// The calendar date of device-clock seconds since 1970.
+pub fn date_of(t_s: f64) -> NaiveDate {
+    DateTime::from_timestamp(t_s.floor() as i64, 0)
+        .map(|d| d.date_naive())
+        .unwrap_or_default()
+}
+
+/// The wall time of device-clock seconds since 1970, as a zone-less date and time.
+pub fn naive_of(t_s: f64) -> NaiveDateTime {
+    DateTime::from_timestamp(t_s.floor() as i64, 0)
+        .map(|d| d.naive_utc())
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clock_format() {
+        assert_eq!(format_clock(0.0), "1970-01-01 00:00:00");
+        assert_eq!(format_clock(1_686_645_240.0), "2023-06-13 08:34:00");
+        assert_eq!(format_clock(951_782_400.0), "2000-02-29 00:00:00");
+        assert_eq!(format_clock(-0.5), "1969-12-31 23:59:59");
+        assert_eq!(format_clock(f64::NAN), "NaN");
+        assert_eq!(parse_clock(" 2023-06-13 08:34:00 "), Some(1_686_645_240.0));
+        assert_eq!(parse_clock("2023-06-13"), None);
+    }
+
+    #[test]
+    fn civil_days() {
+        assert_eq!(days_since_1970(1970, 1, 1), Some(0));
+        assert_eq!(days_since_1970(2023, 6, 13), Some(19_521));
+        assert_eq!(days_since_1970(2000, 3, 1), Some(11_017));
+        assert_eq!(days_since_1970(1969, 12, 31), Some(-1));
+        assert_eq!(days_since_1970(2023, 2, 30), None);
+        assert_eq!(days_since_1970(2023, 13, 1), None);
+        assert_eq!(date_of(1_686_645_240.0).to_string(), "2023-06-13");
+    }
+}
