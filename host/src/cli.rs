@@ -369,8 +369,8 @@ pub struct EpochsArgs {
     /// Epoch files, one per participant (the file stem names the participant).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
-    /// Non-wear rule.
-    #[arg(long, value_enum, default_value_t = crate::study::epochs::NonWearRule::Troiano)]
+    /// Non-wear rule: troiano or choi.
+    #[arg(long, default_value = "troiano", value_parser = parse_from_str::<crate::study::epochs::NonWearRule>)]
     pub nonwear: crate::study::epochs::NonWearRule,
     /// Hours of wear for a valid day (thesis 8; NHANES 10).
     #[arg(long, default_value_t = 8.0)]
@@ -663,6 +663,45 @@ where
     T::Err: std::fmt::Display,
 {
     s.parse::<T>().map_err(|e| e.to_string())
+}
+
+impl EpochsArgs {
+    /// The validated settings of `vestib epochs`.
+    pub fn settings(&self) -> Result<crate::commands::epochs::Epochs, String> {
+        // A file holding the cut points, or the cut points themselves.
+        let cut = std::path::Path::new(&self.cutpoints);
+        let text = if cut.is_file() {
+            std::fs::read_to_string(cut)
+                .map_err(|e| format!("--cutpoints {}: {e}", cut.display()))?
+        } else {
+            self.cutpoints.clone()
+        };
+        let cutpoints = crate::study::epochs::parse_cutpoints(&text)
+            .map_err(|e| format!("--cutpoints {e}, or a file holding them"))?;
+        let timezone = match &self.timezone {
+            Some(z) => Some(z.parse::<chrono_tz::Tz>().map_err(|_| {
+                format!(
+                    "--timezone `{z}`: not an IANA time zone name (e.g. Europe/Lisbon, \
+                     America/New_York)"
+                )
+            })?),
+            None => None,
+        };
+        Ok(crate::commands::epochs::Epochs {
+            files: self.files.clone(),
+            params: crate::study::epochs::StudyParams {
+                nonwear: self.nonwear,
+                cutpoints,
+                min_wear_h: self.min_wear_h,
+                min_days: self.min_days,
+                timezone,
+                filled_as_nonwear: self.filled_as_nonwear,
+            },
+            per_epoch: self.per_epoch,
+            plot: self.plot,
+            out_dir: self.out_dir.clone(),
+        })
+    }
 }
 
 impl CountsArgs {

@@ -14,7 +14,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => vestib::sim_commands::replay(a),
         Command::Convergence(a) => vestib::sim_commands::convergence(a),
         Command::Counts(a) => a.settings().and_then(|s| commands::counts::run(&s)),
-        Command::Epochs(a) => vestib::study::epochs::run(a),
+        Command::Epochs(a) => a.settings().and_then(|s| commands::epochs::run(&s)),
         Command::Dhi(a) => vestib::dhi_command::run(a),
         Command::Stats(a) => vestib::stats_commands::run(a),
         Command::Study(a) => vestib::study::report::run(a),

@@ -176,7 +176,7 @@ pub fn plot_cupulae(path: &Path, title: &str, out: &SimOutput) -> Result<(), Str
             color: plot::BLUE_,
         }],
     });
-    plot::plot_panels(path, title, &panels)
+    Ok(plot::plot_panels(path, title, &panels)?)
 }
 
 /// Each otoconium's path drawn on the canal it started in, in that canal's plane

@@ -1,6 +1,7 @@
 //! One function per subcommand: validated arguments in, files and a report out.
 
 pub mod counts;
+pub mod epochs;
 
 use crate::cli::{CalibrateArgs, InputArgs, MotionArgs, SynthArgs};
 use crate::motion::{self, CalibrationOverrides, MotionConfig};
@@ -14,6 +15,22 @@ use vestib_firmware::AccUnit;
 
 /// A failed command: the message is printed as is.
 pub type CmdResult = Result<(), String>;
+
+/// A progress bar over `len` items called `what` (`files`, `steps`), drawn on stderr
+/// when there are at least two; hidden otherwise.
+pub fn progress(len: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what} {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    if len < 2 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar
+}
 
 fn columns3(flag: &str, s: &str) -> Result<[ColumnSpec; 3], String> {
     let parts: Vec<ColumnSpec> = s.split(',').map(|p| ColumnSpec::parse(p.trim())).collect();
@@ -178,7 +195,7 @@ fn plot_motion(path: &Path, input: &Path, run: &motion::MotionRun) -> CmdResult 
             .unwrap_or("recording"),
         run.method.name()
     );
-    plot::plot_panels(path, &title, &panels)
+    Ok(plot::plot_panels(path, &title, &panels)?)
 }
 
 pub fn synth(a: &SynthArgs) -> CmdResult {

@@ -4,6 +4,7 @@
 
 pub mod counts;
 pub mod dhi;
+pub mod epochs;
 pub mod plot;
 pub mod text_table;
 
@@ -45,11 +46,9 @@ impl OutputError {
     }
 }
 
-/// A CSV error as the write error of `path` (the csv crate's errors are I/O errors
-/// when writing).
-pub(crate) fn csv_error(path: &Path) -> impl FnOnce(csv::Error) -> OutputError + '_ {
-    move |e| OutputError::Write {
-        path: path.to_path_buf(),
-        source: e.into(),
+// Interim, while the simulation outputs move to typed errors.
+impl From<OutputError> for String {
+    fn from(e: OutputError) -> String {
+        e.to_string()
     }
 }

@@ -1,6 +1,7 @@
 //! Time-series plots (PNG or SVG by file extension) drawn with plotters and the
 //! DejaVu Sans font embedded at build time, so no system fonts are needed.
 
+use super::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -46,7 +47,7 @@ pub enum PlotFormat {
 }
 
 /// The format of `path` by its extension (`.png` or `.svg`, any case).
-pub fn plot_format(path: &Path) -> Result<PlotFormat, String> {
+pub fn plot_format(path: &Path) -> Result<PlotFormat, OutputError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -55,18 +56,18 @@ pub fn plot_format(path: &Path) -> Result<PlotFormat, String> {
     match ext.as_str() {
         "png" => Ok(PlotFormat::Png),
         "svg" => Ok(PlotFormat::Svg),
-        _ => Err(format!(
-            "{}: unknown plot format `{ext}`; use a .png or .svg file name",
-            path.display()
-        )),
+        _ => Err(OutputError::Plot {
+            path: path.to_path_buf(),
+            message: format!("unknown plot format `{ext}`; use a .png or .svg file name"),
+        }),
     }
 }
 
 /// Draws stacked panels sharing the time axis into `path` (`.png` or `.svg`).
-pub fn plot_panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), String> {
+pub fn plot_panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), OutputError> {
     register_font();
     let size = (1000, 300 * panels.len() as u32 + 60);
-    match plot_format(path)? {
+    let drawn = match plot_format(path)? {
         PlotFormat::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();
             draw(root, title, panels)
@@ -75,7 +76,11 @@ pub fn plot_panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), Str
             let root = SVGBackend::new(path, size).into_drawing_area();
             draw(root, title, panels)
         }
-    }
+    };
+    drawn.map_err(|message| OutputError::Plot {
+        path: path.to_path_buf(),
+        message,
+    })
 }
 
 fn draw<DB: DrawingBackend>(
@@ -166,10 +171,10 @@ pub struct ScatterPanel<'a> {
 }
 
 /// Draws scatter panels side by side into `path` (`.png` or `.svg`).
-pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<(), String> {
+pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<(), OutputError> {
     register_font();
     let size = (520 * panels.len().max(1) as u32, 480);
-    match plot_format(path)? {
+    let drawn = match plot_format(path)? {
         PlotFormat::Png => draw_scatter(
             BitMapBackend::new(path, size).into_drawing_area(),
             title,
@@ -180,7 +185,11 @@ pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result
             title,
             panels,
         ),
-    }
+    };
+    drawn.map_err(|message| OutputError::Plot {
+        path: path.to_path_buf(),
+        message,
+    })
 }
 
 fn draw_scatter<DB: DrawingBackend>(

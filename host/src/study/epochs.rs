@@ -1,7 +1,9 @@
-//! `vestib epochs`: epoch files -> minutes -> wear -> per-day and per-participant
-//! physical-activity summaries, as in the thesis' study (Contribution VI) and NHANES.
+//! Epoch files -> minutes -> wear -> per-day and per-participant physical-activity
+//! summaries, as in the thesis' study (Contribution VI) and NHANES.
 //!
-//! Per file: read the epochs (AGD, ActiLife epoch CSV or `vestib counts` output),
+//! [`analyse_file`] is the pipeline of one participant's file: read the epochs (AGD,
+//! ActiLife epoch CSV or `vestib counts` output; a raw `.gt3x` or `.cwa` is counted
+//! first, in 60 s epochs, by [`crate::study::counts`]),
 //! aggregate them to 60 s ([`EpochAggregator`]: sums, the incomplete last minute kept),
 //! mark non-wear (Troiano/NCI on axis 1 or Choi on the vector magnitude), classify
 //! each worn minute with the cut points, find MVPA bouts, and split the minutes into
@@ -10,28 +12,57 @@
 //! that zone and every minute's local date follows it, so the days around a change are
 //! 23 h and 25 h long. Without it, days are split at the device clock's midnight.
 
-use crate::cli::EpochsArgs;
 use crate::clock::naive_of;
-use crate::commands::CmdResult;
-use crate::study::devices::{self, EpochRecording};
+use crate::recording::ReadOptions;
+use crate::study::counts::{self, CountsError, CountsSettings};
+use crate::study::devices::{self, DeviceFileError, EpochRecording};
 use chrono::{NaiveDate, TimeZone};
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use std::io::Write;
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use vestib_firmware::epochs::{
     BoutParams, Choi2011, ChoiParams, CutPoints, Epoch, EpochAggregator, Intensity, MvpaBouts,
     NonWearDetector, Segment, Troiano2008, TroianoParams,
 };
 
 /// Which non-wear rule.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NonWearRule {
     /// Troiano et al. 2008 / NCI: >= 60 min of zeros on axis 1, 2 min spikes <= 100.
     Troiano,
     /// Choi et al. 2011: >= 90 min of zeros on the vector magnitude, 2 min spikes with
     /// 30 min zero windows.
     Choi,
+}
+
+impl NonWearRule {
+    /// `troiano`, `choi`.
+    pub const CHOICES: [&'static str; 2] = ["troiano", "choi"];
+
+    /// The rule's name as `FromStr` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Troiano => "troiano",
+            Self::Choi => "choi",
+        }
+    }
+}
+
+impl FromStr for NonWearRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "troiano" => Ok(Self::Troiano),
+            "choi" => Ok(Self::Choi),
+            _ => Err(format!("`{s}`: the non-wear rules are troiano and choi")),
+        }
+    }
+}
+
+impl fmt::Display for NonWearRule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Settings of the study pipeline.
@@ -305,196 +336,121 @@ pub fn participant_name(path: &Path) -> String {
     }
 }
 
-fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<(), String> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    for r in rows {
-        w.serialize(r)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+/// Cut points from text: `troiano` ([`CutPoints::TROIANO_2008`]) or the light,
+/// moderate and vigorous lower bounds in counts/min (`100,2020,5999`; commas or white
+/// space between them).
+pub fn parse_cutpoints(text: &str) -> Result<CutPoints, String> {
+    if text.trim().eq_ignore_ascii_case("troiano") {
+        return Ok(CutPoints::TROIANO_2008);
     }
-    w.flush().map_err(|e| format!("{}: {e}", path.display()))
-}
-
-fn write_minutes(path: &Path, mins: &[Minute]) -> Result<(), String> {
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
-    );
-    let io = |e: std::io::Error| format!("{}: {e}", path.display());
-    writeln!(
-        w,
-        "clock,local_date,axis1,axis2,axis3,steps,epochs,filled_samples,wear,intensity,mvpa_bout"
-    )
-    .map_err(io)?;
-    for m in mins {
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{},{},{},{},{}",
-            crate::clock::format_clock(m.clock_s),
-            m.local_date,
-            m.counts[0],
-            m.counts[1],
-            m.counts[2],
-            m.steps,
-            m.epochs,
-            m.filled_samples,
-            u8::from(m.wear),
-            m.intensity.name(),
-            u8::from(m.in_bout)
-        )
-        .map_err(io)?;
-    }
-    w.flush().map_err(io)
-}
-
-fn plot_week(path: &Path, name: &str, mins: &[Minute]) -> Result<(), String> {
-    let t0 = mins.first().map_or(0.0, |m| m.clock_s);
-    let t: Vec<f64> = mins.iter().map(|m| (m.clock_s - t0) / 86_400.0).collect();
-    let cpm: Vec<f64> = mins.iter().map(|m| m.counts[0] as f64).collect();
-    let wear: Vec<f64> = mins
-        .iter()
-        .map(|m| if m.wear { 1.0 } else { 0.0 })
-        .collect();
-    let class: Vec<f64> = mins.iter().map(|m| m.intensity as u8 as f64).collect();
-    let panels = [
-        crate::output::plot::Panel {
-            y_label: "axis 1 counts/min",
-            series: vec![crate::output::plot::Series {
-                label: "counts/min",
-                t_s: &t,
-                y: &cpm,
-                color: crate::output::plot::BLUE_,
-            }],
-        },
-        crate::output::plot::Panel {
-            y_label: "worn (1) / intensity (0-3)",
-            series: vec![
-                crate::output::plot::Series {
-                    label: "worn",
-                    t_s: &t,
-                    y: &wear,
-                    color: crate::output::plot::GREEN_,
-                },
-                crate::output::plot::Series {
-                    label: "intensity class",
-                    t_s: &t,
-                    y: &class,
-                    color: crate::output::plot::ORANGE_,
-                },
-            ],
-        },
-    ];
-    crate::output::plot::plot_panels(
-        path,
-        &format!("{name} (x axis: days from the start)"),
-        &panels,
-    )
-}
-
-pub fn run(a: &EpochsArgs) -> CmdResult {
-    let cutpoints = match a.cutpoints.as_str() {
-        "troiano" => CutPoints::TROIANO_2008,
-        other => parse_cutpoints(other)?,
-    };
-    let timezone = match &a.timezone {
-        Some(z) => Some(z.parse::<chrono_tz::Tz>().map_err(|_| format!("--timezone `{z}`: not an IANA time zone name (e.g. Europe/Lisbon, America/New_York)"))?),
-        None => None,
-    };
-    let params = StudyParams {
-        nonwear: a.nonwear,
-        cutpoints,
-        min_wear_h: a.min_wear_h,
-        min_days: a.min_days,
-        timezone,
-        filled_as_nonwear: a.filled_as_nonwear,
-    };
-    std::fs::create_dir_all(&a.out_dir).map_err(|e| format!("{}: {e}", a.out_dir.display()))?;
-    let bar = ProgressBar::new(a.files.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} files {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    if a.files.len() < 2 {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let results: Vec<Result<(Vec<Day>, Participant), String>> = a
-        .files
-        .par_iter()
-        .map(|f| {
-            let r = (|| {
-                let rec = devices::read_epochs(f).map_err(|e| e.to_string())?;
-                for w in &rec.warnings {
-                    eprintln!("warning: {}: {w}", f.display());
-                }
-                let mins = minutes(&rec, &params)?;
-                let name = participant_name(f);
-                if a.per_epoch {
-                    write_minutes(&a.out_dir.join(format!("{name}.minutes.csv")), &mins)?;
-                }
-                if a.plot {
-                    plot_week(&a.out_dir.join(format!("{name}.png")), &name, &mins)?;
-                }
-                Ok(summarize(&name, f, &mins, &params))
-            })();
-            bar.inc(1);
-            r
-        })
-        .collect();
-    bar.finish_and_clear();
-    let mut days = Vec::new();
-    let mut people = Vec::new();
-    let mut failed = 0;
-    for r in results {
-        match r {
-            Ok((d, p)) => {
-                days.extend(d);
-                people.push(p);
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                failed += 1;
-            }
-        }
-    }
-    write_csv(&a.out_dir.join("days.csv"), &days)?;
-    write_csv(&a.out_dir.join("participants.csv"), &people)?;
-    let valid = people.iter().filter(|p| p.valid).count();
-    println!(
-        "{} participants ({} valid: >= {} days with >= {} h of wear, non-wear by {:?}), {} days; {} files failed",
-        people.len(),
-        valid,
-        params.min_days,
-        params.min_wear_h,
-        params.nonwear,
-        days.len(),
-        failed
-    );
-    println!(
-        "wrote {}/days.csv and participants.csv",
-        a.out_dir.display()
-    );
-    if failed > 0 && people.is_empty() {
-        return Err("no file could be read".into());
-    }
-    Ok(())
-}
-
-fn parse_cutpoints(s: &str) -> Result<CutPoints, String> {
-    let text = if Path::new(s).exists() {
-        std::fs::read_to_string(s).map_err(|e| format!("{s}: {e}"))?
-    } else {
-        s.to_string()
-    };
     let v: Vec<u32> = text
         .split(|c: char| c == ',' || c.is_whitespace())
         .filter(|p| !p.is_empty())
         .map(|p| p.parse::<u32>())
         .collect::<Result<_, _>>()
-        .map_err(|_| format!("--cutpoints `{s}`: expected `troiano`, or light,moderate,vigorous lower bounds in counts/min (e.g. 100,2020,5999), or a file holding them"))?;
+        .map_err(|_| {
+            format!(
+                "`{}`: expected `troiano`, or light,moderate,vigorous lower bounds in \
+                 counts/min (e.g. 100,2020,5999)",
+                text.trim()
+            )
+        })?;
     match v.as_slice() {
-        &[light_min, moderate_min, vigorous_min] if light_min < moderate_min && moderate_min < vigorous_min => {
-            Ok(CutPoints { light_min, moderate_min, vigorous_min })
+        &[light_min, moderate_min, vigorous_min]
+            if light_min < moderate_min && moderate_min < vigorous_min =>
+        {
+            Ok(CutPoints {
+                light_min,
+                moderate_min,
+                vigorous_min,
+            })
         }
-        _ => Err(format!("--cutpoints `{s}`: need three increasing numbers: light, moderate, vigorous lower bounds")),
+        _ => Err(format!(
+            "`{}`: need three increasing numbers: light, moderate, vigorous lower bounds",
+            text.trim()
+        )),
     }
+}
+
+/// Why a participant's file could not be analysed.
+#[derive(Debug, thiserror::Error)]
+pub enum EpochsError {
+    /// The epoch file could not be read.
+    #[error(transparent)]
+    Read(#[from] DeviceFileError),
+    /// The raw file could not be counted.
+    #[error(transparent)]
+    Counts(#[from] CountsError),
+    /// The epochs cannot be aggregated to minutes (an epoch length that does not divide
+    /// 60 s).
+    #[error("{}: {message}", path.display())]
+    Epochs {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}
+
+/// One participant's file after the pipeline.
+#[derive(Clone, Debug)]
+pub struct FileResult {
+    /// The participant (the file's name without its extension).
+    pub name: String,
+    /// Every minute with its flags.
+    pub minutes: Vec<Minute>,
+    /// One row per day.
+    pub days: Vec<Day>,
+    /// The participant's row.
+    pub participant: Participant,
+    /// What the readers got past, each naming the file.
+    pub warnings: Vec<String>,
+}
+
+/// Raw files that [`analyse_file`] counts first.
+const RAW_EXTENSIONS: [&str; 2] = ["gt3x", "cwa"];
+
+/// The pipeline of one participant's file: epochs (read, or counted from a raw file in
+/// 60 s epochs) -> minutes -> days -> the participant.
+pub fn analyse_file(path: &Path, p: &StudyParams) -> Result<FileResult, EpochsError> {
+    let (rec, mut warnings) = epochs_of(path)?;
+    warnings.extend(
+        rec.warnings
+            .iter()
+            .map(|w| format!("{}: {w}", path.display())),
+    );
+    let mins = minutes(&rec, p).map_err(|message| EpochsError::Epochs {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    let name = participant_name(path);
+    let (days, participant) = summarize(&name, path, &mins, p);
+    Ok(FileResult {
+        name,
+        minutes: mins,
+        days,
+        participant,
+        warnings,
+    })
+}
+
+/// The epochs of a file, and the raw reader's warnings when it was counted.
+fn epochs_of(path: &Path) -> Result<(EpochRecording, Vec<String>), EpochsError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if RAW_EXTENSIONS.contains(&ext.as_str()) {
+        let settings = CountsSettings {
+            epoch_s: 60,
+            axis_order: None,
+            read: ReadOptions::default(),
+        };
+        let run = counts::count_file(path, &settings)?;
+        return Ok((run.to_epochs(), run.raw.warnings.clone()));
+    }
+    Ok((devices::read_epochs(path)?, Vec::new()))
 }
 
 #[cfg(test)]
@@ -611,6 +567,9 @@ mod tests {
             parse_cutpoints("100,2020,5999").unwrap(),
             CutPoints::TROIANO_2008
         );
+        assert_eq!(parse_cutpoints("Troiano").unwrap(), CutPoints::TROIANO_2008);
+        assert_eq!("CHOI".parse(), Ok(NonWearRule::Choi));
+        assert!("nhanes".parse::<NonWearRule>().is_err());
         assert!(parse_cutpoints("100,50,5999").is_err());
         assert!(parse_cutpoints("abc").is_err());
     }

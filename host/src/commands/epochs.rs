@@ -1,0 +1,95 @@
+//! `vestib epochs`: one epoch (or raw) file per participant -> days.csv and
+//! participants.csv, optionally every minute and a figure per participant.
+
+use super::{progress, CmdResult};
+use crate::output::epochs::{plot_week, write_minutes_csv, write_rows_csv};
+use crate::study::epochs::{analyse_file, Day, FileResult, Participant, StudyParams};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// What `vestib epochs` was asked.
+#[derive(Clone, Debug)]
+pub struct Epochs {
+    /// One file per participant (the file stem names the participant).
+    pub files: Vec<PathBuf>,
+    /// Non-wear rule, cut points, validity and time zone.
+    pub params: StudyParams,
+    /// Also write every minute (`<participant>.minutes.csv`).
+    pub per_epoch: bool,
+    /// Also draw each participant's recording (`<participant>.png`).
+    pub plot: bool,
+    /// Output folder.
+    pub out_dir: PathBuf,
+}
+
+/// Every file through the pipeline in parallel, then the two tables.
+pub fn run(a: &Epochs) -> CmdResult {
+    std::fs::create_dir_all(&a.out_dir).map_err(|e| format!("{}: {e}", a.out_dir.display()))?;
+    let bar = progress(a.files.len(), "files");
+    let results: Vec<Result<(Vec<Day>, Participant), String>> = a
+        .files
+        .par_iter()
+        .map(|f| {
+            let r = analyse_file(f, &a.params)
+                .map_err(|e| e.to_string())
+                .and_then(|r| write_per_file(a, r));
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let (mut days, mut people, mut failed) = (Vec::new(), Vec::new(), 0);
+    for r in results {
+        match r {
+            Ok((d, p)) => {
+                days.extend(d);
+                people.push(p);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed += 1;
+            }
+        }
+    }
+    write_rows_csv(&a.out_dir.join("days.csv"), &days).map_err(|e| e.to_string())?;
+    write_rows_csv(&a.out_dir.join("participants.csv"), &people).map_err(|e| e.to_string())?;
+    report(a, &people, days.len(), failed);
+    if failed > 0 && people.is_empty() {
+        return Err("no file could be read".into());
+    }
+    Ok(())
+}
+
+/// The warnings, the per-participant files asked for; the rows to keep.
+fn write_per_file(a: &Epochs, r: FileResult) -> Result<(Vec<Day>, Participant), String> {
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    let file = |ext: &str| a.out_dir.join(format!("{}.{ext}", r.name));
+    if a.per_epoch {
+        write_minutes_csv(&file("minutes.csv"), &r.minutes).map_err(|e| e.to_string())?;
+    }
+    if a.plot {
+        plot_week(&file("png"), &r.name, &r.minutes).map_err(|e| e.to_string())?;
+    }
+    Ok((r.days, r.participant))
+}
+
+fn report(a: &Epochs, people: &[Participant], days: usize, failed: usize) {
+    let p = &a.params;
+    let valid = people.iter().filter(|p| p.valid).count();
+    println!(
+        "{} participants ({} valid: >= {} days with >= {} h of wear, non-wear by {:?}), {} days; {} files failed",
+        people.len(),
+        valid,
+        p.min_days,
+        p.min_wear_h,
+        p.nonwear,
+        days,
+        failed
+    );
+    println!(
+        "wrote {}/days.csv and participants.csv",
+        a.out_dir.display()
+    );
+}
