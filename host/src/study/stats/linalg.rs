@@ -1,15 +1,24 @@
-//! Small dense symmetric linear algebra (p x p, p = number of coefficients): a
-//! Jacobi-scaled Cholesky inverse and a diagonally pivoted Cholesky rank test.
-//! Matrices are row-major `Vec<f64>` of length p * p.
+//! Small dense symmetric linear algebra (p x p, p = number of coefficients) on faer:
+//! a Jacobi-scaled Cholesky inverse and a diagonally pivoted Cholesky rank test.
+//! Matrices are row-major `Vec<f64>` of length p * p at this module's boundary.
+//!
+//! The rank test ([`pivoted_cholesky`]) keeps its own loop: faer's pivoted LLT
+//! (`linalg::cholesky::llt_pivoting`) stops at its own numerical-rank tolerance,
+//! n eps max|a_ii|, whereas the collinearity rule needs SPSS's tolerance criterion,
+//! stopping when a column's 1 - R^2 on the columns taken falls to
+//! [`super::COLLINEARITY_TOL`] (1e-10, six orders above faer's).
+
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Col, Mat, Side};
 
 /// Inverse of a symmetric positive-definite matrix `a` (p x p), or `None` when it is
 /// not numerically positive definite.
 ///
 /// The matrix is first scaled to unit diagonal, S = D A D with D = diag(a_ii^-1/2)
 /// (Jacobi scaling, so that predictors in minutes/day and a 0/1 constant are treated
-/// alike), then S = L L^T (Cholesky) and A^-1 = D L^-T L^-1 D. A pivot of S below
-/// `rel_tol` (it equals 1 - R^2 of that column on the previous ones, in the metric of
-/// S) counts as singular.
+/// alike), then S = L L^T (faer's Cholesky) and A^-1 = D S^-1 D. A pivot L_jj^2 of S
+/// at or below `rel_tol` (it equals 1 - R^2 of that column on the previous ones, in
+/// the metric of S) counts as singular.
 pub(crate) fn spd_inverse(a: &[f64], p: usize, rel_tol: f64) -> Option<Vec<f64>> {
     let mut d = vec![0.0; p];
     for i in 0..p {
@@ -19,49 +28,20 @@ pub(crate) fn spd_inverse(a: &[f64], p: usize, rel_tol: f64) -> Option<Vec<f64>>
         }
         d[i] = 1.0 / v.sqrt();
     }
-    // L (lower) of S, in place.
-    let mut l = vec![0.0; p * p];
-    for j in 0..p {
-        let mut s = a[j * p + j] * d[j] * d[j];
-        for k in 0..j {
-            s -= l[j * p + k] * l[j * p + k];
-        }
-        if s.is_nan() || s <= rel_tol {
-            return None;
-        }
-        let ljj = s.sqrt();
-        l[j * p + j] = ljj;
-        for i in j + 1..p {
-            let mut s = a[i * p + j] * d[i] * d[j];
-            for k in 0..j {
-                s -= l[i * p + k] * l[j * p + k];
-            }
-            l[i * p + j] = s / ljj;
-        }
+    let s = Mat::from_fn(p, p, |i, j| a[i * p + j] * d[i] * d[j]);
+    let llt = s.llt(Side::Lower).ok()?;
+    let l = llt.L();
+    if (0..p).any(|j| {
+        let pivot = l[(j, j)] * l[(j, j)];
+        pivot.is_nan() || pivot <= rel_tol
+    }) {
+        return None;
     }
-    // M = L^-1 (lower triangular), by forward substitution column by column.
-    let mut m = vec![0.0; p * p];
-    for c in 0..p {
-        m[c * p + c] = 1.0 / l[c * p + c];
-        for i in c + 1..p {
-            let mut s = 0.0;
-            for k in c..i {
-                s -= l[i * p + k] * m[k * p + c];
-            }
-            m[i * p + c] = s / l[i * p + i];
-        }
-    }
-    // S^-1 = M^T M; A^-1 = D S^-1 D.
+    let s_inv = llt.inverse();
     let mut inv = vec![0.0; p * p];
     for i in 0..p {
-        for j in i..p {
-            let mut s = 0.0;
-            for k in j..p {
-                s += m[k * p + i] * m[k * p + j];
-            }
-            let v = s * d[i] * d[j];
-            inv[i * p + j] = v;
-            inv[j * p + i] = v;
+        for j in 0..p {
+            inv[i * p + j] = s_inv[(i, j)] * d[i] * d[j];
         }
     }
     if inv.iter().all(|v| v.is_finite()) {
@@ -73,9 +53,10 @@ pub(crate) fn spd_inverse(a: &[f64], p: usize, rel_tol: f64) -> Option<Vec<f64>>
 
 /// `a` (p x p) times `v`.
 pub(crate) fn mat_vec(a: &[f64], p: usize, v: &[f64]) -> Vec<f64> {
-    (0..p)
-        .map(|i| (0..p).map(|j| a[i * p + j] * v[j]).sum())
-        .collect()
+    let a = Mat::from_fn(p, p, |i, j| a[i * p + j]);
+    let v = Col::from_fn(p, |i| v[i]);
+    let av = &a * &v;
+    (0..p).map(|i| av[i]).collect()
 }
 
 /// Result of [`pivoted_cholesky`].
