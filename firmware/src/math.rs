@@ -94,12 +94,12 @@ pub fn acos(x: f32) -> f32 {
 pub type Vec3 = [f32; 3];
 
 #[inline]
-pub fn dot(a: Vec3, b: Vec3) -> f32 {
+pub(crate) fn dot(a: Vec3, b: Vec3) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[inline]
-pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn cross(a: Vec3, b: Vec3) -> Vec3 {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -108,33 +108,33 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
 }
 
 #[inline]
-pub fn norm(a: Vec3) -> f32 {
+pub(crate) fn norm(a: Vec3) -> f32 {
     sqrt(dot(a, a))
 }
 
 #[inline]
-pub fn scale(a: Vec3, k: f32) -> Vec3 {
+pub(crate) fn scale(a: Vec3, k: f32) -> Vec3 {
     [a[0] * k, a[1] * k, a[2] * k]
 }
 
 #[inline]
-pub fn add(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn add(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 #[inline]
-pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn sub(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 #[inline]
-pub fn is_finite3(a: Vec3) -> bool {
+pub(crate) fn is_finite3(a: Vec3) -> bool {
     a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
 }
 
 /// Unit vector along `a`, or `None` when `a` is zero, tiny or not finite.
 #[inline]
-pub fn normalize(a: Vec3) -> Option<Vec3> {
+pub(crate) fn normalize(a: Vec3) -> Option<Vec3> {
     let n = norm(a);
     if n.is_finite() && n > 1e-12 {
         Some(scale(a, 1.0 / n))

@@ -115,14 +115,14 @@ impl BitOrAssign for SampleFlags {
 /// longer than `max_dt_s` is flagged and stepped with `max_dt_s`; a timestamp that does
 /// not increase gives no step. Memory: 16 bytes.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct SampleClock {
+pub(crate) struct SampleClock {
     last_t_s: Option<f64>,
 }
 
 impl SampleClock {
     /// Time step to the sample at `t_s` in seconds, with the flags that it earned.
     /// `None` for the first sample. A non-finite timestamp is flagged and ignored.
-    pub fn step(&mut self, t_s: f64, max_dt_s: f32) -> (Option<f32>, SampleFlags) {
+    pub(crate) fn step(&mut self, t_s: f64, max_dt_s: f32) -> (Option<f32>, SampleFlags) {
         if !t_s.is_finite() {
             return (None, SampleFlags::NON_FINITE);
         }
@@ -143,7 +143,7 @@ impl SampleClock {
         }
     }
 
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.last_t_s = None;
     }
 }

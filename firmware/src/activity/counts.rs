@@ -46,7 +46,7 @@ use core::fmt;
 
 /// Band-pass numerator of ActiLife (agcounts `INPUT_COEFFICIENTS`; the trailing 0 is
 /// ActiLife's, kept so the filter is the same 8 states).
-pub const BPF_B: [f64; 9] = [
+pub(crate) const BPF_B: [f64; 9] = [
     -0.009341062898525,
     -0.025470289659360,
     -0.004235264826105,
@@ -59,7 +59,7 @@ pub const BPF_B: [f64; 9] = [
 ];
 
 /// Band-pass denominator of ActiLife (agcounts `OUTPUT_COEFFICIENTS`), `a0 = 1`.
-pub const BPF_A: [f64; 9] = [
+pub(crate) const BPF_A: [f64; 9] = [
     1.0,
     -3.63367395910957,
     5.03689812757486,
@@ -74,7 +74,7 @@ pub const BPF_A: [f64; 9] = [
 /// scipy 1.17.1 `lfilter_zi(BPF_B, BPF_A)` (`repr` of each value): the filter state for
 /// a constant input of 1. Times the first sample it starts the filter in its steady
 /// state. Stored rather than solved on the device so the start matches bit for bit.
-pub const BPF_ZI: [f64; 8] = [
+pub(crate) const BPF_ZI: [f64; 8] = [
     0.00934106283625817,
     0.034811352721875514,
     0.03904661723434884,
@@ -88,13 +88,13 @@ pub const BPF_ZI: [f64; 8] = [
 /// Counts per filtered g: `(3 / 4096) / (2.6 / 256) * 237.5 = 17.1274038...`, ActiLife's
 /// value (the firmware of the devices used 17.128125). Evaluated in this order, as
 /// agcounts does, so the double is the same.
-pub const COUNTS_GAIN: f64 = (3.0 / 4096.0) / (2.6 / 256.0) * 237.5;
+pub(crate) const COUNTS_GAIN: f64 = (3.0 / 4096.0) / (2.6 / 256.0) * 237.5;
 
 /// Below this the filtered, scaled value counts 0 (dead-band).
-pub const DEAD_BAND: f64 = 4.0;
+pub(crate) const DEAD_BAND: f64 = 4.0;
 
 /// Above this it counts this (saturation), per 30 Hz sample.
-pub const SATURATION: f64 = 128.0;
+pub(crate) const SATURATION: f64 = 128.0;
 
 /// Settings of the count algorithm. `Copy + Default`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -117,7 +117,8 @@ impl Default for CountsParams {
 
 impl CountsParams {
     /// The rates the algorithm accepts.
-    pub const SUPPORTED_RATES_HZ: [u16; 12] = [30, 40, 50, 60, 70, 80, 90, 100, 32, 64, 128, 256];
+    pub(crate) const SUPPORTED_RATES_HZ: [u16; 12] =
+        [30, 40, 50, 60, 70, 80, 90, 100, 32, 64, 128, 256];
 
     /// Checks the rate and the epoch length.
     pub fn validate(&self) -> Result<(), CountsParamsError> {
@@ -133,7 +134,7 @@ impl CountsParams {
     }
 
     /// 10 Hz blocks per epoch.
-    pub fn blocks_per_epoch(&self) -> u32 {
+    pub(crate) fn blocks_per_epoch(&self) -> u32 {
         self.epoch_s as u32 * 10
     }
 }
@@ -228,7 +229,7 @@ impl BandPass {
 
 /// 30 Hz samples staged per chunk by [`ActivityCounter::push_slice`]: the chunk buffers
 /// live on the stack (`SLICE_CHUNK` x (32 + 32 + 16) bytes = 10 KiB).
-pub const SLICE_CHUNK: usize = 128;
+pub(crate) const SLICE_CHUNK: usize = 128;
 
 /// The band-pass of a chunk of 30 Hz samples, lane-major: `x[i]` holds sample `i` of
 /// the three axes in lanes 0-2 (lane 3 is padding, zero), `z[n]` state `n` of each
@@ -298,7 +299,7 @@ fn round_3_decimals_lanes(x: &mut [[f64; 4]]) {
 
 /// Steps 3-4: gain, `|.|`, dead-band, saturation, floor. Returns 0 or 4..=128.
 #[inline(always)]
-pub fn trim(filtered: f64) -> u32 {
+pub(crate) fn trim(filtered: f64) -> u32 {
     let v = libm::fabs(COUNTS_GAIN * filtered);
     let v = if v < DEAD_BAND {
         0.0

@@ -6,6 +6,6 @@
 //! classifies.
 
 pub mod counts;
-pub mod resample;
+mod resample;
 
 pub use counts::{ActivityCounter, CountsParams, CountsParamsError, EpochCounts};

@@ -21,7 +21,7 @@
 /// returns (a rounded zero may come out +0 instead of -0, which no later step can
 /// tell apart), inline (libm's `rint` is an out-of-line call: 14 % of the run time).
 #[inline(always)]
-pub fn round_3_decimals(x: f64) -> f64 {
+pub(crate) fn round_3_decimals(x: f64) -> f64 {
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
     let y = x * 1000.0;
     let r = if y.abs() < 2_251_799_813_685_248.0 {
@@ -35,7 +35,7 @@ pub fn round_3_decimals(x: f64) -> f64 {
 /// Zero-stuff/low-pass/decimate resampler for 30-100 Hz (multiples of 10).
 /// Memory: 72 bytes.
 #[derive(Clone, Copy, Debug)]
-pub struct Rational30 {
+pub(crate) struct Rational30 {
     /// `a L` with `a = pi / (pi + 2L)`.
     a_l: f64,
     /// `-b` with `b = (pi - 2L) / (pi + 2L)`.
@@ -56,7 +56,7 @@ pub struct Rational30 {
 
 impl Rational30 {
     /// `(L, M)` of ActiLife for a rate, `None` if the rate is not 30-100 Hz in tens.
-    pub fn factors(sample_rate_hz: u16) -> Option<(u8, u8)> {
+    pub(crate) fn factors(sample_rate_hz: u16) -> Option<(u8, u8)> {
         Some(match sample_rate_hz {
             30 => (1, 1),
             40 => (3, 4),
@@ -71,7 +71,7 @@ impl Rational30 {
     }
 
     /// `None` for an unsupported rate.
-    pub fn new(sample_rate_hz: u16) -> Option<Self> {
+    pub(crate) fn new(sample_rate_hz: u16) -> Option<Self> {
         let (l, m) = Self::factors(sample_rate_hz)?;
         let pi = core::f64::consts::PI;
         let two_l = 2.0 * l as f64;
@@ -92,23 +92,23 @@ impl Rational30 {
 
     /// `Some(M)` when this is a plain decimation by M (30, 60, 90 Hz: L = 1, no
     /// low-pass): the 30 Hz samples are the raw samples at phase 0, rounded.
-    pub fn plain_decimation(&self) -> Option<u8> {
+    pub(crate) fn plain_decimation(&self) -> Option<u8> {
         (self.l == 1 && !self.low_pass).then_some(self.m)
     }
 
     /// Index of the next zero-stuffed sample, modulo M.
-    pub fn phase(&self) -> u8 {
+    pub(crate) fn phase(&self) -> u8 {
         self.phase
     }
 
     /// Sets the phase after samples were decimated outside [`Self::push`]
     /// (see [`Self::plain_decimation`]).
-    pub fn set_phase(&mut self, phase: u8) {
+    pub(crate) fn set_phase(&mut self, phase: u8) {
         self.phase = phase % self.m;
     }
 
     /// One raw sample in g; at most one 30 Hz sample (rounded to 3 decimals) out.
-    pub fn push(&mut self, x: [f64; 3]) -> Option<[f64; 3]> {
+    pub(crate) fn push(&mut self, x: [f64; 3]) -> Option<[f64; 3]> {
         let mut out = None;
         for j in 0..self.l {
             let u = if j == 0 { x } else { [0.0; 3] };
@@ -133,7 +133,7 @@ impl Rational30 {
 /// Centred low-pass FIR applied at 256 Hz after zero-stuffing 32/64/128 Hz data, copied
 /// from agcounts 0.2.6 `pow2.upsample_to_256hz` (ActiGraph's constants, 6 decimals).
 /// Symmetric, 255 taps, centre tap 0.125 at index 127.
-pub const POW2_FIR: [f64; 255] = [
+pub(crate) const POW2_FIR: [f64; 255] = [
     -0.000001, -0.000002, -0.000004, -0.000005, -0.000006, -0.000006, -0.000004, 0.000000,
     0.000005, 0.000011, 0.000017, 0.000022, 0.000023, 0.000020, 0.000013, -0.000000, -0.000016,
     -0.000033, -0.000049, -0.000059, -0.000061, -0.000052, -0.000031, -0.000000, 0.000038,
@@ -189,7 +189,7 @@ const STEP_256_TO_30: f64 = 256.0 / 30.0;
 /// Memory: 3 168 bytes, nearly all of it the FIR's ring of 128 three-axis `f64` samples
 /// (used at 32-128 Hz; at 256 Hz the FIR is skipped but the ring is still there).
 #[derive(Clone, Debug)]
-pub struct Pow2To30 {
+pub(crate) struct Pow2To30 {
     /// Raw samples times the factor (the zero-stuffed stream's non-zero values).
     ring: [[f64; 3]; RING],
     /// Previous 256 Hz low-passed sample, for the interpolation.
@@ -216,7 +216,7 @@ pub struct Pow2To30 {
 
 impl Pow2To30 {
     /// `None` unless the rate is 32, 64, 128 or 256 Hz.
-    pub fn new(sample_rate_hz: u16) -> Option<Self> {
+    pub(crate) fn new(sample_rate_hz: u16) -> Option<Self> {
         let factor = match sample_rate_hz {
             32 => 8,
             64 => 4,
@@ -240,7 +240,7 @@ impl Pow2To30 {
     }
 
     /// One raw sample in g; at most one 30 Hz sample (not yet rounded) out.
-    pub fn push(&mut self, x: [f64; 3]) -> Option<[f64; 3]> {
+    pub(crate) fn push(&mut self, x: [f64; 3]) -> Option<[f64; 3]> {
         let mut out = None;
         if self.factor == 1 {
             self.n_in += 1;
@@ -268,7 +268,7 @@ impl Pow2To30 {
     /// End of the recording: the FIR's tail (zero padding past the end, as numpy's
     /// "same" mode), then agcounts' last 30 Hz sample, which is always 0. Calls `sink`
     /// for each remaining 30 Hz sample (at most 17) and resets to the initial state.
-    pub fn finish(&mut self, mut sink: impl FnMut([f64; 3])) {
+    pub(crate) fn finish(&mut self, mut sink: impl FnMut([f64; 3])) {
         if self.factor > 1 {
             let m = self.n_in * self.factor as u32;
             while self.next_k < m {

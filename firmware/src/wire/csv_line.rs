@@ -176,7 +176,7 @@ fn is_identifier(field: &str) -> bool {
 
 /// Classifies one line without its line end: `None` for a blank line. What
 /// [`CsvLineParser`] does at each line end, usable on whole lines read some other way.
-pub fn classify_line(line: &[u8]) -> Option<LineEvent> {
+pub(crate) fn classify_line(line: &[u8]) -> Option<LineEvent> {
     let stray = Some(LineEvent::Stray { len: line.len() });
     let Ok(text) = str::from_utf8(line) else {
         return stray;

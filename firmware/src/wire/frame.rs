@@ -41,19 +41,19 @@ use crate::calibrate::{AccUnit, GyroUnit};
 use core::fmt;
 
 /// First byte of every frame.
-pub const FRAME_MAGIC: u8 = 0xA5;
+pub(crate) const FRAME_MAGIC: u8 = 0xA5;
 /// The layout version this module reads and writes.
-pub const FRAME_VERSION: u8 = 1;
+pub(crate) const FRAME_VERSION: u8 = 1;
 /// Bytes before the sample values: magic, version, seq, t_us, acc_unit, gyro_unit.
-pub const HEADER_LEN: usize = 16;
+pub(crate) const HEADER_LEN: usize = 16;
 /// Frame length before COBS without a gyroscope, bytes (CRC included).
-pub const FRAME_LEN_ACC: usize = HEADER_LEN + 12 + 4;
+pub(crate) const FRAME_LEN_ACC: usize = HEADER_LEN + 12 + 4;
 /// Frame length before COBS with a gyroscope, bytes (CRC included).
-pub const FRAME_LEN_IMU: usize = HEADER_LEN + 24 + 4;
+pub(crate) const FRAME_LEN_IMU: usize = HEADER_LEN + 24 + 4;
 /// Longest frame before COBS, bytes.
-pub const MAX_FRAME_LEN: usize = FRAME_LEN_IMU;
+pub(crate) const MAX_FRAME_LEN: usize = FRAME_LEN_IMU;
 /// Longest COBS packet of a frame, without the delimiter, bytes: 45.
-pub const MAX_PACKET_LEN: usize = cobs::max_encoded_len(MAX_FRAME_LEN);
+pub(crate) const MAX_PACKET_LEN: usize = cobs::max_encoded_len(MAX_FRAME_LEN);
 /// Longest frame on the wire: COBS-encoded, with the trailing 0x00, bytes: 46.
 pub const MAX_ENCODED_LEN: usize = MAX_PACKET_LEN + 1;
 
@@ -133,7 +133,7 @@ impl Default for SampleFrame {
 
 impl SampleFrame {
     /// Length of this frame before COBS: [`FRAME_LEN_ACC`] or [`FRAME_LEN_IMU`].
-    pub const fn raw_len(&self) -> usize {
+    pub(crate) const fn raw_len(&self) -> usize {
         if self.gyro.is_some() {
             FRAME_LEN_IMU
         } else {
@@ -214,7 +214,7 @@ impl core::error::Error for FrameError {}
 
 /// Writes the frame before COBS (the table in the module docs) into `out` and returns
 /// its length, 32 or 44 bytes.
-pub fn write_raw_frame(f: &SampleFrame, out: &mut [u8]) -> Result<usize, FrameError> {
+pub(crate) fn write_raw_frame(f: &SampleFrame, out: &mut [u8]) -> Result<usize, FrameError> {
     let len = f.raw_len();
     let Some(out) = out.get_mut(..len) else {
         return Err(FrameError::BufferTooSmall);
@@ -264,7 +264,7 @@ fn read_f32x3(b: &[u8]) -> [f32; 3] {
 
 /// Reads a frame before COBS (the bytes between the delimiters, already decoded),
 /// checking everything the module docs list.
-pub fn parse_raw_frame(raw: &[u8]) -> Result<SampleFrame, FrameError> {
+pub(crate) fn parse_raw_frame(raw: &[u8]) -> Result<SampleFrame, FrameError> {
     let len = raw.len();
     if len < 2 {
         return Err(FrameError::BadLength { len });
