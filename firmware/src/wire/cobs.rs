@@ -22,14 +22,12 @@
 //! packet is never longer than the encoded one, so no second buffer is needed. This is
 //! what [`FrameDecoder`](super::frame::FrameDecoder) does.
 
-use core::fmt;
-
 /// The byte that ends every packet on the wire.
-pub const DELIMITER: u8 = 0x00;
+pub(crate) const DELIMITER: u8 = 0x00;
 
 /// The largest COBS encoding of an `n`-byte packet, without the delimiter:
 /// `n + max(1, ceil(n / 254))`.
-pub const fn max_encoded_len(n: usize) -> usize {
+pub(crate) const fn max_encoded_len(n: usize) -> usize {
     if n == 0 {
         1
     } else {
@@ -39,7 +37,7 @@ pub const fn max_encoded_len(n: usize) -> usize {
 
 /// Why COBS encoding or decoding failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CobsError {
+pub(crate) enum CobsError {
     /// The output buffer is too small for the result.
     BufferTooSmall,
     /// A 0x00 byte inside an encoded packet (the delimiter must not be passed in).
@@ -49,23 +47,11 @@ pub enum CobsError {
     Truncated,
 }
 
-impl fmt::Display for CobsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::BufferTooSmall => "COBS output buffer too small",
-            Self::ZeroByte => "0x00 byte inside a COBS packet",
-            Self::Truncated => "COBS packet truncated (a code byte points past its end)",
-        })
-    }
-}
-
-impl core::error::Error for CobsError {}
-
 /// Encodes `src` into `dst` and returns the encoded length (at most
 /// [`max_encoded_len`]`(src.len())`). The delimiter is not written: append
 /// [`DELIMITER`] to send it. Fails with [`CobsError::BufferTooSmall`] when `dst` cannot
 /// hold this particular encoding; `dst` is then partly written.
-pub fn encode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
+pub(crate) fn encode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
     // Index of the current block's code byte, the next free output byte, and the code
     // (1 + data bytes so far) of the current block.
     let mut code_at = 0usize;
@@ -106,47 +92,12 @@ pub fn encode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
     Ok(out)
 }
 
-/// Decodes one encoded packet `src` (the bytes between two delimiters, without them)
-/// into `dst` and returns the decoded length (always less than `src.len()`). An empty
-/// `src` decodes to an empty packet.
-pub fn decode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
-    let mut read = 0usize;
-    let mut write = 0usize;
-    while read < src.len() {
-        let code = src[read];
-        if code == 0 {
-            return Err(CobsError::ZeroByte);
-        }
-        read += 1;
-        let n = code as usize - 1;
-        let Some(data) = src.get(read..read + n) else {
-            return Err(CobsError::Truncated);
-        };
-        if data.contains(&0) {
-            return Err(CobsError::ZeroByte);
-        }
-        let Some(out) = dst.get_mut(write..write + n) else {
-            return Err(CobsError::BufferTooSmall);
-        };
-        out.copy_from_slice(data);
-        read += n;
-        write += n;
-        if code != 0xFF && read < src.len() {
-            let Some(z) = dst.get_mut(write) else {
-                return Err(CobsError::BufferTooSmall);
-            };
-            *z = 0;
-            write += 1;
-        }
-    }
-    Ok(write)
-}
-
-/// Decodes one encoded packet in place: on success `buf[..len]` holds the decoded
-/// packet (the rest of `buf` is left in an unspecified state). Same rules as
-/// [`decode`]. The write position never passes the read position, so this needs no
-/// second buffer.
-pub fn decode_in_place(buf: &mut [u8]) -> Result<usize, CobsError> {
+/// Decodes one encoded packet (the bytes between two delimiters, without them) in
+/// place and returns the decoded length, always less than `buf.len()`: on success
+/// `buf[..len]` holds the decoded packet (the rest of `buf` is left in an unspecified
+/// state). An empty `buf` decodes to an empty packet. The write position never passes
+/// the read position, so this needs no second buffer.
+pub(crate) fn decode_in_place(buf: &mut [u8]) -> Result<usize, CobsError> {
     let mut read = 0usize;
     let mut write = 0usize;
     while read < buf.len() {
@@ -189,12 +140,9 @@ mod tests {
     }
 
     fn dec(src: &[u8]) -> Result<Vec<u8>, CobsError> {
-        let mut out = std::vec![0u8; src.len()];
-        let n = decode(src, &mut out)?;
+        let mut out = src.to_vec();
+        let n = decode_in_place(&mut out)?;
         out.truncate(n);
-        let mut inplace = src.to_vec();
-        let m = decode_in_place(&mut inplace).unwrap();
-        assert_eq!(&inplace[..m], &out[..]);
         Ok(out)
     }
 
@@ -279,12 +227,6 @@ mod tests {
         let long = std::vec![7u8; 300];
         let mut out = std::vec![0u8; 301];
         assert_eq!(encode(&long, &mut out), Err(CobsError::BufferTooSmall));
-        let mut out = [0u8; 2];
-        assert_eq!(decode(&[0x03, 1, 2], &mut out), Ok(2));
-        assert_eq!(
-            decode(&[0x03, 1, 2, 0x01], &mut out),
-            Err(CobsError::BufferTooSmall)
-        );
     }
 
     #[test]

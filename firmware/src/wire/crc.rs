@@ -10,13 +10,13 @@
 //!
 //! Table-driven, one byte per step: the 256-entry `u32` table is built at compile time
 //! by a `const fn`, so it costs **1 KiB of flash** (1024 bytes) and no RAM or start-up
-//! time. [`Crc32c`] is the streaming form (4 bytes of state).
+//! time.
 
 /// The CRC-32C polynomial 0x1EDC6F41, bit-reversed for LSB-first processing.
-pub const CRC32C_POLY_REFLECTED: u32 = 0x82F6_3B78;
+pub(crate) const CRC32C_POLY_REFLECTED: u32 = 0x82F6_3B78;
 
 /// `crc32c(b"123456789")`: the catalogue's check value.
-pub const CRC32C_CHECK: u32 = 0xE306_9283;
+pub(crate) const CRC32C_CHECK: u32 = 0xE306_9283;
 
 /// CRC of every single byte value: `TABLE[i]` is the CRC register after shifting the
 /// byte `i` through eight steps. 1024 bytes of flash.
@@ -53,43 +53,12 @@ const fn update_register(mut state: u32, data: &[u8]) -> u32 {
 }
 
 /// CRC-32C of `data` in one call. `const`, so it also works on constants.
-pub const fn crc32c(data: &[u8]) -> u32 {
+pub(crate) const fn crc32c(data: &[u8]) -> u32 {
     !update_register(!0, data)
 }
 
 // The catalogue check value, verified by every build, embedded ones included.
 const _: () = assert!(crc32c(b"123456789") == CRC32C_CHECK);
-
-/// Streaming CRC-32C: feed the data in any number of pieces, then [`finish`](Self::finish).
-/// Memory: 4 bytes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Crc32c {
-    state: u32,
-}
-
-impl Default for Crc32c {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Crc32c {
-    /// A CRC over no data yet.
-    pub const fn new() -> Self {
-        Self { state: !0 }
-    }
-
-    /// Adds `data` to the checksum.
-    pub fn update(&mut self, data: &[u8]) {
-        self.state = update_register(self.state, data);
-    }
-
-    /// The CRC-32C of everything fed so far (the value stays usable: more data may be
-    /// added after it).
-    pub const fn finish(&self) -> u32 {
-        !self.state
-    }
-}
 
 #[cfg(test)]
 mod tests {
@@ -129,17 +98,11 @@ mod tests {
     }
 
     #[test]
-    fn table_matches_bitwise_and_streaming_matches_one_shot() {
+    fn table_matches_bitwise() {
         // 0x80 reaches the low bit after seven shifts, so one XOR with the polynomial.
         assert_eq!(TABLE[0x80], CRC32C_POLY_REFLECTED);
         assert_eq!(TABLE[0], 0);
         let data: std::vec::Vec<u8> = (0..1000u32).map(|i| (i * 7 + i / 3) as u8).collect();
         assert_eq!(crc32c(&data), crc32c_bitwise(&data));
-        let mut c = Crc32c::new();
-        for chunk in data.chunks(13) {
-            c.update(chunk);
-        }
-        assert_eq!(c.finish(), crc32c(&data));
-        assert_eq!(Crc32c::default().finish(), 0);
     }
 }

@@ -19,18 +19,16 @@
 //! |------------------------------|------------:|-----------------------:|
 //! | [`FrameDecoder`]             | 96 bytes    | 88 bytes               |
 //! | [`CsvLineParser<128>`]       | 168 bytes   | 160 bytes              |
-//! | [`crc::Crc32c`]              | 4 bytes     | 4 bytes                |
 //! | CRC table (flash, `const`)   | 1024 bytes  | 1024 bytes             |
 //!
 //! The 32-bit numbers are checked when the crate is built for a 32-bit target, the
 //! host ones by a unit test.
 
-pub mod cobs;
-pub mod crc;
+mod cobs;
+mod crc;
 pub mod csv_line;
 pub mod frame;
 
-pub use crc::{crc32c, Crc32c};
 pub use csv_line::{CsvLineParser, CsvSample, CsvStats, LineEvent};
 pub use frame::{
     encode_frame, seq_gap, FrameDecoder, FrameError, FrameStats, SampleFrame, MAX_ENCODED_LEN,
@@ -41,7 +39,6 @@ pub use frame::{
 const _: () = {
     assert!(core::mem::size_of::<FrameDecoder>() == 88);
     assert!(core::mem::size_of::<CsvLineParser<128>>() == 160);
-    assert!(core::mem::size_of::<Crc32c>() == 4);
 };
 
 #[cfg(test)]
@@ -53,17 +50,15 @@ mod memory_docs {
     #[test]
     fn documented_sizes_hold() {
         std::println!(
-            "frame decoder {} csv<128> {} csv<64> {} crc {}",
+            "frame decoder {} csv<128> {} csv<64> {}",
             size_of::<FrameDecoder>(),
             size_of::<CsvLineParser<128>>(),
-            size_of::<CsvLineParser<64>>(),
-            size_of::<Crc32c>()
+            size_of::<CsvLineParser<64>>()
         );
         assert_eq!(size_of::<usize>(), 8, "these numbers are for a 64-bit host");
         assert_eq!(size_of::<FrameDecoder>(), 96);
         assert_eq!(size_of::<CsvLineParser<128>>(), 128 + 40);
         assert_eq!(size_of::<CsvLineParser<64>>(), 64 + 40);
-        assert_eq!(size_of::<Crc32c>(), 4);
         assert_eq!(size_of::<SampleFrame>(), 48);
     }
 }
