@@ -76,7 +76,35 @@ mod imp {
     }
 }
 
-pub use imp::{atan2, cos, sin, sqrt, tan};
+/// Square root of `x >= 0`.
+#[inline]
+pub fn sqrt(x: f32) -> f32 {
+    imp::sqrt(x)
+}
+
+/// Sine of an angle in rad.
+#[inline]
+pub fn sin(x: f32) -> f32 {
+    imp::sin(x)
+}
+
+/// Cosine of an angle in rad.
+#[inline]
+pub fn cos(x: f32) -> f32 {
+    imp::cos(x)
+}
+
+/// Tangent of an angle in rad.
+#[inline]
+pub fn tan(x: f32) -> f32 {
+    imp::tan(x)
+}
+
+/// Angle of the point `(x, y)` from the +x axis, rad, in [-pi, pi].
+#[inline]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    imp::atan2(y, x)
+}
 
 /// `asin` with its argument clamped to [-1, 1] (NaN stays NaN).
 #[inline]
