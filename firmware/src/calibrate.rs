@@ -271,10 +271,17 @@ pub struct SixPositionCalibrator {
 /// Why a six-position calibration could not be computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SixPositionError {
-    /// Postures not yet seen, as a bit mask over `+x -x +y -y +z -z` (bit 0 = +x).
-    MissingPostures { mask: u8 },
+    /// Postures not yet seen.
+    MissingPostures {
+        /// Bit mask over `+x -x +y -y +z -z` up (bit 0 = +x up), set for each posture
+        /// missing.
+        mask: u8,
+    },
     /// Up and down readings of an axis coincide, so its gain is zero.
-    DegenerateAxis { axis: u8 },
+    DegenerateAxis {
+        /// The sensor axis: 0 = x, 1 = y, 2 = z.
+        axis: u8,
+    },
 }
 
 impl fmt::Display for SixPositionError {
@@ -301,6 +308,7 @@ impl fmt::Display for SixPositionError {
 impl core::error::Error for SixPositionError {}
 
 impl SixPositionCalibrator {
+    /// A calibrator that has seen no readings yet.
     pub fn new(params: SixPositionParams) -> Self {
         Self {
             params,

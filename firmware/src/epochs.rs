@@ -6,7 +6,9 @@
 /// Counts of one epoch: ActiLife's axis 1, 2, 3, and optional steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Epoch {
+    /// Activity counts on ActiLife's axis 1, 2 and 3.
     pub counts: [u32; 3],
+    /// Steps the device counted in the epoch (0 when it counts none).
     pub steps: u32,
     /// Raw samples of this epoch that the reader filled in (idle sleep), not measured.
     pub filled_samples: u32,
@@ -23,6 +25,7 @@ impl Epoch {
 /// A minute (or any longer epoch) built from consecutive shorter ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Aggregated {
+    /// Counts, steps and filled samples summed over the input epochs.
     pub epoch: Epoch,
     /// How many input epochs it holds (fewer than `per_output` for a partial last one).
     pub inputs: u32,
@@ -43,7 +46,12 @@ pub struct EpochAggregator {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AggregateError {
     /// The output epoch must be a whole multiple of the input epoch.
-    NotAMultiple { input_s: u32, output_s: u32 },
+    NotAMultiple {
+        /// Length of the input epochs, s.
+        input_s: u32,
+        /// Length asked for the output epochs, s.
+        output_s: u32,
+    },
 }
 
 impl core::fmt::Display for AggregateError {
@@ -60,6 +68,8 @@ impl core::fmt::Display for AggregateError {
 impl core::error::Error for AggregateError {}
 
 impl EpochAggregator {
+    /// An aggregator of `input_s` epochs into `output_s` epochs (both in s), or an error
+    /// unless `output_s` is a whole multiple of `input_s`.
     pub fn new(input_s: u32, output_s: u32) -> Result<Self, AggregateError> {
         if input_s == 0 || output_s < input_s || output_s % input_s != 0 {
             return Err(AggregateError::NotAMultiple { input_s, output_s });
@@ -95,13 +105,20 @@ impl EpochAggregator {
 /// Physical-activity intensity of a minute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Intensity {
+    /// Below [`CutPoints::light_min`] (Troiano 2008: 0-99 counts/min).
     Sedentary,
+    /// From [`CutPoints::light_min`] to below [`CutPoints::moderate_min`] (100-2019).
     Light,
+    /// From [`CutPoints::moderate_min`] to below [`CutPoints::vigorous_min`]
+    /// (2020-5998).
     Moderate,
+    /// At or above [`CutPoints::vigorous_min`] (5999 and more).
     Vigorous,
 }
 
 impl Intensity {
+    /// Lower-case name (`sedentary`, `light`, `moderate`, `vigorous`) for tables and
+    /// logs.
     pub fn name(self) -> &'static str {
         match self {
             Self::Sedentary => "sedentary",
@@ -136,12 +153,15 @@ impl Default for CutPoints {
 }
 
 impl CutPoints {
+    /// Troiano et al. 2008 (NHANES adults, axis 1): light from 100, moderate from 2020,
+    /// vigorous from 5999 counts/min.
     pub const TROIANO_2008: Self = Self {
         light_min: 100,
         moderate_min: 2020,
         vigorous_min: 5999,
     };
 
+    /// The intensity of a minute of `counts_per_min` counts/min.
     pub fn classify(&self, counts_per_min: u32) -> Intensity {
         if counts_per_min >= self.vigorous_min {
             Intensity::Vigorous
@@ -159,16 +179,23 @@ impl CutPoints {
 /// stream pushed), `flag` true for non-wear (detectors) or in-bout (bouts).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Segment {
+    /// Index of the first minute, counting from 0 at the first minute pushed.
     pub start: u32,
+    /// Number of minutes, at least 1.
     pub len: u32,
+    /// Non-wear (detectors) or in a bout ([`MvpaBouts`]).
     pub flag: bool,
 }
 
 /// A non-wear rule. Minutes are pushed in order; segments are emitted in order and
 /// cover every minute exactly once once `finish` has been called.
 pub trait NonWearDetector {
+    /// The rule's short name (`troiano`, `choi`).
     fn name(&self) -> &'static str;
+    /// Consumes the next minute's counts (counts/min) and calls `emit` for every segment
+    /// that became final.
     fn push(&mut self, counts_per_min: u32, emit: &mut dyn FnMut(Segment));
+    /// End of data: decides the open candidate and emits the remaining segments.
     fn finish(&mut self, emit: &mut dyn FnMut(Segment));
 }
 
@@ -255,6 +282,7 @@ pub struct Troiano2008 {
 }
 
 impl Troiano2008 {
+    /// A detector before its first minute.
     pub fn new(params: TroianoParams) -> Self {
         Self {
             params,
@@ -348,6 +376,7 @@ pub struct Choi2011 {
 }
 
 impl Choi2011 {
+    /// A detector before its first minute.
     pub fn new(params: ChoiParams) -> Self {
         Self {
             params,
@@ -470,6 +499,7 @@ pub struct MvpaBouts {
 }
 
 impl MvpaBouts {
+    /// A bout finder before its first minute.
     pub fn new(params: BoutParams) -> Self {
         Self {
             params,
@@ -487,6 +517,8 @@ impl MvpaBouts {
         self.below = 0;
     }
 
+    /// Consumes the next minute's counts (counts/min) and calls `emit` for every segment
+    /// that became final.
     pub fn push(&mut self, c: u32, emit: &mut dyn FnMut(Segment)) {
         let i = self.index;
         self.index += 1;
@@ -506,6 +538,7 @@ impl MvpaBouts {
         }
     }
 
+    /// End of data: decides the open candidate and emits the remaining segments.
     pub fn finish(&mut self, emit: &mut dyn FnMut(Segment)) {
         let end = self.index;
         self.close(end, emit);

@@ -8,13 +8,16 @@ use heapless::HistoryBuffer;
 /// Low-pass or high-pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BiquadKind {
+    /// Passes what is below the cut-off; gain 1 at DC.
     LowPass,
+    /// Passes what is above the cut-off; gain 0 at DC.
     HighPass,
 }
 
 /// Design of a 2nd-order Butterworth section. `Copy + Default`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ButterworthParams {
+    /// Low-pass or high-pass. Default low-pass.
     pub kind: BiquadKind,
     /// -3 dB cut-off frequency, Hz. Default 5 Hz.
     pub cutoff_hz: f32,
@@ -36,7 +39,12 @@ impl Default for ButterworthParams {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FilterDesignError {
     /// The cut-off must lie strictly between 0 and the Nyquist frequency rate/2.
-    CutoffOutOfRange { cutoff_hz: f32, nyquist_hz: f32 },
+    CutoffOutOfRange {
+        /// The cut-off asked for, Hz.
+        cutoff_hz: f32,
+        /// Half the sample rate, Hz.
+        nyquist_hz: f32,
+    },
 }
 
 impl fmt::Display for FilterDesignError {
@@ -58,7 +66,9 @@ impl core::error::Error for FilterDesignError {}
 /// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BiquadCoefficients {
+    /// Numerator `b0, b1, b2`.
     pub b: [f32; 3],
+    /// Denominator `a1, a2` (`a0` is 1).
     pub a: [f32; 2],
 }
 
@@ -106,6 +116,7 @@ pub struct Biquad3 {
 }
 
 impl Biquad3 {
+    /// A filter with these coefficients, started by its first sample.
     pub fn new(c: BiquadCoefficients) -> Self {
         Self {
             c,
@@ -115,6 +126,8 @@ impl Biquad3 {
         }
     }
 
+    /// A 2nd-order Butterworth filter ([`BiquadCoefficients::butterworth`]), or why the
+    /// cut-off cannot be designed.
     pub fn butterworth(p: ButterworthParams) -> Result<Self, FilterDesignError> {
         Ok(Self::new(BiquadCoefficients::butterworth(p)?))
     }
@@ -144,6 +157,7 @@ impl Biquad3 {
         y
     }
 
+    /// Forgets the state: the next sample starts the filter as the first one did.
     pub fn reset(&mut self) {
         self.z1 = [0.0; 3];
         self.z2 = [0.0; 3];
@@ -211,10 +225,12 @@ impl<const N: usize> RunningMean<N> {
         ]
     }
 
+    /// Samples in the window, at most `N`.
     pub fn len(&self) -> usize {
         self.window.len()
     }
 
+    /// No sample has been added yet.
     pub fn is_empty(&self) -> bool {
         self.window.len() == 0
     }
@@ -228,6 +244,8 @@ pub struct ZeroMean<const N: usize> {
 }
 
 impl<const N: usize> ZeroMean<N> {
+    /// Adds a sample and returns it minus the mean of the window (this sample included).
+    /// A non-finite sample is not added to the window.
     pub fn update(&mut self, x: Vec3) -> Vec3 {
         let m = self.mean.update(x);
         [x[0] - m[0], x[1] - m[1], x[2] - m[2]]

@@ -12,20 +12,24 @@ use core::fmt;
 /// One axis of the sensor with a sign: `+x`, `-z`, ...
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SignedAxis {
-    /// 0 = x, 1 = y, 2 = z.
+    /// The sensor axis: 0 = x, 1 = y, 2 = z.
     pub axis: u8,
+    /// The axis is reversed: its component is negated.
     pub negative: bool,
 }
 
 impl SignedAxis {
+    /// The sensor's +x axis.
     pub const PLUS_X: Self = Self {
         axis: 0,
         negative: false,
     };
+    /// The sensor's +y axis.
     pub const PLUS_Y: Self = Self {
         axis: 1,
         negative: false,
     };
+    /// The sensor's +z axis.
     pub const PLUS_Z: Self = Self {
         axis: 2,
         negative: false,
@@ -81,6 +85,7 @@ impl Default for AxisRemap {
 }
 
 impl AxisRemap {
+    /// A sensor whose axes are already the head frame's: `+x,+y,+z`.
     pub const IDENTITY: Self = Self([SignedAxis::PLUS_X, SignedAxis::PLUS_Y, SignedAxis::PLUS_Z]);
 
     /// Parses `+x,-z,+y` style text (signs optional for `+`, case-insensitive).
@@ -147,9 +152,15 @@ pub enum RemapError {
     /// Not exactly three comma-separated entries.
     Count,
     /// Entry `position` (0-based) is not one of `+x -x +y -y +z -z`.
-    BadAxis { position: usize },
+    BadAxis {
+        /// Index of the entry, from 0.
+        position: usize,
+    },
     /// A sensor axis appears twice.
-    RepeatedAxis { axis: u8 },
+    RepeatedAxis {
+        /// The repeated sensor axis: 0 = x, 1 = y, 2 = z.
+        axis: u8,
+    },
     /// The mapping is a reflection (determinant -1), which no physical mount produces.
     Mirrored,
 }

@@ -9,6 +9,10 @@
 //! 3. [`motion`]: head-motion estimators behind one trait: tilt, planar pendulum, gyro
 //!    fusion.
 //!
+//! Physical activity takes a branch of its own from the raw acceleration in g:
+//! [`activity`] turns it into ActiGraph counts per epoch, and [`epochs`] aggregates
+//! them into minutes, classifies their intensity and finds non-wear and MVPA bouts.
+//!
 //! Samples arrive over serial through [`wire`]: COBS/CRC-32C binary frames or CSV lines.
 //!
 //! ## Conventions
@@ -39,10 +43,14 @@
 
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
 pub mod activity;
+// `GyroUnit`'s variants are documented where the unit vocabulary moves (`units.rs`, on
+// main); this allow goes when it does.
+#[allow(missing_docs)]
 pub mod calibrate;
 pub mod epochs;
 pub mod filter;

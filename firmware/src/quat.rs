@@ -7,11 +7,18 @@
 
 use crate::math::{cos, cross, dot, normalize, sin, sqrt, Vec3};
 
+/// A quaternion `w + xi + yj + zk`. The rotation by `angle` about the unit vector `axis`
+/// is the unit quaternion `(cos(angle/2), axis sin(angle/2))`; as an orientation it
+/// rotates head-frame vectors into the earth frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quat {
+    /// Scalar part.
     pub w: f32,
+    /// Vector part along x (i).
     pub x: f32,
+    /// Vector part along y (j).
     pub y: f32,
+    /// Vector part along z (k).
     pub z: f32,
 }
 
@@ -29,6 +36,7 @@ impl core::ops::Mul for Quat {
 }
 
 impl Quat {
+    /// No rotation: `1 + 0i + 0j + 0k`.
     pub const IDENTITY: Self = Self {
         w: 1.0,
         x: 0.0,
@@ -36,10 +44,12 @@ impl Quat {
         z: 0.0,
     };
 
+    /// `w + xi + yj + zk`, as given (not normalised).
     pub const fn new(w: f32, x: f32, y: f32, z: f32) -> Self {
         Self { w, x, y, z }
     }
 
+    /// The conjugate `w - xi - yj - zk`: for a unit quaternion, the inverse rotation.
     pub fn conj(self) -> Self {
         Self::new(self.w, -self.x, -self.y, -self.z)
     }
@@ -55,6 +65,7 @@ impl Quat {
         )
     }
 
+    /// `sqrt(w^2 + x^2 + y^2 + z^2)`; 1 for a rotation.
     pub fn norm(self) -> f32 {
         sqrt(self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z)
     }

@@ -46,6 +46,7 @@ impl ImuSample {
 pub struct SampleFlags(pub u16);
 
 impl SampleFlags {
+    /// No flag: an ordinary sample or estimate.
     pub const NONE: Self = Self(0);
     /// An input value was NaN or infinite; the estimate was held.
     pub const NON_FINITE: Self = Self(1 << 0);
@@ -65,15 +66,19 @@ impl SampleFlags {
     /// A gyroscope axis was non-finite; the estimator fell back to the accelerometer.
     pub const GYRO_INVALID: Self = Self(1 << 7);
 
+    /// Every flag of `other` is set.
     pub const fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0
     }
+    /// At least one flag of `other` is set.
     pub const fn intersects(self, other: Self) -> bool {
         self.0 & other.0 != 0
     }
+    /// No flag is set.
     pub const fn is_empty(self) -> bool {
         self.0 == 0
     }
+    /// Sets the flags of `other` (as `|=`).
     pub fn insert(&mut self, other: Self) {
         self.0 |= other.0;
     }

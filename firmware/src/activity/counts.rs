@@ -4,10 +4,10 @@
 //!
 //! [`ActivityCounter::push`] reads like the algorithm:
 //!
-//! 1. resample to 30 Hz and round to 3 decimals of g ([`super::resample`]);
-//! 2. band-pass IIR ([`BPF_B`], [`BPF_A`]), started in its steady state for the first
+//! 1. resample to 30 Hz and round to 3 decimals of g (`resample.rs`);
+//! 2. band-pass IIR (`BPF_B`, `BPF_A`), started in its steady state for the first
 //!    30 Hz sample (scipy `lfilter_zi` times that sample);
-//! 3. gain [`COUNTS_GAIN`];
+//! 3. gain `COUNTS_GAIN` = 17.127 counts per g;
 //! 4. `|y|`, below 4 -> 0, above 128 -> 128, floor;
 //! 5. 10 Hz: floor of the mean of non-overlapping blocks of 3;
 //! 6. sum of `10 * epoch_s` blocks per epoch.
@@ -143,7 +143,10 @@ impl CountsParams {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CountsParamsError {
     /// The raw rate is not one ActiGraph's resamplers handle.
-    UnsupportedSampleRate { sample_rate_hz: u16 },
+    UnsupportedSampleRate {
+        /// The rejected rate, Hz.
+        sample_rate_hz: u16,
+    },
     /// The epoch must be at least 1 s.
     ZeroEpoch,
 }
@@ -168,6 +171,7 @@ impl core::error::Error for CountsParamsError {}
 pub struct EpochCounts {
     /// Epoch number since the start (or the last [`ActivityCounter::finish`]), from 0.
     pub index: u32,
+    /// Activity counts of the epoch per axis, in the order of the samples' axes.
     pub counts: [u32; 3],
 }
 
@@ -336,6 +340,7 @@ pub struct ActivityCounter {
 }
 
 impl ActivityCounter {
+    /// A counter at the start of a recording, or why `params` are not supported.
     pub fn new(params: CountsParams) -> Result<Self, CountsParamsError> {
         params.validate()?;
         let resampler = match Rational30::new(params.sample_rate_hz) {
@@ -359,6 +364,7 @@ impl ActivityCounter {
         })
     }
 
+    /// The settings this counter was built with.
     pub fn params(&self) -> CountsParams {
         self.params
     }
@@ -381,8 +387,8 @@ impl ActivityCounter {
 
     /// Many raw samples at once, the same counts as [`Self::push`] on each in turn
     /// (bit-exact, tested), about twice as fast on a host: the 30 Hz samples are
-    /// staged in chunks of [`SLICE_CHUNK`], rounded in one vectorisable pass, and
-    /// band-passed with the three axes as the lanes of one `[f64; 4]` ([`band_pass_lanes`]).
+    /// staged in chunks of `SLICE_CHUNK` (128), rounded in one vectorisable pass, and
+    /// band-passed with the three axes as the lanes of one `[f64; 4]`.
     /// `sink` gets each completed epoch. Slices may have any length and may be mixed
     /// with `push`; call [`Self::finish`] at the end. Stack: 10 KiB.
     pub fn push_slice(&mut self, samples: &[[f64; 3]], mut sink: impl FnMut(EpochCounts)) {

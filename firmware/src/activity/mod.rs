@@ -1,7 +1,7 @@
 //! Physical activity from the raw accelerometer: ActiGraph counts.
 //!
-//! The data travel: raw acceleration in g at the device rate -> [`resample`] to 30 Hz
-//! -> [`counts`] (band-pass, gain, dead-band and saturation, 10 Hz blocks, epoch
+//! The data travel: raw acceleration in g at the device rate -> resampled to 30 Hz as
+//! ActiLife does -> [`counts`] (band-pass, gain, dead-band and saturation, 10 Hz blocks, epoch
 //! sums) -> one [`EpochCounts`] per epoch, which [`crate::epochs`] aggregates and
 //! classifies.
 

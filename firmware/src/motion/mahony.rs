@@ -91,6 +91,7 @@ pub struct MahonyFusion {
 }
 
 impl MahonyFusion {
+    /// A filter before its first sample, which levels the orientation (yaw 0).
     pub fn new(params: MahonyParams) -> Self {
         Self {
             params,

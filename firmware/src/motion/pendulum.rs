@@ -124,11 +124,12 @@ impl Default for PendulumParams {
 /// Kinematics of the planar pendulum at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PendulumState {
-    /// w, rad.
+    /// The angle w about the pivot, rad: 0 with the sensor straight above the pivot,
+    /// positive towards `e_t` (flexion with the default axes).
     pub angle_rad: f32,
-    /// w', rad/s.
+    /// Angular velocity w', rad/s.
     pub angvel_rad_s: f32,
-    /// w'', rad/s^2.
+    /// Angular acceleration w'', rad/s^2.
     pub angacc_rad_s2: f32,
     /// Q's position relative to the pivot along the plane's horizontal axis,
     /// `R_Q sin w`, m (thesis eq. 1, y component).
@@ -165,6 +166,7 @@ pub struct PlanarPendulum<const N: usize = 256> {
 }
 
 impl<const N: usize> PlanarPendulum<N> {
+    /// An estimator with an empty window. Panics if `N < 8`.
     pub fn new(params: PendulumParams) -> Self {
         assert!(N >= 8, "the pendulum buffer needs at least 8 samples");
         Self {
@@ -181,6 +183,7 @@ impl<const N: usize> PlanarPendulum<N> {
         }
     }
 
+    /// The parameters this estimator was built with.
     pub fn params(&self) -> &PendulumParams {
         &self.params
     }

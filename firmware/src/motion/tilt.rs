@@ -50,6 +50,7 @@ pub struct AccelerometerTilt {
 }
 
 impl AccelerometerTilt {
+    /// An estimator before its first sample, which sets the up-vector.
     pub fn new(params: TiltParams) -> Self {
         Self {
             params,

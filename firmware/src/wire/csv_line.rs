@@ -30,9 +30,9 @@ use core::str;
 pub struct CsvSample {
     /// The first field: the device's time stamp in whatever unit it prints (s, ms, us).
     pub t: f64,
-    /// Accelerometer x, y, z.
+    /// Accelerometer x, y, z in the device's unit and axes.
     pub acc: [f64; 3],
-    /// Gyroscope x, y, z, on 7-field lines.
+    /// Gyroscope x, y, z in the device's unit and axes, on 7-field lines.
     pub gyro: Option<[f64; 3]>,
 }
 
@@ -43,8 +43,11 @@ pub enum LineEvent {
     Sample(CsvSample),
     /// A header line (column names).
     Header,
-    /// A line that was neither; `len` is its length in bytes, without the line end.
-    Stray { len: usize },
+    /// A line that was neither.
+    Stray {
+        /// Length of the line in bytes, without the line end.
+        len: usize,
+    },
     /// A line longer than the parser's capacity; it was dropped.
     TooLong,
 }

@@ -14,10 +14,14 @@
 //! | 15     | 1    | `gyro_unit` | u8      | 0 = no gyroscope, 1 = deg/s, 2 = rad/s           |
 //! | 16     | 12   | `acc`       | 3 x f32 | accelerometer x, y, z (sensor axes), `acc_unit`  |
 //! | 28     | 12   | `gyro`      | 3 x f32 | gyroscope x, y, z; **absent** if `gyro_unit` = 0 |
-//! | 28/40  | 4    | `crc`       | u32     | CRC-32C ([`super::crc`]) of all bytes before it  |
+//! | 28/40  | 4    | `crc`       | u32     | CRC-32C (below) of all bytes before it           |
 //!
-//! A frame is 32 bytes without gyroscope and 44 with. It is then COBS-encoded
-//! ([`super::cobs`]; always exactly one byte longer, as both are under 254 bytes) and
+//! The CRC is CRC-32C (Castagnoli), `CRC-32/ISCSI` in Greg Cook's CRC catalogue:
+//! polynomial 0x1EDC6F41 processed LSB first (reflected 0x82F63B78), initial value and
+//! final XOR 0xFFFFFFFF, check value `crc32c(b"123456789") == 0xE3069283`.
+//!
+//! A frame is 32 bytes without gyroscope and 44 with. It is then COBS-encoded (Cheshire
+//! & Baker 1999; always exactly one byte longer, as both are under 254 bytes) and
 //! followed by one 0x00 delimiter, so it takes **34 or 46 bytes on the wire**
 //! ([`MAX_ENCODED_LEN`] = 46). At 115200 baud 8N1 (11520 bytes/s) that is at most 338
 //! accelerometer or 250 IMU frames per second.
@@ -167,20 +171,28 @@ impl SampleFrame {
 pub enum FrameError {
     /// The output buffer is too small ([`MAX_ENCODED_LEN`] always suffices).
     BufferTooSmall,
-    /// More than [`MAX_PACKET_LEN`] bytes before a delimiter; they were dropped.
+    /// More than [`FrameDecoder::CAPACITY`] (45) bytes before a delimiter; they were
+    /// dropped.
     TooLong,
     /// The packet is not valid COBS (a corrupted or lost byte).
     BadCobs,
-    /// The CRC does not match: `expected` is the CRC-32C of the received bytes, `got`
-    /// the CRC the frame carried.
-    BadCrc { expected: u32, got: u32 },
-    /// The first byte is not [`FRAME_MAGIC`].
+    /// The CRC does not match.
+    BadCrc {
+        /// CRC-32C of the received bytes before the CRC field.
+        expected: u32,
+        /// The CRC the frame carried in its last 4 bytes.
+        got: u32,
+    },
+    /// The first byte is not the magic `0xA5`.
     BadMagic,
-    /// The version byte is not [`FRAME_VERSION`].
+    /// The version byte is not `1`, the layout this module reads.
     UnsupportedVersion,
     /// The decoded length `len` (bytes, before COBS) is not 32 or 44, or does not match
     /// `gyro_unit`.
-    BadLength { len: usize },
+    BadLength {
+        /// The decoded length, bytes.
+        len: usize,
+    },
     /// `acc_unit` above 3 or `gyro_unit` above 2.
     UnknownUnit,
 }
@@ -327,7 +339,7 @@ pub struct FrameStats {
     pub crc_errors: u32,
     /// Packets that were not valid COBS ([`FrameError::BadCobs`]).
     pub cobs_errors: u32,
-    /// Packets longer than [`MAX_PACKET_LEN`] ([`FrameError::TooLong`]).
+    /// Packets longer than [`FrameDecoder::CAPACITY`] ([`FrameError::TooLong`]).
     pub too_long: u32,
     /// Packets with a bad magic, version, length or unit.
     pub other_errors: u32,
@@ -352,7 +364,7 @@ impl FrameStats {
 
 /// Streaming receiver of [`SampleFrame`]s: push the bytes from the serial port one at
 /// a time, in whatever chunks they arrive. No allocation; it keeps at most
-/// [`MAX_PACKET_LEN`] bytes. Memory: 96 bytes on a 64-bit host, 88 bytes on a 32-bit
+/// [`Self::CAPACITY`] bytes. Memory: 96 bytes on a 64-bit host, 88 bytes on a 32-bit
 /// MCU (thumbv7em).
 #[derive(Clone, Debug, Default)]
 pub struct FrameDecoder {
@@ -386,7 +398,7 @@ impl FrameDecoder {
 
     /// Takes one byte. Returns `None` except at a 0x00 delimiter that ends a non-empty
     /// packet, where it returns the frame or why the packet was dropped. Empty packets
-    /// (0x00 right after 0x00) are ignored. A packet longer than [`MAX_PACKET_LEN`] is
+    /// (0x00 right after 0x00) are ignored. A packet longer than [`Self::CAPACITY`] is
     /// dropped and reported once, as [`FrameError::TooLong`] at its delimiter.
     pub fn push(&mut self, byte: u8) -> Option<Result<SampleFrame, FrameError>> {
         self.stats.bytes = self.stats.bytes.wrapping_add(1);

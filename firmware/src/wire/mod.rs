@@ -4,8 +4,7 @@
 //! serial line does (joining mid-stream, lost or corrupted bytes, boot messages):
 //!
 //! - [`frame`]: the binary sample frame, for firmware written for vestib. Fixed layout
-//!   (documented as a table there), CRC-32C ([`crc`]) protected, COBS ([`cobs`])
-//!   delimited by 0x00. 34 bytes per accelerometer sample, 46 with a gyroscope.
+//!   (documented as a table there), CRC-32C protected, COBS delimited by 0x00. 34 bytes per accelerometer sample, 46 with a gyroscope.
 //!   [`FrameDecoder`] resynchronises at every delimiter and counts what it dropped.
 //! - [`csv_line`]: the `t,ax,ay,az[,gx,gy,gz]` text lines that hobby and lab devices
 //!   print. [`CsvLineParser`] classifies each line as a sample, a header or a stray line.
