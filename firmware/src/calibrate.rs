@@ -65,6 +65,21 @@ impl Default for AxisCalibration {
 
 /// Calibration of a raw sample into the head frame. `Copy + Default`; the default is a
 /// sensor that reports g with its axes on the head frame. Memory: 52 bytes.
+///
+/// # Examples
+///
+/// An analog sensor at 0.3 V/g with 1.5 V at 0 g, on the head frame: 1.5 V is 0 m/s^2 and
+/// 1.8 V is 1 g.
+///
+/// ```
+/// use vestib_firmware::{Calibration, STANDARD_GRAVITY_MPS2};
+///
+/// let cal = Calibration::volts(1.5, 0.3, (0.0, 3.0));
+/// let s = cal.apply(0.0, [1.5, 1.8, 1.5], None);
+/// assert!(s.acc_mps2[0].abs() < 1e-6 && s.acc_mps2[2].abs() < 1e-6);
+/// assert!((s.acc_mps2[1] - STANDARD_GRAVITY_MPS2).abs() < 1e-5);
+/// assert!(s.flags.is_empty());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
     /// Unit of the raw accelerometer values. Default [`AccUnit::G`].
@@ -257,6 +272,35 @@ impl Moments {
 /// per axis `offset = (r_up + r_down) / 2` and `sensitivity = (r_up - r_down) / 2`
 /// (raw units per g), the standard model without cross-axis terms (e.g. Analog Devices
 /// AN-1057; Skog & Handel 2006 describe the full version). Memory: 472 bytes.
+///
+/// # Examples
+///
+/// A sensor with 1.5 V at 0 g and 0.3 V/g on every axis, held still with each axis up and
+/// then down: the solver finds both numbers.
+///
+/// ```
+/// use vestib_firmware::calibrate::{SixPositionCalibrator, SixPositionParams};
+///
+/// let params = SixPositionParams {
+///     nominal_offset: 1.5,
+///     nominal_sensitivity: 0.3,
+///     block_len: 10,
+///     min_blocks: 2,
+///     ..Default::default()
+/// };
+/// let mut cal = SixPositionCalibrator::new(params);
+/// for posture in 0..6 {
+///     let mut raw = [1.5f32; 3];
+///     raw[posture / 2] += if posture % 2 == 0 { 0.3 } else { -0.3 };
+///     for _ in 0..20 {
+///         cal.push(raw);
+///     }
+/// }
+/// cal.finish_segment();
+/// for axis in cal.solve().unwrap() {
+///     assert!((axis.offset - 1.5).abs() < 1e-5 && (axis.sensitivity - 0.3).abs() < 1e-5);
+/// }
+/// ```
 #[derive(Clone, Debug)]
 pub struct SixPositionCalibrator {
     params: SixPositionParams,

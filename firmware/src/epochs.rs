@@ -36,6 +36,23 @@ pub struct Aggregated {
 /// re-integration does; the vector magnitude is then recomputed from the summed axes
 /// ([`Epoch::vector_magnitude`]), not summed. The incomplete last group is kept
 /// (ActiLife keeps it): [`finish`](Self::finish) returns it. Memory: 28 bytes.
+///
+/// # Examples
+///
+/// Twelve 5 s epochs make one minute.
+///
+/// ```
+/// use vestib_firmware::epochs::{Epoch, EpochAggregator};
+///
+/// let mut to_minutes = EpochAggregator::new(5, 60).unwrap();
+/// let five_s = Epoch { counts: [10, 20, 30], steps: 1, filled_samples: 0 };
+/// for _ in 0..11 {
+///     assert_eq!(to_minutes.push(five_s), None);
+/// }
+/// let minute = to_minutes.push(five_s).unwrap();
+/// assert_eq!((minute.epoch.counts, minute.epoch.steps), ([120, 240, 360], 12));
+/// assert_eq!(minute.inputs, 12);
+/// ```
 #[derive(Clone, Debug)]
 pub struct EpochAggregator {
     per_output: u32,
@@ -270,6 +287,28 @@ impl Default for TroianoParams {
 /// `spike_tolerance_min` consecutive minutes with counts in 1..=`spike_max_counts`;
 /// the period ends at its last zero minute, before a minute above the spike limit or
 /// one interruption minute too many. Memory: 44 bytes.
+///
+/// # Examples
+///
+/// An hour of zero minutes is non-wear; the active minutes after it are not.
+///
+/// ```
+/// use vestib_firmware::epochs::{NonWearDetector, Segment, Troiano2008};
+///
+/// let mut troiano = Troiano2008::default();
+/// let mut segments = Vec::new();
+/// for c in [0; 60].into_iter().chain([500; 5]) {
+///     troiano.push(c, &mut |s| segments.push(s));
+/// }
+/// troiano.finish(&mut |s| segments.push(s));
+/// assert_eq!(
+///     segments,
+///     [
+///         Segment { start: 0, len: 60, flag: true },
+///         Segment { start: 60, len: 5, flag: false },
+///     ]
+/// );
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Troiano2008 {
     params: TroianoParams,
@@ -360,6 +399,27 @@ impl Default for ChoiParams {
 /// interruption of up to `spike_tolerance_min` nonzero minutes when the
 /// `window_minutes` before and after it are all zero. The period ends at its last zero
 /// minute. Memory: 60 bytes.
+///
+/// # Examples
+///
+/// 90 zero minutes with a 2 min spike after the first 30 are one non-wear period of 92
+/// minutes; the active minutes around it are not.
+///
+/// ```
+/// use vestib_firmware::epochs::{Choi2011, NonWearDetector, Segment};
+///
+/// let minutes = [(500, 5), (0, 30), (900, 2), (0, 60), (500, 5)]
+///     .into_iter()
+///     .flat_map(|(c, n)| std::iter::repeat_n(c, n));
+/// let mut choi = Choi2011::default();
+/// let mut nonwear = 0;
+/// let mut add = |s: Segment| nonwear += if s.flag { s.len } else { 0 };
+/// for c in minutes {
+///     choi.push(c, &mut add);
+/// }
+/// choi.finish(&mut add);
+/// assert_eq!(nonwear, 92);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Choi2011 {
     params: ChoiParams,
@@ -489,6 +549,25 @@ impl Default for BoutParams {
 /// from the first to the last such minute, tolerating up to `tolerance_min`
 /// consecutive minutes below it, that last at least `min_minutes` (tolerated minutes
 /// included). Emits segments with `flag` = in a bout. Memory: 44 bytes.
+///
+/// # Examples
+///
+/// Ten minutes at 3000 counts/min with a 2 min dip in the middle are one 12 min bout.
+///
+/// ```
+/// use vestib_firmware::epochs::{MvpaBouts, Segment};
+///
+/// let minutes = [(100, 2), (3000, 5), (900, 2), (3000, 5), (100, 3)]
+///     .into_iter()
+///     .flat_map(|(c, n)| std::iter::repeat_n(c, n));
+/// let mut bouts = MvpaBouts::default();
+/// let mut segments = Vec::new();
+/// for c in minutes {
+///     bouts.push(c, &mut |s| segments.push(s));
+/// }
+/// bouts.finish(&mut |s| segments.push(s));
+/// assert!(segments.contains(&Segment { start: 2, len: 12, flag: true }));
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct MvpaBouts {
     params: BoutParams,

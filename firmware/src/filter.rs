@@ -107,6 +107,21 @@ impl BiquadCoefficients {
 /// initialises the state to the steady state for a constant input equal to it, so a
 /// low-pass starts at the signal instead of ringing up from zero (and a high-pass starts
 /// at zero). Memory: 48 bytes.
+///
+/// # Examples
+///
+/// A Butterworth low-pass passes DC with gain 1, from the first sample on.
+///
+/// ```
+/// use vestib_firmware::filter::{Biquad3, ButterworthParams};
+///
+/// let mut lp = Biquad3::butterworth(ButterworthParams::default()).unwrap();
+/// for _ in 0..100 {
+///     let y = lp.update([0.1, -0.2, 9.81]);
+///     assert!((y[0] - 0.1).abs() < 1e-4 && (y[1] + 0.2).abs() < 1e-4);
+///     assert!((y[2] - 9.81).abs() < 1e-4);
+/// }
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Biquad3 {
     c: BiquadCoefficients,
@@ -169,6 +184,21 @@ impl Biquad3 {
 /// length chosen at compile time (`RunningMean<200>` = 1 s at 200 Hz). The sum is kept
 /// in f64 and rebuilt from the window every `N` samples, so it does not drift over hours.
 /// Memory: `12 N + 48` bytes.
+///
+/// # Examples
+///
+/// The mean of the last four samples.
+///
+/// ```
+/// use vestib_firmware::filter::RunningMean;
+///
+/// let mut mean = RunningMean::<4>::default();
+/// let mut m = [0.0; 3];
+/// for v in [1.0, 2.0, 3.0, 4.0, 5.0] {
+///     m = mean.update([v, 0.0, -v]);
+/// }
+/// assert_eq!(m, [3.5, 0.0, -3.5]);
+/// ```
 #[derive(Clone, Debug)]
 pub struct RunningMean<const N: usize> {
     window: HistoryBuffer<Vec3, N>,

@@ -321,6 +321,20 @@ pub(crate) fn trim(filtered: f64) -> u32 {
 /// Memory: 3 432 bytes whatever the rate (`size_of`, checked in `lib.rs`): the
 /// resampler (3 168 bytes, the FIR ring of the 32-128 Hz path), the band-pass state
 /// (3 x 8 `f64`), the last finite input and the block and epoch accumulators.
+///
+/// # Examples
+///
+/// One second of a still, zero signal at 30 Hz is one 1 s epoch of zero counts.
+///
+/// ```
+/// use vestib_firmware::activity::{ActivityCounter, CountsParams};
+///
+/// let params = CountsParams { sample_rate_hz: 30, epoch_s: 1 };
+/// let mut counter = ActivityCounter::new(params).unwrap();
+/// let epochs: Vec<_> = (0..30).filter_map(|_| counter.push([0.0; 3])).collect();
+/// assert_eq!(epochs.len(), 1);
+/// assert_eq!(epochs[0].counts, [0, 0, 0]);
+/// ```
 #[derive(Clone, Debug)]
 pub struct ActivityCounter {
     params: CountsParams,

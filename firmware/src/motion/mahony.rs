@@ -76,6 +76,22 @@ impl Default for MahonyParams {
 }
 
 /// Mahony explicit complementary filter. Memory: 88 bytes.
+///
+/// # Examples
+///
+/// A head at rest, level, with a still gyroscope: the filter stays level.
+///
+/// ```
+/// use vestib_firmware::{ImuSample, MahonyFusion, STANDARD_GRAVITY_MPS2};
+///
+/// let mut fusion = MahonyFusion::default();
+/// for i in 0..400 {
+///     let s = ImuSample::imu(i as f64 * 0.005, [0.0, 0.0, STANDARD_GRAVITY_MPS2], [0.0; 3]);
+///     let e = fusion.update(&s);
+///     assert!(e.pitch_rad.abs() < 1e-6 && e.roll_rad.abs() < 1e-6);
+/// }
+/// assert!((fusion.orientation().w - 1.0).abs() < 1e-6);
+/// ```
 #[derive(Clone, Debug)]
 pub struct MahonyFusion {
     params: MahonyParams,

@@ -143,6 +143,27 @@ pub struct PendulumState {
 /// samples and a window of `7N/8` (default N = 256: a 224-sample window, 1.1 s of
 /// latency at 200 Hz, boundary error attenuated by exp(-7.8) for R_P = 0.2 m).
 /// Memory: `48 N + 96` bytes (12 384 bytes for N = 256).
+///
+/// # Examples
+///
+/// A head held still at 0.2 rad of flexion: the estimates come out one window later, the
+/// last ones at [`finish`](HeadMotionEstimator::finish), one per sample, all at 0.2 rad.
+///
+/// ```
+/// use vestib_firmware::{HeadMotionEstimator, ImuSample, PlanarPendulum, STANDARD_GRAVITY_MPS2};
+///
+/// let w = 0.2f32;
+/// let f = [-w.sin(), 0.0, w.cos()].map(|u| u * STANDARD_GRAVITY_MPS2);
+/// let mut pendulum = PlanarPendulum::<16>::default();
+/// let mut out = Vec::new();
+/// for i in 0..40 {
+///     pendulum.process(&ImuSample::accel(i as f64 * 0.005, f), &mut |e| out.push(e));
+/// }
+/// assert!(out.len() < 40);
+/// pendulum.finish(&mut |e| out.push(e));
+/// assert_eq!(out.len(), 40);
+/// assert!(out.iter().all(|e| (e.pendulum.unwrap().angle_rad - w).abs() < 1e-4));
+/// ```
 #[derive(Clone, Debug)]
 pub struct PlanarPendulum<const N: usize = 256> {
     params: PendulumParams,

@@ -42,6 +42,22 @@ impl Default for TiltParams {
 /// magnitude is not close to 1 g are rejected (held), and the rest are smoothed with a
 /// first-order low-pass whose coefficient uses the actual time step. Rotation about the
 /// vertical (yaw) is not observable. Memory: 48 bytes.
+///
+/// # Examples
+///
+/// A head pitched 30 deg nose down at rest: the accelerometer measures gravity's up-vector
+/// rotated by -30 deg about +y, and the estimate is a pitch of +30 deg.
+///
+/// ```
+/// use vestib_firmware::{AccelerometerTilt, ImuSample, STANDARD_GRAVITY_MPS2};
+///
+/// let pitch = 30f32.to_radians();
+/// let f = [-pitch.sin(), 0.0, pitch.cos()].map(|u| u * STANDARD_GRAVITY_MPS2);
+/// let mut tilt = AccelerometerTilt::default();
+/// let e = tilt.update(&ImuSample::accel(0.0, f));
+/// assert!((e.pitch_rad.to_degrees() - 30.0).abs() < 1e-4);
+/// assert!(e.roll_rad.abs() < 1e-6 && e.flags.is_empty());
+/// ```
 #[derive(Clone, Debug)]
 pub struct AccelerometerTilt {
     params: TiltParams,

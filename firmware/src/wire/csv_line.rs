@@ -83,6 +83,20 @@ impl CsvStats {
 /// [`LineEvent::TooLong`]. No allocation. Memory: `CAP + 40` bytes on a 64-bit host
 /// (168 for `CsvLineParser<128>`), `CAP + 32` on a 32-bit MCU (160), with `CAP` a
 /// multiple of 8.
+///
+/// # Examples
+///
+/// A header line and a sample line, fed byte by byte.
+///
+/// ```
+/// use vestib_firmware::wire::csv_line::{CsvLineParser, CsvSample, LineEvent};
+///
+/// let mut parser = CsvLineParser::<128>::new();
+/// let text = b"t,ax,ay,az\r\n0.005,0.01,-0.02,1.0\r\n";
+/// let events: Vec<_> = text.iter().filter_map(|&b| parser.push(b)).collect();
+/// let sample = CsvSample { t: 0.005, acc: [0.01, -0.02, 1.0], gyro: None };
+/// assert_eq!(events, [LineEvent::Header, LineEvent::Sample(sample)]);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct CsvLineParser<const CAP: usize> {
     line: heapless::Vec<u8, CAP>,

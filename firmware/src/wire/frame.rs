@@ -366,6 +366,29 @@ impl FrameStats {
 /// a time, in whatever chunks they arrive. No allocation; it keeps at most
 /// [`Self::CAPACITY`] bytes. Memory: 96 bytes on a 64-bit host, 88 bytes on a 32-bit
 /// MCU (thumbv7em).
+///
+/// # Examples
+///
+/// A frame encoded for the wire decodes, byte by byte, to the same sample.
+///
+/// ```
+/// use vestib_firmware::wire::frame::{encode_frame, FrameDecoder, SampleFrame, MAX_ENCODED_LEN};
+/// use vestib_firmware::{AccUnit, GyroUnit};
+///
+/// let sent = SampleFrame {
+///     seq: 7,
+///     t_us: 1_000_000,
+///     acc_unit: AccUnit::G,
+///     acc: [0.01, -0.02, 1.0],
+///     gyro: Some((GyroUnit::DegPerS, [1.5, 0.0, -3.0])),
+/// };
+/// let mut bytes = [0u8; MAX_ENCODED_LEN];
+/// let n = encode_frame(&sent, &mut bytes).unwrap();
+/// let mut decoder = FrameDecoder::new();
+/// let got: Vec<_> = bytes[..n].iter().filter_map(|&b| decoder.push(b)).collect();
+/// assert_eq!(got, [Ok(sent)]);
+/// assert_eq!(decoder.stats().frames_ok, 1);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct FrameDecoder {
     buf: heapless::Vec<u8, MAX_PACKET_LEN>,
