@@ -6,7 +6,9 @@
 /// Counts of one epoch: ActiLife's axis 1, 2, 3, and optional steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Epoch {
+    /// Activity counts on ActiLife's axis 1, 2 and 3.
     pub counts: [u32; 3],
+    /// Steps the device counted in the epoch (0 when it counts none).
     pub steps: u32,
     /// Raw samples of this epoch that the reader filled in (idle sleep), not measured.
     pub filled_samples: u32,
@@ -23,6 +25,7 @@ impl Epoch {
 /// A minute (or any longer epoch) built from consecutive shorter ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Aggregated {
+    /// Counts, steps and filled samples summed over the input epochs.
     pub epoch: Epoch,
     /// How many input epochs it holds (fewer than `per_output` for a partial last one).
     pub inputs: u32,
@@ -33,6 +36,23 @@ pub struct Aggregated {
 /// re-integration does; the vector magnitude is then recomputed from the summed axes
 /// ([`Epoch::vector_magnitude`]), not summed. The incomplete last group is kept
 /// (ActiLife keeps it): [`finish`](Self::finish) returns it. Memory: 28 bytes.
+///
+/// # Examples
+///
+/// Twelve 5 s epochs make one minute.
+///
+/// ```
+/// use vestib_firmware::epochs::{Epoch, EpochAggregator};
+///
+/// let mut to_minutes = EpochAggregator::new(5, 60).unwrap();
+/// let five_s = Epoch { counts: [10, 20, 30], steps: 1, filled_samples: 0 };
+/// for _ in 0..11 {
+///     assert_eq!(to_minutes.push(five_s), None);
+/// }
+/// let minute = to_minutes.push(five_s).unwrap();
+/// assert_eq!((minute.epoch.counts, minute.epoch.steps), ([120, 240, 360], 12));
+/// assert_eq!(minute.inputs, 12);
+/// ```
 #[derive(Clone, Debug)]
 pub struct EpochAggregator {
     per_output: u32,
@@ -43,7 +63,12 @@ pub struct EpochAggregator {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AggregateError {
     /// The output epoch must be a whole multiple of the input epoch.
-    NotAMultiple { input_s: u32, output_s: u32 },
+    NotAMultiple {
+        /// Length of the input epochs, s.
+        input_s: u32,
+        /// Length asked for the output epochs, s.
+        output_s: u32,
+    },
 }
 
 impl core::fmt::Display for AggregateError {
@@ -60,6 +85,8 @@ impl core::fmt::Display for AggregateError {
 impl core::error::Error for AggregateError {}
 
 impl EpochAggregator {
+    /// An aggregator of `input_s` epochs into `output_s` epochs (both in s), or an error
+    /// unless `output_s` is a whole multiple of `input_s`.
     pub fn new(input_s: u32, output_s: u32) -> Result<Self, AggregateError> {
         if input_s == 0 || output_s < input_s || output_s % input_s != 0 {
             return Err(AggregateError::NotAMultiple { input_s, output_s });
@@ -95,13 +122,20 @@ impl EpochAggregator {
 /// Physical-activity intensity of a minute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Intensity {
+    /// Below [`CutPoints::light_min`] (Troiano 2008: 0-99 counts/min).
     Sedentary,
+    /// From [`CutPoints::light_min`] to below [`CutPoints::moderate_min`] (100-2019).
     Light,
+    /// From [`CutPoints::moderate_min`] to below [`CutPoints::vigorous_min`]
+    /// (2020-5998).
     Moderate,
+    /// At or above [`CutPoints::vigorous_min`] (5999 and more).
     Vigorous,
 }
 
 impl Intensity {
+    /// Lower-case name (`sedentary`, `light`, `moderate`, `vigorous`) for tables and
+    /// logs.
     pub fn name(self) -> &'static str {
         match self {
             Self::Sedentary => "sedentary",
@@ -136,12 +170,15 @@ impl Default for CutPoints {
 }
 
 impl CutPoints {
+    /// Troiano et al. 2008 (NHANES adults, axis 1): light from 100, moderate from 2020,
+    /// vigorous from 5999 counts/min.
     pub const TROIANO_2008: Self = Self {
         light_min: 100,
         moderate_min: 2020,
         vigorous_min: 5999,
     };
 
+    /// The intensity of a minute of `counts_per_min` counts/min.
     pub fn classify(&self, counts_per_min: u32) -> Intensity {
         if counts_per_min >= self.vigorous_min {
             Intensity::Vigorous
@@ -159,16 +196,23 @@ impl CutPoints {
 /// stream pushed), `flag` true for non-wear (detectors) or in-bout (bouts).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Segment {
+    /// Index of the first minute, counting from 0 at the first minute pushed.
     pub start: u32,
+    /// Number of minutes, at least 1.
     pub len: u32,
+    /// Non-wear (detectors) or in a bout ([`MvpaBouts`]).
     pub flag: bool,
 }
 
 /// A non-wear rule. Minutes are pushed in order; segments are emitted in order and
 /// cover every minute exactly once once `finish` has been called.
 pub trait NonWearDetector {
+    /// The rule's short name (`troiano`, `choi`).
     fn name(&self) -> &'static str;
+    /// Consumes the next minute's counts (counts/min) and calls `emit` for every segment
+    /// that became final.
     fn push(&mut self, counts_per_min: u32, emit: &mut dyn FnMut(Segment));
+    /// End of data: decides the open candidate and emits the remaining segments.
     fn finish(&mut self, emit: &mut dyn FnMut(Segment));
 }
 
@@ -243,6 +287,28 @@ impl Default for TroianoParams {
 /// `spike_tolerance_min` consecutive minutes with counts in 1..=`spike_max_counts`;
 /// the period ends at its last zero minute, before a minute above the spike limit or
 /// one interruption minute too many. Memory: 44 bytes.
+///
+/// # Examples
+///
+/// An hour of zero minutes is non-wear; the active minutes after it are not.
+///
+/// ```
+/// use vestib_firmware::epochs::{NonWearDetector, Segment, Troiano2008};
+///
+/// let mut troiano = Troiano2008::default();
+/// let mut segments = Vec::new();
+/// for c in [0; 60].into_iter().chain([500; 5]) {
+///     troiano.push(c, &mut |s| segments.push(s));
+/// }
+/// troiano.finish(&mut |s| segments.push(s));
+/// assert_eq!(
+///     segments,
+///     [
+///         Segment { start: 0, len: 60, flag: true },
+///         Segment { start: 60, len: 5, flag: false },
+///     ]
+/// );
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Troiano2008 {
     params: TroianoParams,
@@ -255,6 +321,7 @@ pub struct Troiano2008 {
 }
 
 impl Troiano2008 {
+    /// A detector before its first minute.
     pub fn new(params: TroianoParams) -> Self {
         Self {
             params,
@@ -332,6 +399,27 @@ impl Default for ChoiParams {
 /// interruption of up to `spike_tolerance_min` nonzero minutes when the
 /// `window_minutes` before and after it are all zero. The period ends at its last zero
 /// minute. Memory: 60 bytes.
+///
+/// # Examples
+///
+/// 90 zero minutes with a 2 min spike after the first 30 are one non-wear period of 92
+/// minutes; the active minutes around it are not.
+///
+/// ```
+/// use vestib_firmware::epochs::{Choi2011, NonWearDetector, Segment};
+///
+/// let minutes = [(500, 5), (0, 30), (900, 2), (0, 60), (500, 5)]
+///     .into_iter()
+///     .flat_map(|(c, n)| std::iter::repeat_n(c, n));
+/// let mut choi = Choi2011::default();
+/// let mut nonwear = 0;
+/// let mut add = |s: Segment| nonwear += if s.flag { s.len } else { 0 };
+/// for c in minutes {
+///     choi.push(c, &mut add);
+/// }
+/// choi.finish(&mut add);
+/// assert_eq!(nonwear, 92);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Choi2011 {
     params: ChoiParams,
@@ -348,6 +436,7 @@ pub struct Choi2011 {
 }
 
 impl Choi2011 {
+    /// A detector before its first minute.
     pub fn new(params: ChoiParams) -> Self {
         Self {
             params,
@@ -460,6 +549,25 @@ impl Default for BoutParams {
 /// from the first to the last such minute, tolerating up to `tolerance_min`
 /// consecutive minutes below it, that last at least `min_minutes` (tolerated minutes
 /// included). Emits segments with `flag` = in a bout. Memory: 44 bytes.
+///
+/// # Examples
+///
+/// Ten minutes at 3000 counts/min with a 2 min dip in the middle are one 12 min bout.
+///
+/// ```
+/// use vestib_firmware::epochs::{MvpaBouts, Segment};
+///
+/// let minutes = [(100, 2), (3000, 5), (900, 2), (3000, 5), (100, 3)]
+///     .into_iter()
+///     .flat_map(|(c, n)| std::iter::repeat_n(c, n));
+/// let mut bouts = MvpaBouts::default();
+/// let mut segments = Vec::new();
+/// for c in minutes {
+///     bouts.push(c, &mut |s| segments.push(s));
+/// }
+/// bouts.finish(&mut |s| segments.push(s));
+/// assert!(segments.contains(&Segment { start: 2, len: 12, flag: true }));
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct MvpaBouts {
     params: BoutParams,
@@ -470,6 +578,7 @@ pub struct MvpaBouts {
 }
 
 impl MvpaBouts {
+    /// A bout finder before its first minute.
     pub fn new(params: BoutParams) -> Self {
         Self {
             params,
@@ -487,6 +596,8 @@ impl MvpaBouts {
         self.below = 0;
     }
 
+    /// Consumes the next minute's counts (counts/min) and calls `emit` for every segment
+    /// that became final.
     pub fn push(&mut self, c: u32, emit: &mut dyn FnMut(Segment)) {
         let i = self.index;
         self.index += 1;
@@ -506,6 +617,7 @@ impl MvpaBouts {
         }
     }
 
+    /// End of data: decides the open candidate and emits the remaining segments.
     pub fn finish(&mut self, emit: &mut dyn FnMut(Segment)) {
         let end = self.index;
         self.close(end, emit);

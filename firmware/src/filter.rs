@@ -8,13 +8,16 @@ use heapless::HistoryBuffer;
 /// Low-pass or high-pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BiquadKind {
+    /// Passes what is below the cut-off; gain 1 at DC.
     LowPass,
+    /// Passes what is above the cut-off; gain 0 at DC.
     HighPass,
 }
 
 /// Design of a 2nd-order Butterworth section. `Copy + Default`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ButterworthParams {
+    /// Low-pass or high-pass. Default low-pass.
     pub kind: BiquadKind,
     /// -3 dB cut-off frequency, Hz. Default 5 Hz.
     pub cutoff_hz: f32,
@@ -36,7 +39,12 @@ impl Default for ButterworthParams {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FilterDesignError {
     /// The cut-off must lie strictly between 0 and the Nyquist frequency rate/2.
-    CutoffOutOfRange { cutoff_hz: f32, nyquist_hz: f32 },
+    CutoffOutOfRange {
+        /// The cut-off asked for, Hz.
+        cutoff_hz: f32,
+        /// Half the sample rate, Hz.
+        nyquist_hz: f32,
+    },
 }
 
 impl fmt::Display for FilterDesignError {
@@ -58,7 +66,9 @@ impl core::error::Error for FilterDesignError {}
 /// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BiquadCoefficients {
+    /// Numerator `b0, b1, b2`.
     pub b: [f32; 3],
+    /// Denominator `a1, a2` (`a0` is 1).
     pub a: [f32; 2],
 }
 
@@ -97,6 +107,21 @@ impl BiquadCoefficients {
 /// initialises the state to the steady state for a constant input equal to it, so a
 /// low-pass starts at the signal instead of ringing up from zero (and a high-pass starts
 /// at zero). Memory: 48 bytes.
+///
+/// # Examples
+///
+/// A Butterworth low-pass passes DC with gain 1, from the first sample on.
+///
+/// ```
+/// use vestib_firmware::filter::{Biquad3, ButterworthParams};
+///
+/// let mut lp = Biquad3::butterworth(ButterworthParams::default()).unwrap();
+/// for _ in 0..100 {
+///     let y = lp.update([0.1, -0.2, 9.81]);
+///     assert!((y[0] - 0.1).abs() < 1e-4 && (y[1] + 0.2).abs() < 1e-4);
+///     assert!((y[2] - 9.81).abs() < 1e-4);
+/// }
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Biquad3 {
     c: BiquadCoefficients,
@@ -106,6 +131,7 @@ pub struct Biquad3 {
 }
 
 impl Biquad3 {
+    /// A filter with these coefficients, started by its first sample.
     pub fn new(c: BiquadCoefficients) -> Self {
         Self {
             c,
@@ -115,6 +141,8 @@ impl Biquad3 {
         }
     }
 
+    /// A 2nd-order Butterworth filter ([`BiquadCoefficients::butterworth`]), or why the
+    /// cut-off cannot be designed.
     pub fn butterworth(p: ButterworthParams) -> Result<Self, FilterDesignError> {
         Ok(Self::new(BiquadCoefficients::butterworth(p)?))
     }
@@ -144,6 +172,7 @@ impl Biquad3 {
         y
     }
 
+    /// Forgets the state: the next sample starts the filter as the first one did.
     pub fn reset(&mut self) {
         self.z1 = [0.0; 3];
         self.z2 = [0.0; 3];
@@ -155,6 +184,21 @@ impl Biquad3 {
 /// length chosen at compile time (`RunningMean<200>` = 1 s at 200 Hz). The sum is kept
 /// in f64 and rebuilt from the window every `N` samples, so it does not drift over hours.
 /// Memory: `12 N + 48` bytes.
+///
+/// # Examples
+///
+/// The mean of the last four samples.
+///
+/// ```
+/// use vestib_firmware::filter::RunningMean;
+///
+/// let mut mean = RunningMean::<4>::default();
+/// let mut m = [0.0; 3];
+/// for v in [1.0, 2.0, 3.0, 4.0, 5.0] {
+///     m = mean.update([v, 0.0, -v]);
+/// }
+/// assert_eq!(m, [3.5, 0.0, -3.5]);
+/// ```
 #[derive(Clone, Debug)]
 pub struct RunningMean<const N: usize> {
     window: HistoryBuffer<Vec3, N>,
@@ -211,10 +255,12 @@ impl<const N: usize> RunningMean<N> {
         ]
     }
 
+    /// Samples in the window, at most `N`.
     pub fn len(&self) -> usize {
         self.window.len()
     }
 
+    /// No sample has been added yet.
     pub fn is_empty(&self) -> bool {
         self.window.len() == 0
     }
@@ -228,6 +274,8 @@ pub struct ZeroMean<const N: usize> {
 }
 
 impl<const N: usize> ZeroMean<N> {
+    /// Adds a sample and returns it minus the mean of the window (this sample included).
+    /// A non-finite sample is not added to the window.
     pub fn update(&mut self, x: Vec3) -> Vec3 {
         let m = self.mean.update(x);
         [x[0] - m[0], x[1] - m[1], x[2] - m[2]]

@@ -46,6 +46,7 @@ impl ImuSample {
 pub struct SampleFlags(pub u16);
 
 impl SampleFlags {
+    /// No flag: an ordinary sample or estimate.
     pub const NONE: Self = Self(0);
     /// An input value was NaN or infinite; the estimate was held.
     pub const NON_FINITE: Self = Self(1 << 0);
@@ -65,15 +66,19 @@ impl SampleFlags {
     /// A gyroscope axis was non-finite; the estimator fell back to the accelerometer.
     pub const GYRO_INVALID: Self = Self(1 << 7);
 
+    /// Every flag of `other` is set.
     pub const fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0
     }
+    /// At least one flag of `other` is set.
     pub const fn intersects(self, other: Self) -> bool {
         self.0 & other.0 != 0
     }
+    /// No flag is set.
     pub const fn is_empty(self) -> bool {
         self.0 == 0
     }
+    /// Sets the flags of `other` (as `|=`).
     pub fn insert(&mut self, other: Self) {
         self.0 |= other.0;
     }
@@ -115,14 +120,14 @@ impl BitOrAssign for SampleFlags {
 /// longer than `max_dt_s` is flagged and stepped with `max_dt_s`; a timestamp that does
 /// not increase gives no step. Memory: 16 bytes.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct SampleClock {
+pub(crate) struct SampleClock {
     last_t_s: Option<f64>,
 }
 
 impl SampleClock {
     /// Time step to the sample at `t_s` in seconds, with the flags that it earned.
     /// `None` for the first sample. A non-finite timestamp is flagged and ignored.
-    pub fn step(&mut self, t_s: f64, max_dt_s: f32) -> (Option<f32>, SampleFlags) {
+    pub(crate) fn step(&mut self, t_s: f64, max_dt_s: f32) -> (Option<f32>, SampleFlags) {
         if !t_s.is_finite() {
             return (None, SampleFlags::NON_FINITE);
         }
@@ -143,7 +148,7 @@ impl SampleClock {
         }
     }
 
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.last_t_s = None;
     }
 }

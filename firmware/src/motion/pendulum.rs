@@ -124,11 +124,12 @@ impl Default for PendulumParams {
 /// Kinematics of the planar pendulum at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PendulumState {
-    /// w, rad.
+    /// The angle w about the pivot, rad: 0 with the sensor straight above the pivot,
+    /// positive towards `e_t` (flexion with the default axes).
     pub angle_rad: f32,
-    /// w', rad/s.
+    /// Angular velocity w', rad/s.
     pub angvel_rad_s: f32,
-    /// w'', rad/s^2.
+    /// Angular acceleration w'', rad/s^2.
     pub angacc_rad_s2: f32,
     /// Q's position relative to the pivot along the plane's horizontal axis,
     /// `R_Q sin w`, m (thesis eq. 1, y component).
@@ -142,6 +143,27 @@ pub struct PendulumState {
 /// samples and a window of `7N/8` (default N = 256: a 224-sample window, 1.1 s of
 /// latency at 200 Hz, boundary error attenuated by exp(-7.8) for R_P = 0.2 m).
 /// Memory: `48 N + 96` bytes (12 384 bytes for N = 256).
+///
+/// # Examples
+///
+/// A head held still at 0.2 rad of flexion: the estimates come out one window later, the
+/// last ones at [`finish`](HeadMotionEstimator::finish), one per sample, all at 0.2 rad.
+///
+/// ```
+/// use vestib_firmware::{HeadMotionEstimator, ImuSample, PlanarPendulum, STANDARD_GRAVITY_MPS2};
+///
+/// let w = 0.2f32;
+/// let f = [-w.sin(), 0.0, w.cos()].map(|u| u * STANDARD_GRAVITY_MPS2);
+/// let mut pendulum = PlanarPendulum::<16>::default();
+/// let mut out = Vec::new();
+/// for i in 0..40 {
+///     pendulum.process(&ImuSample::accel(i as f64 * 0.005, f), &mut |e| out.push(e));
+/// }
+/// assert!(out.len() < 40);
+/// pendulum.finish(&mut |e| out.push(e));
+/// assert_eq!(out.len(), 40);
+/// assert!(out.iter().all(|e| (e.pendulum.unwrap().angle_rad - w).abs() < 1e-4));
+/// ```
 #[derive(Clone, Debug)]
 pub struct PlanarPendulum<const N: usize = 256> {
     params: PendulumParams,
@@ -165,6 +187,7 @@ pub struct PlanarPendulum<const N: usize = 256> {
 }
 
 impl<const N: usize> PlanarPendulum<N> {
+    /// An estimator with an empty window. Panics if `N < 8`.
     pub fn new(params: PendulumParams) -> Self {
         assert!(N >= 8, "the pendulum buffer needs at least 8 samples");
         Self {
@@ -181,6 +204,7 @@ impl<const N: usize> PlanarPendulum<N> {
         }
     }
 
+    /// The parameters this estimator was built with.
     pub fn params(&self) -> &PendulumParams {
         &self.params
     }

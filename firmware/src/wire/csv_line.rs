@@ -30,9 +30,9 @@ use core::str;
 pub struct CsvSample {
     /// The first field: the device's time stamp in whatever unit it prints (s, ms, us).
     pub t: f64,
-    /// Accelerometer x, y, z.
+    /// Accelerometer x, y, z in the device's unit and axes.
     pub acc: [f64; 3],
-    /// Gyroscope x, y, z, on 7-field lines.
+    /// Gyroscope x, y, z in the device's unit and axes, on 7-field lines.
     pub gyro: Option<[f64; 3]>,
 }
 
@@ -43,8 +43,11 @@ pub enum LineEvent {
     Sample(CsvSample),
     /// A header line (column names).
     Header,
-    /// A line that was neither; `len` is its length in bytes, without the line end.
-    Stray { len: usize },
+    /// A line that was neither.
+    Stray {
+        /// Length of the line in bytes, without the line end.
+        len: usize,
+    },
     /// A line longer than the parser's capacity; it was dropped.
     TooLong,
 }
@@ -80,6 +83,20 @@ impl CsvStats {
 /// [`LineEvent::TooLong`]. No allocation. Memory: `CAP + 40` bytes on a 64-bit host
 /// (168 for `CsvLineParser<128>`), `CAP + 32` on a 32-bit MCU (160), with `CAP` a
 /// multiple of 8.
+///
+/// # Examples
+///
+/// A header line and a sample line, fed byte by byte.
+///
+/// ```
+/// use vestib_firmware::wire::csv_line::{CsvLineParser, CsvSample, LineEvent};
+///
+/// let mut parser = CsvLineParser::<128>::new();
+/// let text = b"t,ax,ay,az\r\n0.005,0.01,-0.02,1.0\r\n";
+/// let events: Vec<_> = text.iter().filter_map(|&b| parser.push(b)).collect();
+/// let sample = CsvSample { t: 0.005, acc: [0.01, -0.02, 1.0], gyro: None };
+/// assert_eq!(events, [LineEvent::Header, LineEvent::Sample(sample)]);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct CsvLineParser<const CAP: usize> {
     line: heapless::Vec<u8, CAP>,
@@ -176,7 +193,7 @@ fn is_identifier(field: &str) -> bool {
 
 /// Classifies one line without its line end: `None` for a blank line. What
 /// [`CsvLineParser`] does at each line end, usable on whole lines read some other way.
-pub fn classify_line(line: &[u8]) -> Option<LineEvent> {
+pub(crate) fn classify_line(line: &[u8]) -> Option<LineEvent> {
     let stray = Some(LineEvent::Stray { len: line.len() });
     let Ok(text) = str::from_utf8(line) else {
         return stray;
