@@ -8,6 +8,17 @@
 //! is right-ear-down.
 
 use core::fmt;
+use core::str::FromStr;
+
+/// The names of the three axes, x, y, z: index 0, 1, 2 everywhere in vestib (sensor
+/// axes, head axes, columns `ax, ay, az`).
+pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+/// The index (0, 1, 2) of an axis name `x`, `y` or `z` (case-insensitive, trimmed).
+pub fn axis_index(name: &str) -> Option<usize> {
+    let n = name.trim();
+    AXIS_NAMES.iter().position(|a| a.eq_ignore_ascii_case(n))
+}
 
 /// One axis of the sensor with a sign: `+x`, `-z`, ...
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,10 +64,8 @@ impl SignedAxis {
             Some(b'-') => (true, &s[1..]),
             _ => (false, s),
         };
-        let axis = match name {
-            "x" | "X" => 0,
-            "y" | "Y" => 1,
-            "z" | "Z" => 2,
+        let axis = match axis_index(name) {
+            Some(i) if name.len() == 1 => i as u8,
             _ => return Err(RemapError::BadAxis { position }),
         };
         Ok(Self { axis, negative })
@@ -66,7 +75,7 @@ impl SignedAxis {
 impl fmt::Display for SignedAxis {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let sign = if self.negative { '-' } else { '+' };
-        write!(f, "{sign}{}", ['x', 'y', 'z'][self.axis as usize])
+        write!(f, "{sign}{}", AXIS_NAMES[self.axis as usize])
     }
 }
 
@@ -146,6 +155,100 @@ impl fmt::Display for AxisRemap {
     }
 }
 
+/// An order of the three axes without signs, e.g. `y,x,z` (ActiLife's Axis1 = Y,
+/// Axis2 = X, Axis3 = Z): output axis `k` is input axis `self.0[k]` (0 = x, 1 = y,
+/// 2 = z). Unlike [`AxisRemap`] it may be a mirror permutation: it names columns, it
+/// does not rotate a sensor.
+///
+/// # Examples
+///
+/// ```
+/// use vestib_firmware::frame::AxisOrder;
+/// let order: AxisOrder = "y,x,z".parse().unwrap();
+/// assert_eq!(order, AxisOrder::ACTILIFE);
+/// assert_eq!(order.apply([1.0, 2.0, 3.0]), [2.0, 1.0, 3.0]);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AxisOrder(pub [usize; 3]);
+
+impl AxisOrder {
+    /// x, y, z as they are.
+    pub const XYZ: Self = Self([0, 1, 2]);
+    /// ActiLife's Axis1, Axis2, Axis3 = Y, X, Z (ActiGraph GT3X File Format, `log.bin`
+    /// activity records; REFERENCE.md section 9).
+    pub const ACTILIFE: Self = Self([1, 0, 2]);
+
+    /// The values of `v` (x, y, z) in this order.
+    pub fn apply<T: Copy>(self, v: [T; 3]) -> [T; 3] {
+        [v[self.0[0]], v[self.0[1]], v[self.0[2]]]
+    }
+
+    /// The names of the output axes in this order.
+    pub fn names(self) -> [&'static str; 3] {
+        self.0.map(|i| AXIS_NAMES[i])
+    }
+}
+
+/// Why an axis order string was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxisOrderError {
+    /// Not exactly three comma-separated entries.
+    Count,
+    /// Entry `position` (0-based) is not x, y or z.
+    BadAxis {
+        /// Index of the entry, from 0.
+        position: usize,
+    },
+    /// An axis appears twice.
+    Repeated,
+}
+
+impl fmt::Display for AxisOrderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Count => write!(f, "give three axes, e.g. y,x,z"),
+            Self::BadAxis { position } => write!(
+                f,
+                "entry {} is not x, y or z (example: y,x,z)",
+                position + 1
+            ),
+            Self::Repeated => write!(f, "each of x, y, z must appear once"),
+        }
+    }
+}
+
+impl core::error::Error for AxisOrderError {}
+
+impl FromStr for AxisOrder {
+    type Err = AxisOrderError;
+    /// `y,x,z`: each of x, y, z once, case-insensitive.
+    fn from_str(s: &str) -> Result<Self, AxisOrderError> {
+        let mut order = [0usize; 3];
+        let mut n = 0;
+        for (i, part) in s.split(',').enumerate() {
+            if i >= 3 {
+                return Err(AxisOrderError::Count);
+            }
+            order[i] = axis_index(part).ok_or(AxisOrderError::BadAxis { position: i })?;
+            n += 1;
+        }
+        if n != 3 {
+            return Err(AxisOrderError::Count);
+        }
+        if order[0] == order[1] || order[1] == order[2] || order[0] == order[2] {
+            return Err(AxisOrderError::Repeated);
+        }
+        Ok(Self(order))
+    }
+}
+
+impl fmt::Display for AxisOrder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [a, b, c] = self.names();
+        write!(f, "{a},{b},{c}")
+    }
+}
+
 /// Why an axis remap string was rejected.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RemapError {
@@ -177,7 +280,7 @@ impl fmt::Display for RemapError {
             Self::RepeatedAxis { axis } => write!(
                 f,
                 "sensor axis {} is used twice; each of x, y, z must appear once",
-                ['x', 'y', 'z'][*axis as usize]
+                AXIS_NAMES[*axis as usize]
             ),
             Self::Mirrored => write!(
                 f,
@@ -192,6 +295,23 @@ impl core::error::Error for RemapError {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_orders() {
+        assert_eq!("y,x,z".parse(), Ok(AxisOrder([1, 0, 2])));
+        assert_eq!("Y, X, Z".parse::<AxisOrder>(), Ok(AxisOrder::ACTILIFE));
+        assert_eq!("x,x,z".parse::<AxisOrder>(), Err(AxisOrderError::Repeated));
+        assert_eq!("x,y".parse::<AxisOrder>(), Err(AxisOrderError::Count));
+        assert_eq!(
+            "x,y,w".parse::<AxisOrder>(),
+            Err(AxisOrderError::BadAxis { position: 2 })
+        );
+        let mut text = heapless::String::<8>::new();
+        core::fmt::write(&mut text, format_args!("{}", AxisOrder::ACTILIFE)).unwrap();
+        assert_eq!(text.as_str(), "y,x,z");
+        assert_eq!(axis_index(" Z "), Some(2));
+        assert_eq!(axis_index("w"), None);
+    }
 
     #[test]
     fn parse_and_apply() {

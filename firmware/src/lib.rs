@@ -48,9 +48,6 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod activity;
-// `GyroUnit`'s variants are documented where the unit vocabulary moves (`units.rs`, on
-// main); this allow goes when it does.
-#[allow(missing_docs)]
 pub mod calibrate;
 pub mod epochs;
 pub mod filter;

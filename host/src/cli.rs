@@ -412,8 +412,8 @@ pub struct CountsArgs {
     pub epoch_s: u16,
     /// Output axis order, e.g. `y,x,z`. Default: ActiLife's Axis1 = Y, Axis2 = X,
     /// Axis3 = Z for ActiGraph files, x,y,z for the others.
-    #[arg(long, value_name = "A,B,C", value_parser = parse_from_str::<crate::study::counts::AxisOrder>)]
-    pub axis_order: Option<crate::study::counts::AxisOrder>,
+    #[arg(long, value_name = "A,B,C", value_parser = parse_from_str::<vestib_firmware::frame::AxisOrder>)]
+    pub axis_order: Option<vestib_firmware::frame::AxisOrder>,
     /// Output CSV (`timestamp, axis1, axis2, axis3, vm`). Default: <FILE stem>.counts<N>s.csv.
     #[arg(long, short)]
     pub out: Option<PathBuf>,

@@ -109,7 +109,7 @@ pub fn calibration_for(
             if s[i] == 0.0 || !s[i].is_finite() {
                 return Err(PipelineError(format!(
                     "{src}: sensitivity of axis {} is {}; it must be a non-zero number",
-                    ["x", "y", "z"][i],
+                    vestib_firmware::frame::AXIS_NAMES[i],
                     s[i]
                 )));
             }

@@ -317,7 +317,7 @@ pub fn calibrate(a: &CalibrateArgs) -> CmdResult {
         for (i, c) in axes.iter().enumerate() {
             println!(
                 "  {}: offset {:.6}  sensitivity {:.6} per g",
-                ["x", "y", "z"][i],
+                vestib_firmware::frame::AXIS_NAMES[i],
                 c.offset,
                 c.sensitivity
             );

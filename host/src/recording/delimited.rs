@@ -531,7 +531,11 @@ fn name_info(name: &str) -> NameInfo {
         .filter(|t| !t.is_empty())
         .collect();
     let compact: String = tokens.concat();
-    let axis_of = |t: &str| ["x", "y", "z"].iter().position(|a| *a == t);
+    let axis_of = |t: &str| {
+        vestib_firmware::frame::AXIS_NAMES
+            .iter()
+            .position(|a| *a == t)
+    };
     let axis_tokens: Vec<usize> = tokens.iter().filter_map(|t| axis_of(t)).collect();
     let axis = match axis_tokens.as_slice() {
         [a] => Some(*a),

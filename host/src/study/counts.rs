@@ -8,10 +8,9 @@
 
 use crate::recording::{self, ReadError, ReadOptions};
 use crate::study::devices::{self, cwa::CwaError, DeviceFileError, EpochRecording};
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 use vestib_firmware::activity::{ActivityCounter, CountsParams};
+use vestib_firmware::frame::AxisOrder;
 use vestib_firmware::{AccUnit, STANDARD_GRAVITY_MPS2};
 
 /// Raw acceleration ready for counting: samples in the order of the output axes.
@@ -39,55 +38,6 @@ fn named(path: &Path, warnings: Vec<String>) -> Vec<String> {
         .into_iter()
         .map(|w| format!("{}: {w}", path.display()))
         .collect()
-}
-
-/// The order of the three output axes, e.g. `y,x,z` (ActiLife's Axis1 = Y, Axis2 = X,
-/// Axis3 = Z): `order[k]` is the input axis (0 = x, 1 = y, 2 = z) of output axis k.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct AxisOrder(pub [usize; 3]);
-
-impl AxisOrder {
-    /// x, y, z as they are.
-    pub const XYZ: Self = Self([0, 1, 2]);
-    /// ActiLife's Axis1, Axis2, Axis3 = Y, X, Z.
-    pub const ACTILIFE: Self = Self([1, 0, 2]);
-    /// The axis names, x, y, z.
-    pub const NAMES: [&'static str; 3] = ["x", "y", "z"];
-
-    /// The names of the output axes in this order.
-    pub fn names(self) -> [String; 3] {
-        self.0.map(|i| Self::NAMES[i].to_string())
-    }
-}
-
-impl FromStr for AxisOrder {
-    type Err = String;
-    /// `y,x,z`: each of x, y, z once, case-insensitive.
-    fn from_str(s: &str) -> Result<Self, String> {
-        let idx: Vec<usize> = s
-            .split(',')
-            .map(|p| {
-                let p = p.trim();
-                Self::NAMES
-                    .iter()
-                    .position(|n| n.eq_ignore_ascii_case(p))
-                    .ok_or_else(|| format!("`{s}`: `{p}` is not x, y or z (example: y,x,z)"))
-            })
-            .collect::<Result<_, _>>()?;
-        let order: [usize; 3] = idx
-            .try_into()
-            .map_err(|_| format!("`{s}`: give three axes, e.g. y,x,z"))?;
-        if order[0] == order[1] || order[1] == order[2] || order[0] == order[2] {
-            return Err(format!("`{s}`: each of x, y, z must appear once"));
-        }
-        Ok(Self(order))
-    }
-}
-
-impl fmt::Display for AxisOrder {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.names().join(","))
-    }
 }
 
 /// How to count a file.
@@ -158,10 +108,9 @@ pub fn read_raw(
     };
     let order = axis_order.unwrap_or(default_order);
     for v in &mut raw.samples_g {
-        let xyz = *v;
-        *v = order.0.map(|i| xyz[i]);
+        *v = order.apply(*v);
     }
-    raw.axis_names = order.names();
+    raw.axis_names = order.names().map(String::from);
     Ok(raw)
 }
 
@@ -172,7 +121,7 @@ fn read_cwa(path: &Path) -> Result<RawForCounts, CountsError> {
         rate_hz: r.sample_rate_hz,
         start_s: r.start_unix_s,
         samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
-        axis_names: AxisOrder::XYZ.names(),
+        axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
         filled: vec![false; r.acc_g.len()],
         warnings: named(path, r.warnings),
@@ -185,7 +134,7 @@ fn read_gt3x(path: &Path) -> Result<RawForCounts, CountsError> {
         rate_hz: r.sample_rate_hz,
         start_s: r.start_unix_s,
         samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
-        axis_names: AxisOrder::XYZ.names(),
+        axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: r.timezone,
         filled: r.filled,
         warnings: named(path, r.warnings),
@@ -225,7 +174,7 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
         rate_hz,
         start_s: rec.t_s.first().copied().unwrap_or(0.0),
         samples_g: rec.acc.iter().map(|v| v.map(|c| c * scale)).collect(),
-        axis_names: AxisOrder::XYZ.names(),
+        axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
         filled: vec![false; rec.acc.len()],
         warnings: rec.warnings(),
@@ -381,15 +330,5 @@ mod tests {
         let c = counts(&raw, 10).unwrap();
         assert_eq!(c.len(), 2);
         assert!(c[0][0] > 0 && c[0][1] == 0, "{c:?}");
-    }
-
-    #[test]
-    fn axis_orders() {
-        assert_eq!("y,x,z".parse(), Ok(AxisOrder([1, 0, 2])));
-        assert_eq!("Y, X, Z".parse::<AxisOrder>(), Ok(AxisOrder::ACTILIFE));
-        assert!("x,x,z".parse::<AxisOrder>().is_err());
-        assert!("x,y".parse::<AxisOrder>().is_err());
-        assert!("x,y,w".parse::<AxisOrder>().is_err());
-        assert_eq!(AxisOrder::ACTILIFE.to_string(), "y,x,z");
     }
 }
