@@ -344,7 +344,7 @@ pub struct StudyArgs {
     pub bands: String,
     /// DHI score of participants without dizziness (not given the DHI, as in the
     /// thesis) in the correlations: `zero` (no handicap) or `missing` (left out).
-    #[arg(long, value_enum, default_value_t = NoDizzinessScore::Zero)]
+    #[arg(long, default_value = "zero", value_parser = parse_from_str::<NoDizzinessScore>)]
     pub no_dizziness_score: NoDizzinessScore,
     /// Also permutation p-values for the Spearman correlations (this many).
     #[arg(long)]
@@ -357,12 +357,7 @@ pub struct StudyArgs {
     pub out_dir: PathBuf,
 }
 
-/// What DHI score participants without dizziness get.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum NoDizzinessScore {
-    Zero,
-    Missing,
-}
+pub use crate::study::report::NoDizzinessScore;
 
 #[derive(Args, Debug)]
 pub struct EpochsArgs {
@@ -663,6 +658,96 @@ where
     T::Err: std::fmt::Display,
 {
     s.parse::<T>().map_err(|e| e.to_string())
+}
+
+/// The DHI answer scale and severity bands of `--scale` and `--bands`.
+fn dhi_scale_and_bands(
+    scale: &str,
+    bands: &str,
+) -> Result<(crate::study::dhi::Scale, crate::study::dhi::SeverityBands), String> {
+    let scale = scale.parse().map_err(|e| format!("--scale: {e}"))?;
+    let bands = bands.parse().map_err(|e| format!("--bands: {e}"))?;
+    Ok((scale, bands))
+}
+
+impl StudyArgs {
+    /// The validated settings of `vestib study`.
+    pub fn settings(&self) -> Result<crate::commands::study::Study, String> {
+        let (scale, bands) = dhi_scale_and_bands(&self.scale, &self.bands)?;
+        Ok(crate::commands::study::Study {
+            settings: crate::study::report::StudySettings {
+                pa: self.pa.clone(),
+                dhi: self.dhi.clone(),
+                participants: self.participants.clone(),
+                scale,
+                bands,
+                bands_name: self.bands.clone(),
+                no_dizziness_score: self.no_dizziness_score,
+                permutations: self.permutations,
+                seed: self.seed,
+            },
+            out_dir: self.out_dir.clone(),
+        })
+    }
+}
+
+impl DhiArgs {
+    /// The validated settings of `vestib dhi`.
+    pub fn settings(&self) -> Result<crate::commands::dhi::Dhi, String> {
+        let (scale, bands) = dhi_scale_and_bands(&self.scale, &self.bands)?;
+        Ok(crate::commands::dhi::Dhi {
+            file: self.file.clone(),
+            scale,
+            bands,
+            out: self.out.clone(),
+            json: self.json,
+        })
+    }
+}
+
+impl StatsArgs {
+    /// The validated settings of `vestib stats`: --y where the test needs one, one
+    /// --x column for chi2.
+    pub fn settings(&self) -> Result<crate::commands::stats::Stats, String> {
+        use crate::commands::stats::Test;
+        let name = format!("{:?}", self.test).to_lowercase();
+        let y = || {
+            self.y
+                .clone()
+                .ok_or_else(|| format!("vestib stats {name}: --y column is required"))
+        };
+        let test = match self.test {
+            StatsTest::Describe => Test::Describe,
+            StatsTest::Spearman => Test::Spearman {
+                y: y()?,
+                permutations: self.permutations,
+                seed: self.seed,
+            },
+            StatsTest::Logit => Test::Logit {
+                y: y()?,
+                event: self.event.clone(),
+                hl_groups: self.hl_groups,
+            },
+            StatsTest::Chi2 => {
+                let y = y()?;
+                if self.x.len() != 1 {
+                    return Err(format!(
+                        "vestib stats chi2: --x takes one column (got {}: {})",
+                        self.x.len(),
+                        self.x.join(",")
+                    ));
+                }
+                Test::Chi2 { y }
+            }
+        };
+        Ok(crate::commands::stats::Stats {
+            test,
+            file: self.file.clone(),
+            x: self.x.clone(),
+            json: self.json,
+            timings: self.timings,
+        })
+    }
 }
 
 impl EpochsArgs {

@@ -21,7 +21,6 @@
 pub mod cli;
 pub mod clock;
 pub mod commands;
-pub mod dhi_command;
 pub mod kinematics;
 pub mod modal_commands;
 pub mod modal_output;
@@ -33,7 +32,6 @@ pub mod serial;
 pub mod sim_commands;
 pub mod sim_output;
 pub mod sph_commands;
-pub mod stats_commands;
 pub mod study;
 pub mod synth;
 pub mod table;

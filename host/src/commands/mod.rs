@@ -1,7 +1,10 @@
 //! One function per subcommand: validated arguments in, files and a report out.
 
 pub mod counts;
+pub mod dhi;
 pub mod epochs;
+pub mod stats;
+pub mod study;
 
 use crate::cli::{CalibrateArgs, InputArgs, MotionArgs, SynthArgs};
 use crate::motion::{self, CalibrationOverrides, MotionConfig};

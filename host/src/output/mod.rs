@@ -6,6 +6,8 @@ pub mod counts;
 pub mod dhi;
 pub mod epochs;
 pub mod plot;
+pub mod stats;
+pub mod study;
 pub mod text_table;
 
 use std::path::{Path, PathBuf};

@@ -2,6 +2,7 @@
 //! text, Markdown or CSV, with SPSS's number format ([`spss`]: three decimals, no
 //! leading zero, `.000` for p < 0.0005).
 
+use super::OutputError;
 use std::path::Path;
 
 /// A number as SPSS prints it with `decimals` places: no leading zero (`.030`,
@@ -131,17 +132,19 @@ impl TextTable {
     }
 
     /// The table as CSV (headers, rows).
-    pub fn write_csv(&self, path: &Path) -> Result<(), String> {
-        let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        w.write_record(&self.headers)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn write_csv(&self, path: &Path) -> Result<(), OutputError> {
+        let io = |e: csv::Error| OutputError::Write {
+            path: path.to_path_buf(),
+            source: e.into(),
+        };
+        let mut w = csv::Writer::from_path(path).map_err(io)?;
+        w.write_record(&self.headers).map_err(io)?;
         for r in &self.rows {
             let mut r = r.clone();
             r.resize(self.headers.len(), String::new());
-            w.write_record(&r)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+            w.write_record(&r).map_err(io)?;
         }
-        w.flush().map_err(|e| format!("{}: {e}", path.display()))
+        w.flush().map_err(OutputError::write(path))
     }
 }
 

@@ -11,6 +11,7 @@
 //! Nothing here parses command-line arguments or draws: the commands hand in settings,
 //! and `crate::output` renders what comes back.
 
+pub mod analysis;
 pub mod cohort;
 pub mod counts;
 pub mod devices;

@@ -198,6 +198,26 @@ struct Design {
 }
 
 impl Design {
+    /// The used rows of `x` (predictors, then the constant 1) and `y`, row-major.
+    fn new(y: &[f64], x: &[Vec<f64>], used_rows: &[usize]) -> Self {
+        let p = x.len() + 1;
+        let mut z = Vec::with_capacity(used_rows.len() * p);
+        let mut yy = Vec::with_capacity(used_rows.len());
+        for &i in used_rows {
+            for col in x {
+                z.push(col[i]);
+            }
+            z.push(1.0);
+            yy.push(y[i] as u8);
+        }
+        Design {
+            n: used_rows.len(),
+            p,
+            z,
+            y: yy,
+        }
+    }
+
     /// One pass: log-likelihood, score X^T (y - p) and information X^T W X (upper
     /// triangle, then mirrored), accumulated row by row.
     ///
@@ -410,8 +430,42 @@ impl Design {
 /// (with the 0-based row index and value), [`StatsError::InvalidArgument`] (no
 /// predictors, bad options).
 pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) -> Result<Logit> {
+    validate(y, x, names, &opts)?;
     let k = x.len();
     let p = k + 1;
+    // Listwise deletion.
+    let used_rows: Vec<usize> = (0..y.len())
+        .filter(|&i| !y[i].is_nan() && x.iter().all(|c| !c[i].is_nan()))
+        .collect();
+    let n = used_rows.len();
+    if n == 0 {
+        return Err(StatsError::TooFewObservations {
+            what: "logistic regression".into(),
+            n,
+            min: p + 1,
+        });
+    }
+    let (means, sds) = predictor_moments(x, names, &used_rows)?;
+    let n_events = check_outcome(y, &used_rows, k)?;
+    check_collinearity(x, names, &used_rows, &means, &sds)?;
+    let design = Design::new(y, x, &used_rows);
+    let fit = newton(&design, n_events, &opts, names, &sds)?;
+    let cov = final_covariance(&design, &fit, names, &sds)?;
+    Ok(summarize_fit(
+        design,
+        fit,
+        cov,
+        names,
+        n_events,
+        y.len() - n,
+        used_rows,
+        &opts,
+    ))
+}
+
+/// Argument checks: names and lengths, options, no infinities, a 0/1 outcome.
+fn validate(y: &[f64], x: &[Vec<f64>], names: &[String], opts: &LogitOptions) -> Result<()> {
+    let k = x.len();
     if k == 0 {
         return Err(StatsError::InvalidArgument(
             "logit: at least one predictor is needed".into(),
@@ -456,26 +510,21 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
             });
         }
     }
+    Ok(())
+}
 
-    // Listwise deletion.
-    let used_rows: Vec<usize> = (0..n_in)
-        .filter(|&i| !y[i].is_nan() && x.iter().all(|c| !c[i].is_nan()))
-        .collect();
+/// Rule 1 of [`logit`]: every predictor varies over the used rows. Returns their
+/// means and standard deviations (for the collinearity test and the separation
+/// diagnosis).
+fn predictor_moments(
+    x: &[Vec<f64>],
+    names: &[String],
+    used_rows: &[usize],
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let n = used_rows.len();
-    let dropped = n_in - n;
-    if n == 0 {
-        return Err(StatsError::TooFewObservations {
-            what: "logistic regression".into(),
-            n,
-            min: p + 1,
-        });
-    }
-
-    // 1. constant predictors; centring for the collinearity test.
-    let mut means = vec![0.0; k];
-    let mut sds = vec![0.0; k];
-    for j in 0..k {
-        let col = &x[j];
+    let mut means = vec![0.0; x.len()];
+    let mut sds = vec![0.0; x.len()];
+    for (j, col) in x.iter().enumerate() {
         let first = col[used_rows[0]];
         let m = compensated_sum(used_rows.iter().map(|&i| col[i])) / n as f64;
         let ss = compensated_sum(used_rows.iter().map(|&i| (col[i] - m) * (col[i] - m)));
@@ -490,8 +539,14 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
         means[j] = m;
         sds[j] = sd;
     }
+    Ok((means, sds))
+}
 
-    // 2. outcome with both values.
+/// Rules 2 and 3 of [`logit`]: both outcomes occur, and there are more rows than
+/// coefficients. Returns the number of events (y = 1).
+fn check_outcome(y: &[f64], used_rows: &[usize], k: usize) -> Result<usize> {
+    let n = used_rows.len();
+    let p = k + 1;
     let n_events = used_rows.iter().filter(|&&i| y[i] == 1.0).count();
     if n_events == 0 || n_events == n {
         return Err(StatsError::NotEstimable {
@@ -503,8 +558,6 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
             ),
         });
     }
-
-    // 3. enough rows.
     if n < p + 1 {
         return Err(StatsError::TooFewObservations {
             what: format!("logistic regression with {k} predictor(s) and a constant"),
@@ -512,81 +565,90 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
             min: p + 1,
         });
     }
+    Ok(n_events)
+}
 
-    // 4. collinearity: correlation matrix of the centred predictors.
-    check_collinearity(x, names, &used_rows, &means, &sds)?;
+/// Where the Newton-Raphson iteration ended.
+struct Fit {
+    beta: Vec<f64>,
+    pass: Pass,
+    iterations: usize,
+    spss_iterations: Option<usize>,
+    converged: bool,
+    last_step: Vec<f64>,
+}
 
-    // Design, row-major, constant last.
-    let mut z = Vec::with_capacity(n * p);
-    let mut yy = Vec::with_capacity(n);
-    for &i in &used_rows {
-        for col in x {
-            z.push(col[i]);
-        }
-        z.push(1.0);
-        yy.push(y[i] as u8);
+/// Rule 5 of [`logit`]: the error for (quasi-)complete separation, naming the
+/// predictors that move most (in standard-deviation units): the separating ones.
+fn separation(
+    pass: &Pass,
+    n: usize,
+    it: usize,
+    why: &str,
+    step: &[f64],
+    names: &[String],
+    sds: &[f64],
+) -> StatsError {
+    let k = names.len();
+    let kind = if pass.n_perfect == n {
+        "complete separation"
+    } else {
+        "quasi-complete separation"
+    };
+    let moves: Vec<f64> = (0..k).map(|j| (step[j] * sds[j]).abs()).collect();
+    let top = moves.iter().copied().fold(0.0, f64::max);
+    let culprits: Vec<String> = (0..k)
+        .filter(|&j| top > 0.0 && moves[j] >= 0.1 * top)
+        .map(|j| format!("`{}`", names[j]))
+        .collect();
+    StatsError::NotEstimable {
+        reason: format!(
+            "{kind}: {} of {n} observations are predicted perfectly (fitted probability \
+             within 1e-10 of the observed 0/1) after {it} iteration(s), {why}; the \
+             predictor(s) {} (nearly) perfectly predict the outcome and the \
+             maximum-likelihood estimates do not exist (they diverge to infinity). SPSS \
+             would stop with a warning and print meaningless numbers; drop or combine \
+             the predictor(s), or use a penalized (Firth) logistic regression",
+            pass.n_perfect,
+            if culprits.is_empty() {
+                "in the model".to_string()
+            } else {
+                culprits.join(", ")
+            },
+        ),
     }
-    let design = Design { n, p, z, y: yy };
+}
 
-    // Newton-Raphson from the intercept-only estimate.
+/// Newton-Raphson from the intercept-only estimate, halving steps that lower the
+/// log-likelihood; stops on convergence, on `max_iter`, or with an error on
+/// separation or a singular information matrix (rules 5 and 6 of [`logit`]).
+fn newton(
+    design: &Design,
+    n_events: usize,
+    opts: &LogitOptions,
+    names: &[String],
+    sds: &[f64],
+) -> Result<Fit> {
+    let (k, p) = (names.len(), design.p);
     let n1 = n_events as f64;
-    let n0 = (n - n_events) as f64;
+    let n0 = (design.n - n_events) as f64;
     let mut beta = vec![0.0; p];
     beta[k] = (n1 / n0).ln();
     let mut pass = design.pass(&beta);
-    let mut iterations = 0usize;
-    let mut spss_iterations = None;
-    let mut converged = false;
+    let (mut iterations, mut spss_iterations, mut converged) = (0usize, None, false);
     let mut last_step = vec![0.0; p];
-    let separation = |pass: &Pass, it: usize, why: &str, step: &[f64]| -> StatsError {
-        let kind = if pass.n_perfect == design.n {
-            "complete separation"
-        } else {
-            "quasi-complete separation"
-        };
-        // The predictors that move most (in standard-deviation units) are the
-        // separating ones.
-        let moves: Vec<f64> = (0..k).map(|j| (step[j] * sds[j]).abs()).collect();
-        let top = moves.iter().copied().fold(0.0, f64::max);
-        let culprits: Vec<String> = (0..k)
-            .filter(|&j| top > 0.0 && moves[j] >= 0.1 * top)
-            .map(|j| format!("`{}`", names[j]))
-            .collect();
-        StatsError::NotEstimable {
-            reason: format!(
-                "{kind}: {} of {} observations are predicted perfectly (fitted probability \
-                 within 1e-10 of the observed 0/1) after {it} iteration(s), {why}; the \
-                 predictor(s) {} (nearly) perfectly predict the outcome and the \
-                 maximum-likelihood estimates do not exist (they diverge to infinity). SPSS \
-                 would stop with a warning and print meaningless numbers; drop or combine \
-                 the predictor(s), or use a penalized (Firth) logistic regression",
-                pass.n_perfect,
-                design.n,
-                if culprits.is_empty() {
-                    "in the model".to_string()
-                } else {
-                    culprits.join(", ")
-                },
-            ),
-        }
+    let sep = |pass: &Pass, it: usize, why: &str, step: &[f64]| {
+        separation(pass, design.n, it, why, step, names, sds)
     };
     while iterations < opts.max_iter {
         if pass.n_perfect == design.n {
-            return Err(separation(
-                &pass,
-                iterations,
-                "and the log-likelihood has reached its bound 0",
-                &last_step,
-            ));
+            let why = "and the log-likelihood has reached its bound 0";
+            return Err(sep(&pass, iterations, why, &last_step));
         }
         let Some(inv) = spd_inverse(&pass.info, p, 1e-14) else {
             if pass.n_perfect > 0 {
-                return Err(separation(
-                    &pass,
-                    iterations,
-                    "and the information matrix became singular",
-                    &last_step,
-                ));
+                let why = "and the information matrix became singular";
+                return Err(sep(&pass, iterations, why, &last_step));
             }
             return Err(StatsError::NotEstimable {
                 reason: format!(
@@ -629,35 +691,61 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
     }
     let moving = (0..p).any(|j| last_step[j].abs() * if j < k { sds[j] } else { 1.0 } > 1e-6);
     if !converged && pass.n_perfect > 0 && moving {
-        return Err(separation(
-            &pass,
-            iterations,
-            "and the coefficients are still growing (no convergence)",
-            &last_step,
-        ));
+        let why = "and the coefficients are still growing (no convergence)";
+        return Err(sep(&pass, iterations, why, &last_step));
     }
     if !beta.iter().all(|b| b.is_finite()) {
         return Err(StatsError::NotEstimable {
             reason: "the Newton-Raphson iteration diverged (non-finite coefficients)".into(),
         });
     }
-    let Some(cov) = spd_inverse(&pass.info, p, 1e-14) else {
-        if pass.n_perfect > 0 {
-            return Err(separation(
-                &pass,
-                iterations,
-                "and the information matrix is singular",
-                &last_step,
-            ));
-        }
-        return Err(StatsError::NotEstimable {
-            reason: "the information matrix X'WX is singular at the estimate".into(),
-        });
-    };
+    Ok(Fit {
+        beta,
+        pass,
+        iterations,
+        spss_iterations,
+        converged,
+        last_step,
+    })
+}
 
+/// (X^T W X)^-1 at the estimate, or the separation / singularity error.
+fn final_covariance(design: &Design, fit: &Fit, names: &[String], sds: &[f64]) -> Result<Vec<f64>> {
+    if let Some(cov) = spd_inverse(&fit.pass.info, design.p, 1e-14) {
+        return Ok(cov);
+    }
+    if fit.pass.n_perfect > 0 {
+        return Err(separation(
+            &fit.pass,
+            design.n,
+            fit.iterations,
+            "and the information matrix is singular",
+            &fit.last_step,
+            names,
+            sds,
+        ));
+    }
+    Err(StatsError::NotEstimable {
+        reason: "the information matrix X'WX is singular at the estimate".into(),
+    })
+}
+
+/// Every printed statistic of the fit: coefficients, model summary, classification.
+#[allow(clippy::too_many_arguments)]
+fn summarize_fit(
+    design: Design,
+    fit: Fit,
+    cov: Vec<f64>,
+    names: &[String],
+    n_events: usize,
+    dropped: usize,
+    used_rows: Vec<usize>,
+    opts: &LogitOptions,
+) -> Logit {
+    let (k, p, n) = (names.len(), design.p, design.n);
     let coefficients = (0..p)
         .map(|j| {
-            let b = beta[j];
+            let b = fit.beta[j];
             let se = cov[j * p + j].sqrt();
             let zv = b / se;
             Coefficient {
@@ -677,36 +765,18 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
             }
         })
         .collect();
-
     let nf = n as f64;
+    let n1 = n_events as f64;
+    let n0 = nf - n1;
     let ll0 = n1 * (n1 / nf).ln() + n0 * (n0 / nf).ln();
-    let ll1 = pass.ll;
+    let ll1 = fit.pass.ll;
     let chi2 = 2.0 * (ll1 - ll0);
     // 1 - exp(-x) via expm1 keeps precision for small R^2.
     let cox_snell_r2 = -(-(2.0 / nf) * (ll1 - ll0)).exp_m1();
     let nagelkerke_r2 = cox_snell_r2 / -(2.0 * ll0 / nf).exp_m1();
-
-    let fitted = design.fitted(&beta);
-    let mut counts = [[0u64; 2]; 2];
-    for (f, &yi) in fitted.iter().zip(&design.y) {
-        counts[yi as usize][usize::from(*f > opts.cut)] += 1;
-    }
-    let pc = |row: [u64; 2], j: usize| {
-        let t = row[0] + row[1];
-        if t == 0 {
-            f64::NAN
-        } else {
-            100.0 * row[j] as f64 / t as f64
-        }
-    };
-    let classification = Classification {
-        cut: opts.cut,
-        counts,
-        percent_correct: [pc(counts[0], 0), pc(counts[1], 1)],
-        overall_percent: 100.0 * (counts[0][0] + counts[1][1]) as f64 / nf,
-    };
-
-    Ok(Logit {
+    let fitted = design.fitted(&fit.beta);
+    let classification = classify(&fitted, &design.y, opts.cut);
+    Logit {
         n,
         dropped,
         n_events,
@@ -722,13 +792,35 @@ pub fn logit(y: &[f64], x: &[Vec<f64>], names: &[String], opts: LogitOptions) ->
         },
         cox_snell_r2,
         nagelkerke_r2,
-        iterations,
-        spss_iterations: spss_iterations.unwrap_or(iterations),
-        converged,
+        iterations: fit.iterations,
+        spss_iterations: fit.spss_iterations.unwrap_or(fit.iterations),
+        converged: fit.converged,
         fitted,
         used_rows,
         classification,
-    })
+    }
+}
+
+/// SPSS's "Classification Table" of fitted probabilities against 0/1 outcomes.
+fn classify(fitted: &[f64], y: &[u8], cut: f64) -> Classification {
+    let mut counts = [[0u64; 2]; 2];
+    for (f, &yi) in fitted.iter().zip(y) {
+        counts[yi as usize][usize::from(*f > cut)] += 1;
+    }
+    let pc = |row: [u64; 2], j: usize| {
+        let t = row[0] + row[1];
+        if t == 0 {
+            f64::NAN
+        } else {
+            100.0 * row[j] as f64 / t as f64
+        }
+    };
+    Classification {
+        cut,
+        counts,
+        percent_correct: [pc(counts[0], 0), pc(counts[1], 1)],
+        overall_percent: 100.0 * (counts[0][0] + counts[1][1]) as f64 / fitted.len() as f64,
+    }
 }
 
 /// Rule 4 of [`logit`]: pivoted Cholesky of the predictors' correlation matrix.

@@ -1,15 +1,30 @@
-//! `vestib dhi`: score a file of DHI answers ([`crate::dhi`]), print the severity
-//! distribution and subscale means, and write one row of scores per participant.
+//! `vestib dhi`: score a file of DHI answers, print the severity distribution, and
+//! write one row of scores per participant.
 
-use crate::cli::DhiArgs;
-use crate::commands::CmdResult;
+use super::CmdResult;
+use crate::output::dhi::write_scores_csv;
 use crate::output::text_table::TextTable;
-use crate::study::dhi;
+use crate::study::dhi::{self, Scale, SeverityBands};
+use std::path::PathBuf;
 
-pub fn run(a: &DhiArgs) -> CmdResult {
-    let scale: dhi::Scale = a.scale.parse().map_err(|e| format!("--scale: {e}"))?;
-    let bands = crate::study::report::parse_bands(&a.bands)?;
-    let scored = dhi::score_file(&a.file, scale, &bands).map_err(|e| e.to_string())?;
+/// What `vestib dhi` was asked.
+#[derive(Clone, Debug)]
+pub struct Dhi {
+    /// The answers (wide or long CSV).
+    pub file: PathBuf,
+    /// The answer scale.
+    pub scale: Scale,
+    /// The severity bands.
+    pub bands: SeverityBands,
+    /// Where to write the scores, if anywhere.
+    pub out: Option<PathBuf>,
+    /// Print the scores and summary as JSON.
+    pub json: bool,
+}
+
+/// Score, warn about what is missing, write, summarise.
+pub fn run(a: &Dhi) -> CmdResult {
+    let scored = dhi::score_file(&a.file, a.scale, &a.bands).map_err(|e| e.to_string())?;
     for w in &scored.warnings {
         eprintln!("warning: {}: {w}", a.file.display());
     }
@@ -22,15 +37,12 @@ pub fn run(a: &DhiArgs) -> CmdResult {
         );
     }
     if let Some(out) = &a.out {
-        crate::output::dhi::write_scores_csv(out, &scored.scores).map_err(|e| e.to_string())?;
+        write_scores_csv(out, &scored.scores).map_err(|e| e.to_string())?;
     }
-    let summary = dhi::summary(&scored.scores, &bands);
+    let summary = dhi::summary(&scored.scores, &a.bands);
     if a.json {
         let v = serde_json::json!({"scores": scored.scores, "summary": summary});
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        println!("{v:#}");
         return Ok(());
     }
     let mut t = TextTable::new(

@@ -1,44 +1,16 @@
-//! `vestib stats describe|spearman|logit|chi2`: the [`crate::stats`] analyses on any
-//! CSV, printed as SPSS lays them out (tables "Descriptive Statistics",
-//! "Correlations", "Variables in the Equation", "Hosmer and Lemeshow Test",
-//! "Chi-Square Tests") or as JSON with fixed keys.
+//! Statistics as SPSS's output viewer lays them out ("Descriptive Statistics",
+//! "Correlations", "Variables in the Equation", "Omnibus Tests of Model Coefficients",
+//! "Model Summary", "Hosmer and Lemeshow Test", "Crosstabulation", "Chi-Square
+//! Tests"), and as JSON with fixed keys for other tools.
 
-use crate::cli::{StatsArgs, StatsTest};
-use crate::commands::CmdResult;
-use crate::output::text_table::{spss, TextTable};
+use super::text_table::{spss, TextTable};
+use crate::study::analysis::{ColumnSummary, SpearmanPair};
 use crate::study::stats;
-use crate::table::Table;
-use serde_json::json;
-use std::time::Instant;
+use serde_json::{json, Value};
 
-pub fn run(a: &StatsArgs) -> CmdResult {
-    let t0 = Instant::now();
-    let table = Table::read(&a.file)?;
-    let read_s = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    let out = match a.test {
-        StatsTest::Describe => describe(&table, a),
-        StatsTest::Spearman => spearman(&table, a),
-        StatsTest::Logit => logit(&table, a),
-        StatsTest::Chi2 => chi2(&table, a),
-    }?;
-    let fit_s = t1.elapsed().as_secs_f64();
-    print!("{out}");
-    if a.timings {
-        eprintln!(
-            "timings: read {read_s:.3} s ({} rows), analysis {fit_s:.3} s",
-            table.len()
-        );
-    }
-    Ok(())
-}
-
-fn need_y(a: &StatsArgs) -> Result<&str, String> {
-    a.y.as_deref()
-        .ok_or_else(|| format!("vestib stats {:?}: --y COLUMN is required", a.test).to_lowercase())
-}
-
-fn describe(t: &Table, a: &StatsArgs) -> Result<String, String> {
+/// The numeric columns' "Descriptive Statistics" table, then a frequency table per text
+/// column.
+pub fn describe_tables(columns: &[ColumnSummary]) -> String {
     let mut numeric = TextTable::new(
         "Descriptive Statistics",
         &[
@@ -52,77 +24,28 @@ fn describe(t: &Table, a: &StatsArgs) -> Result<String, String> {
             "Median",
         ],
     );
-    let mut json_vars = Vec::new();
     let mut freq_tables = Vec::new();
-    for name in &a.x {
-        let c = t.column(name)?;
-        match t.numeric_at(c) {
-            Ok(v) => {
-                let d = stats::describe(&v).map_err(|e| format!("`{name}`: {e}"))?;
-                numeric.row(vec![
-                    t.headers[c].clone(),
-                    d.n.to_string(),
-                    d.missing.to_string(),
-                    spss(d.min, 3),
-                    spss(d.max, 3),
-                    spss(d.mean, 3),
-                    d.sd.map_or(".".into(), |s| spss(s, 3)),
-                    spss(d.median, 3),
-                ]);
-                json_vars.push(json!({"name": t.headers[c], "descriptives": d}));
-            }
-            Err(_) => {
-                let values = t.text(name)?;
-                let f = stats::frequencies(&values);
-                let mut ft = TextTable::new(
-                    &t.headers[c],
-                    &[
-                        "",
-                        "Frequency",
-                        "Percent",
-                        "Valid Percent",
-                        "Cumulative Percent",
-                    ],
-                );
-                for r in &f {
-                    ft.row(vec![
-                        if r.value.is_empty() {
-                            "Missing".into()
-                        } else {
-                            r.value.clone()
-                        },
-                        r.count.to_string(),
-                        format!("{:.1}", r.percent),
-                        if r.value.is_empty() {
-                            String::new()
-                        } else {
-                            format!("{:.1}", r.valid_percent)
-                        },
-                        if r.value.is_empty() {
-                            String::new()
-                        } else {
-                            format!("{:.1}", r.cumulative_percent)
-                        },
-                    ]);
-                }
-                ft.row(vec![
-                    "Total".into(),
-                    values.len().to_string(),
-                    "100.0".into(),
-                    String::new(),
-                    String::new(),
-                ]);
-                freq_tables.push(ft.render());
-                json_vars.push(json!({"name": t.headers[c], "frequencies": f}));
-            }
+    for c in columns {
+        match c {
+            ColumnSummary::Numeric {
+                name,
+                descriptives: d,
+            } => numeric.row(vec![
+                name.clone(),
+                d.n.to_string(),
+                d.missing.to_string(),
+                spss(d.min, 3),
+                spss(d.max, 3),
+                spss(d.mean, 3),
+                d.sd.map_or(".".into(), |s| spss(s, 3)),
+                spss(d.median, 3),
+            ]),
+            ColumnSummary::Text {
+                name,
+                frequencies,
+                total,
+            } => freq_tables.push(frequency_table(name, frequencies, *total).render()),
         }
-    }
-    if a.json {
-        return Ok(format!(
-            "{}\n",
-            serde_json::to_string_pretty(&json!({ "variables": json_vars }))
-                .map_err(|e| e.to_string())?
-        ));
     }
     let mut out = String::new();
     if !numeric.rows.is_empty() {
@@ -132,48 +55,82 @@ fn describe(t: &Table, a: &StatsArgs) -> Result<String, String> {
         out.push('\n');
         out.push_str(&f);
     }
-    Ok(out)
+    out
 }
 
-/// Spearman of each --x with --y, on the pairs where both are present.
-pub fn spearman_pairs(
-    t: &Table,
-    xs: &[String],
-    y: &str,
-    permutations: Option<usize>,
-    seed: u64,
-) -> Result<Vec<(String, stats::Spearman, Option<stats::PermutationP>)>, String> {
-    let yv = t.numeric(y)?;
-    let mut out = Vec::new();
-    for x in xs {
-        let xv = t.numeric(x)?;
-        let r = stats::spearman(&xv, &yv).map_err(|e| format!("{x} vs {y}: {e}"))?;
-        let perm = match permutations {
-            Some(n) => Some(
-                stats::spearman_permutation(&xv, &yv, n, seed)
-                    .map_err(|e| format!("{x} vs {y}: {e}"))?,
-            ),
-            None => None,
+/// SPSS's FREQUENCIES table of one text column.
+fn frequency_table(name: &str, f: &[stats::Frequency], total: usize) -> TextTable {
+    let mut ft = TextTable::new(
+        name,
+        &[
+            "",
+            "Frequency",
+            "Percent",
+            "Valid Percent",
+            "Cumulative Percent",
+        ],
+    );
+    for r in f {
+        let missing = r.value.is_empty();
+        let valid = |v: f64| {
+            if missing {
+                String::new()
+            } else {
+                format!("{v:.1}")
+            }
         };
-        out.push((t.headers[t.column(x)?].clone(), r, perm));
+        ft.row(vec![
+            if missing {
+                "Missing".into()
+            } else {
+                r.value.clone()
+            },
+            r.count.to_string(),
+            format!("{:.1}", r.percent),
+            valid(r.valid_percent),
+            valid(r.cumulative_percent),
+        ]);
     }
-    Ok(out)
+    ft.row(vec![
+        "Total".into(),
+        total.to_string(),
+        "100.0".into(),
+        String::new(),
+        String::new(),
+    ]);
+    ft
+}
+
+/// The JSON of `vestib stats describe --json`.
+pub fn describe_json(columns: &[ColumnSummary]) -> Value {
+    let vars: Vec<Value> = columns
+        .iter()
+        .map(|c| match c {
+            ColumnSummary::Numeric { name, descriptives } => {
+                json!({"name": name, "descriptives": descriptives})
+            }
+            ColumnSummary::Text {
+                name, frequencies, ..
+            } => json!({"name": name, "frequencies": frequencies}),
+        })
+        .collect();
+    json!({ "variables": vars })
 }
 
 /// The SPSS "Correlations" table (Spearman's rho) of several variables with one.
-pub fn spearman_table(
-    y: &str,
-    results: &[(String, stats::Spearman, Option<stats::PermutationP>)],
-) -> TextTable {
+pub fn spearman_table(y: &str, results: &[SpearmanPair]) -> TextTable {
     let mut headers = vec!["Spearman's rho".to_string(), String::new()];
-    headers.extend(results.iter().map(|(x, _, _)| x.clone()));
+    headers.extend(results.iter().map(|r| r.x.clone()));
     let mut tt = TextTable {
         title: "Correlations".into(),
         headers,
         ..TextTable::default()
     };
     let cells = |f: &dyn Fn(&stats::Spearman, &Option<stats::PermutationP>) -> String| {
-        results.iter().map(|(_, r, p)| f(r, p)).collect::<Vec<_>>()
+        results
+            .iter()
+            .map(|r| f(&r.result, &r.permutation))
+            .collect::<Vec<_>>()
     };
     let mut row = |label: &str, first: &str, v: Vec<String>| {
         let mut r = vec![first.to_string(), label.to_string()];
@@ -182,7 +139,7 @@ pub fn spearman_table(
     };
     row("Correlation Coefficient", y, cells(&|r, _| spss(r.r, 3)));
     row("Sig. (2-tailed)", "", cells(&|r, _| spss(r.p, 3)));
-    if results.iter().any(|(_, _, p)| p.is_some()) {
+    if results.iter().any(|r| r.permutation.is_some()) {
         row(
             "Sig. (permutation)",
             "",
@@ -190,7 +147,7 @@ pub fn spearman_table(
         );
     }
     row("N", "", cells(&|r, _| r.n.to_string()));
-    if let Some((_, _, Some(p))) = results.first() {
+    if let Some(p) = results.first().and_then(|r| r.permutation.as_ref()) {
         tt.note(if p.exact {
             "Permutation p: exact, over all orderings.".to_string()
         } else {
@@ -203,30 +160,24 @@ pub fn spearman_table(
     tt
 }
 
-fn spearman(t: &Table, a: &StatsArgs) -> Result<String, String> {
-    let y = need_y(a)?;
-    let results = spearman_pairs(t, &a.x, y, a.permutations, a.seed)?;
-    if a.json {
-        let obj = |(x, r, p): &(String, stats::Spearman, Option<stats::PermutationP>)| {
-            let mut o = json!({"x": x, "y": y, "n": r.n, "r": r.r, "p": r.p});
-            if let Some(p) = p {
-                o["permutation_p"] = json!(p.p);
-                o["permutations"] = json!(p.resamples);
-                o["exact"] = json!(p.exact);
-            }
-            o
-        };
-        let v = if results.len() == 1 {
-            obj(&results[0])
-        } else {
-            serde_json::Value::Array(results.iter().map(obj).collect())
-        };
-        return Ok(format!(
-            "{}\n",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        ));
+/// The JSON of `vestib stats spearman --json`: one object, or an array for several
+/// `--x` columns.
+pub fn spearman_json(y: &str, results: &[SpearmanPair]) -> Value {
+    let obj = |r: &SpearmanPair| {
+        let s = &r.result;
+        let mut o = json!({"x": r.x, "y": y, "n": s.n, "r": s.r, "p": s.p});
+        if let Some(p) = &r.permutation {
+            o["permutation_p"] = json!(p.p);
+            o["permutations"] = json!(p.resamples);
+            o["exact"] = json!(p.exact);
+        }
+        o
+    };
+    if results.len() == 1 {
+        obj(&results[0])
+    } else {
+        Value::Array(results.iter().map(obj).collect())
     }
-    Ok(spearman_table(y, &results).render())
 }
 
 /// The logit's coefficient table in SPSS's "Variables in the Equation" layout.
@@ -358,61 +309,24 @@ pub fn logit_summary_tables(fit: &stats::Logit, hl: Option<&stats::HosmerLemesho
     out
 }
 
-/// The logit of --y on --x with its Hosmer-Lemeshow test, rows with a missing value
-/// dropped.
-pub fn fit_logit(
-    t: &Table,
-    xs: &[String],
-    y: &str,
-    event: Option<&str>,
-    hl_groups: usize,
-) -> Result<(stats::Logit, Result<stats::HosmerLemeshow, String>), String> {
-    use rayon::prelude::*;
-    let yv = t.binary(y, event)?;
-    // Columns parse independently: in parallel (a million rows of text each).
-    let cols: Vec<Vec<f64>> = xs
-        .par_iter()
-        .map(|x| t.numeric(x))
-        .collect::<Result<_, _>>()?;
-    let names: Vec<String> = xs
-        .iter()
-        .map(|x| t.column(x).map(|c| t.headers[c].clone()))
-        .collect::<Result<_, _>>()?;
-    let fit = stats::logit(&yv, &cols, &names, stats::LogitOptions::default())
-        .map_err(|e| format!("logistic regression of `{y}`: {e}"))?;
-    let used: Vec<usize> = (0..yv.len())
-        .filter(|&i| !yv[i].is_nan() && cols.iter().all(|c| !c[i].is_nan()))
-        .collect();
-    let y_used: Vec<f64> = used.iter().map(|&i| yv[i]).collect();
-    let hl = stats::hosmer_lemeshow(&y_used, &fit.fitted, hl_groups).map_err(|e| e.to_string());
-    Ok((fit, hl))
-}
-
-fn logit(t: &Table, a: &StatsArgs) -> Result<String, String> {
-    let y = need_y(a)?;
-    let (fit, hl) = fit_logit(t, &a.x, y, a.event.as_deref(), a.hl_groups)?;
-    if a.json {
-        let v = logit_json(&fit, hl.as_ref().ok());
-        return Ok(format!(
-            "{}\n",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        ));
-    }
+/// `vestib stats logit`: the rows left out, the model tables, the Hosmer-Lemeshow
+/// test (or why it was not computed) and the coefficients.
+pub fn logit_report(fit: &crate::study::analysis::LogitFit, rows: usize) -> String {
+    let (f, hl) = (&fit.fit, &fit.hosmer_lemeshow);
     let mut out = String::new();
-    if fit.dropped > 0 {
+    if f.dropped > 0 {
         out.push_str(&format!(
             "{} of {} rows left out (a missing value in --y or an --x column).\n\n",
-            fit.dropped,
-            t.len()
+            f.dropped, rows
         ));
     }
-    out.push_str(&logit_summary_tables(&fit, hl.as_ref().ok()));
-    if let Err(e) = &hl {
+    out.push_str(&logit_summary_tables(f, hl.as_ref().ok()));
+    if let Err(e) = hl {
         out.push_str(&format!("\nHosmer and Lemeshow Test: not computed: {e}\n"));
     }
     out.push('\n');
-    out.push_str(&logit_table(&fit).render());
-    Ok(out)
+    out.push_str(&logit_table(f).render());
+    out
 }
 
 /// The JSON keys of `vestib stats logit --json`.
@@ -430,17 +344,6 @@ pub fn logit_json(fit: &stats::Logit, hl: Option<&stats::HosmerLemeshow>) -> ser
         "iterations": fit.iterations,
         "hosmer_lemeshow": hl.map(|h| json!({"chi2": h.chi2, "df": h.df, "p": h.p})),
     })
-}
-
-/// Crosstab of two text columns and its chi-square tests.
-pub fn crosstab_tests(
-    t: &Table,
-    x: &str,
-    y: &str,
-) -> Result<(stats::Crosstab, stats::ChiSquareTests), String> {
-    let ct = stats::crosstab(&t.text(x)?, &t.text(y)?);
-    let tests = stats::chi_square(&ct.counts).map_err(|e| format!("{x} by {y}: {e}"))?;
-    Ok((ct, tests))
 }
 
 /// SPSS's "Crosstabulation" and "Chi-Square Tests" tables.
@@ -562,27 +465,4 @@ pub fn chi2_json(ct: &stats::Crosstab, r: &stats::ChiSquareTests) -> serde_json:
         "rows": ct.row_labels, "columns": ct.col_labels, "counts": ct.counts,
         "warning": r.warning,
     })
-}
-
-fn chi2(t: &Table, a: &StatsArgs) -> Result<String, String> {
-    let y = need_y(a)?;
-    if a.x.len() != 1 {
-        return Err(format!(
-            "vestib stats chi2: --x takes one column (got {}: {})",
-            a.x.len(),
-            a.x.join(",")
-        ));
-    }
-    let x = &a.x[0];
-    let (ct, r) = crosstab_tests(t, x, y)?;
-    if a.json {
-        return Ok(format!(
-            "{}\n",
-            serde_json::to_string_pretty(&chi2_json(&ct, &r)).map_err(|e| e.to_string())?
-        ));
-    }
-    if let Some(w) = &r.warning {
-        eprintln!("warning: {w}");
-    }
-    Ok(chi2_tables(x, y, &ct, &r))
 }
