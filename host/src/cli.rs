@@ -448,8 +448,9 @@ pub struct ReplayArgs {
     /// recording). Default: both labyrinths, lumped cupulae, no otoconia.
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// Head-motion method (auto: fusion with a gyroscope, else tilt).
-    #[arg(long, value_enum, default_value_t = Method::Auto)]
+    /// Head-motion method: auto (fusion with a gyroscope, else tilt), tilt, pendulum,
+    /// fusion.
+    #[arg(long, default_value = "auto", value_parser = parse_from_str::<Method>)]
     pub method: Method,
     /// Per-axis raw reading at 0 g, overriding the file's metadata.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
@@ -521,6 +522,37 @@ pub struct InputArgs {
     pub delimiter: Option<u8>,
 }
 
+/// The calibration flags over a recording's or a stream's own metadata (shared by
+/// `motion`, `replay` and `stream`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct CalibrationArgs {
+    /// Per-axis raw reading at 0 g, in the accelerometer unit (V or counts),
+    /// overriding the file's metadata.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
+    pub acc_offset: Option<[f64; 3]>,
+    /// Per-axis raw change per g, in the accelerometer unit per g (e.g. V/g),
+    /// overriding the file's metadata.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
+    pub acc_sensitivity: Option<[f64; 3]>,
+    /// Sensor axes onto the head frame (x nasal, y left, z up), e.g. `+x,-z,+y`.
+    /// Default: the file's placement, else identity.
+    #[arg(long, value_name = "REMAP", allow_hyphen_values = true)]
+    pub placement: Option<String>,
+}
+
+impl CalibrationArgs {
+    /// These flags with the units of `input` over a recording's metadata.
+    pub fn overrides(&self, input: &InputArgs) -> crate::motion::CalibrationOverrides {
+        crate::motion::CalibrationOverrides {
+            acc_unit: input.acc_unit,
+            gyro_unit: input.gyro_unit,
+            acc_offset: self.acc_offset,
+            acc_sensitivity: self.acc_sensitivity,
+            placement: self.placement.clone(),
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct MotionArgs {
     /// The recording: vestib CSV, a delimited IMU file (CSV/TSV/...), or WAV with a
@@ -529,7 +561,7 @@ pub struct MotionArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Estimator: auto (fusion with a gyroscope, else tilt), tilt, pendulum, fusion.
-    #[arg(long, value_enum, default_value_t = Method::Auto)]
+    #[arg(long, default_value = "auto", value_parser = parse_from_str::<Method>)]
     pub method: Method,
     /// Output CSV. Default: <FILE stem>.motion.csv next to the input.
     #[arg(long, short)]
@@ -537,15 +569,8 @@ pub struct MotionArgs {
     /// Also draw angle and angular velocity over time into this PNG or SVG.
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
-    /// Per-axis raw reading at 0 g (acc unit), overriding the file's metadata.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_offset: Option<[f64; 3]>,
-    /// Per-axis raw change per g (e.g. V/g), overriding the file's metadata.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_sensitivity: Option<[f64; 3]>,
-    /// Sensor axes onto the head frame (x nasal, y left, z up), e.g. `+x,-z,+y`.
-    #[arg(long, value_name = "REMAP", allow_hyphen_values = true)]
-    pub placement: Option<String>,
+    #[command(flatten)]
+    pub calibration: CalibrationArgs,
     /// Pendulum: pivot-to-sensor radius R_P, m. Default: the file's `pivot_radius_m`,
     /// else 0.20.
     #[arg(long, value_name = "M")]
@@ -668,6 +693,125 @@ fn dhi_scale_and_bands(
     let scale = scale.parse().map_err(|e| format!("--scale: {e}"))?;
     let bands = bands.parse().map_err(|e| format!("--bands: {e}"))?;
     Ok((scale, bands))
+}
+
+/// Three column names or numbers, `X,Y,Z`.
+fn columns3(flag: &str, s: &str) -> Result<[crate::recording::ColumnSpec; 3], String> {
+    let parts: Vec<crate::recording::ColumnSpec> = s
+        .split(',')
+        .map(|p| crate::recording::ColumnSpec::parse(p.trim()))
+        .collect();
+    <[crate::recording::ColumnSpec; 3]>::try_from(parts)
+        .map_err(|_| format!("--{flag} `{s}`: expected three columns separated by commas"))
+}
+
+/// The reading options of the input flags.
+pub fn read_options(a: &InputArgs) -> Result<crate::recording::ReadOptions, String> {
+    Ok(crate::recording::ReadOptions {
+        delimited: crate::recording::DelimitedOptions {
+            acc: a.acc.as_deref().map(|s| columns3("acc", s)).transpose()?,
+            gyro: a.gyro.as_deref().map(|s| columns3("gyro", s)).transpose()?,
+            time: a.time.as_deref().map(crate::recording::ColumnSpec::parse),
+            acc_unit: a.acc_unit,
+            gyro_unit: a.gyro_unit,
+            time_unit: a.time_unit,
+            rate_hz: a.rate_hz,
+            delimiter: a.delimiter,
+        },
+    })
+}
+
+impl MotionArgs {
+    /// The validated settings of `vestib motion`.
+    pub fn settings(&self) -> Result<crate::commands::motion::Motion, String> {
+        Ok(crate::commands::motion::Motion {
+            file: self.file.clone(),
+            read: read_options(&self.input)?,
+            motion: crate::motion::MotionSettings {
+                method: self.method,
+                calibration: self.calibration.overrides(&self.input),
+                pivot_radius_m: self.pivot_radius_m,
+                point_radius_m: self.point_radius_m,
+                lowpass_hz: self.lowpass_hz,
+            },
+            out: self.out.clone(),
+            plot: self.plot.clone(),
+            json: self.json,
+        })
+    }
+}
+
+impl CalibrateArgs {
+    /// The validated settings of `vestib calibrate`.
+    pub fn settings(&self) -> Result<crate::commands::calibrate::Calibrate, String> {
+        Ok(crate::commands::calibrate::Calibrate {
+            file: self.file.clone(),
+            read: read_options(&self.input)?,
+            settings: crate::motion::calibration::SixPositionSettings {
+                acc_unit: self.input.acc_unit,
+                block_len: self.block_len,
+                max_std_g: self.max_std_g,
+            },
+            json: self.json,
+        })
+    }
+}
+
+impl SynthArgs {
+    /// The validated settings of `vestib synth maneuver`.
+    pub fn settings(&self) -> Result<crate::commands::synth::SynthManeuver, String> {
+        if !(self.pivot_radius_m >= 0.0 && self.pivot_radius_m < 2.0) {
+            return Err(format!(
+                "--pivot-radius-m {}: expected 0 <= R < 2 m",
+                self.pivot_radius_m
+            ));
+        }
+        let mut options = crate::synth::ManeuverOptions {
+            side: self.side,
+            preset: self.preset.clone(),
+            params: Vec::new(),
+        };
+        for (key, v) in [("hold_s", self.hold_s), ("transition_s", self.transition_s)] {
+            if let Some(v) = v {
+                options.params.push((key.into(), v.to_string()));
+            }
+        }
+        options.params.extend(self.params.iter().cloned());
+        Ok(crate::commands::synth::SynthManeuver {
+            name: self.name,
+            sensor: crate::synth::SensorModel {
+                rate_hz: self.rate_hz,
+                acc_unit: self.acc_unit,
+                offset_error_g: self.offset_error_g,
+                gain_error: self.gain_error,
+                noise_g: self.noise_g,
+                drift_g_per_s: self.drift_g_per_s,
+                gyro: self.gyro,
+                gyro_noise_dps: self.gyro_noise_dps,
+                seed: self.seed,
+                ..Default::default()
+            },
+            options,
+            pivot_radius_m: self.pivot_radius_m,
+            out: self.out.clone(),
+        })
+    }
+}
+
+impl SynthCohortArgs {
+    /// The settings of `vestib synth cohort` (checked when it runs).
+    pub fn settings(&self) -> crate::commands::synth::SynthCohort {
+        crate::commands::synth::SynthCohort {
+            settings: crate::study::cohort::CohortSettings {
+                n: self.n,
+                seed: self.seed,
+                days: self.days,
+                epoch_s: self.epoch_s,
+            },
+            gzip: self.gzip,
+            out_dir: self.out_dir.clone(),
+        }
+    }
 }
 
 impl StudyArgs {
@@ -797,7 +941,7 @@ impl CountsArgs {
             settings: crate::study::counts::CountsSettings {
                 epoch_s: self.epoch_s,
                 axis_order: self.axis_order,
-                read: crate::commands::read_options(&self.input)?,
+                read: read_options(&self.input)?,
             },
             out: self.out.clone(),
             json: self.json,

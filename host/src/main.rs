@@ -6,10 +6,12 @@ use vestib::commands;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Motion(a) => commands::motion(a),
-        Command::Synth(SynthCommand::Maneuver(a)) => commands::synth(a),
-        Command::Synth(SynthCommand::Cohort(a)) => vestib::study::cohort::run(a),
-        Command::Calibrate(a) => commands::calibrate(a),
+        Command::Motion(a) => a.settings().and_then(|s| commands::motion::run(&s)),
+        Command::Synth(SynthCommand::Maneuver(a)) => {
+            a.settings().and_then(|s| commands::synth::maneuver(&s))
+        }
+        Command::Synth(SynthCommand::Cohort(a)) => commands::synth::cohort(&a.settings()),
+        Command::Calibrate(a) => a.settings().and_then(|s| commands::calibrate::run(&s)),
         Command::Simulate(a) => vestib::sim_commands::simulate(a),
         Command::Replay(a) => vestib::sim_commands::replay(a),
         Command::Convergence(a) => vestib::sim_commands::convergence(a),

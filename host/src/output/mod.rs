@@ -2,9 +2,11 @@
 //! SPSS lays them out, CSV, JSON, PNG/SVG plots, VTK files). The library modules
 //! compute; these modules only format and write.
 
+pub mod cohort;
 pub mod counts;
 pub mod dhi;
 pub mod epochs;
+pub mod motion;
 pub mod plot;
 pub mod stats;
 pub mod study;

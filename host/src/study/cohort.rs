@@ -1,4 +1,4 @@
-//! `vestib synth cohort`: a demonstration PA/dizziness study with a known effect, in the
+//! A demonstration PA/dizziness study (`vestib synth cohort`) with a known effect, in the
 //! shape of the thesis' Contribution VI (52 young women, a hip-worn ActiGraph for seven
 //! days, the Portuguese DHI for those who report dizziness).
 //!
@@ -24,148 +24,168 @@
 //!   thesis: physical most affected, then functional, then emotional).
 //! - Sport impact (high/low) is drawn independently of everything: no effect.
 
-use crate::cli::SynthCohortArgs;
-use crate::commands::CmdResult;
+use crate::study::dhi::{subscale_of, Subscale, N_ITEMS};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Gamma, Normal};
-use std::io::Write;
-use std::path::Path;
+use vestib_firmware::epochs::CutPoints;
 
-/// Axis-1 counts per minute inside each Troiano 2008 class (lower, upper inclusive).
-const SEDENTARY: (u32, u32) = (0, 99);
-const LIGHT: (u32, u32) = (100, 2019);
-const MODERATE: (u32, u32) = (2020, 5998);
-const VIGOROUS: (u32, u32) = (5999, 9500);
+/// The top of the vigorous class in the cohort, counts/min (a hip-worn ActiGraph's
+/// counts when running stay below 10 000).
+const VIGOROUS_MAX: u32 = 9500;
+
+/// Axis-1 counts per minute inside each Troiano 2008 class (lower, upper inclusive),
+/// from [`CutPoints::TROIANO_2008`]: sedentary, light, moderate, vigorous.
+fn class_ranges() -> [(u32, u32); 4] {
+    let c = CutPoints::TROIANO_2008;
+    [
+        (0, c.light_min - 1),
+        (c.light_min, c.moderate_min - 1),
+        (c.moderate_min, c.vigorous_min - 1),
+        (c.vigorous_min, VIGOROUS_MAX),
+    ]
+}
+
+/// How big a cohort and how its files look.
+#[derive(Clone, Copy, Debug)]
+pub struct CohortSettings {
+    /// Participants.
+    pub n: usize,
+    /// Random seed: the same seed gives the same cohort.
+    pub seed: u64,
+    /// Days of recording per participant.
+    pub days: usize,
+    /// Epoch length of the epoch files, s: 60 or 5.
+    pub epoch_s: u32,
+}
+
+impl CohortSettings {
+    /// Checks the settings: at least one participant, 60 s or 5 s epochs.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.n == 0 {
+            return Err("--n 0: the cohort needs at least one participant".into());
+        }
+        if self.epoch_s != 5 && self.epoch_s != 60 {
+            return Err(format!(
+                "--epoch-s {}: use 60 (one count per minute) or 5 (the thesis' epochs)",
+                self.epoch_s
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// What was generated for one participant.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TruthRow {
+    /// `P01`, `P02`, ...
     pub id: String,
     /// Mean worn minutes per day over the days with at least 8 h of wear.
     pub sedentary_min_per_day: f64,
+    /// See `sedentary_min_per_day`.
     pub light_min_per_day: f64,
+    /// See `sedentary_min_per_day`.
     pub moderate_min_per_day: f64,
+    /// See `sedentary_min_per_day`.
     pub vigorous_min_per_day: f64,
+    /// Days with at least 8 h of wear.
     pub valid_days: usize,
+    /// `yes` or `no`.
     pub dizziness: String,
     /// Empty when the DHI was not administered (no dizziness).
     pub dhi_total: Option<u32>,
 }
 
+/// One generated participant.
+#[derive(Clone, Debug)]
+pub struct Participant {
+    /// What was generated, for checking the pipeline.
+    pub truth: TruthRow,
+    /// Age, years.
+    pub age_years: i32,
+    /// Body-mass index, kg/m^2.
+    pub bmi_kg_m2: f64,
+    /// `high` or `low`.
+    pub sport_impact: &'static str,
+    /// The 25 answers (pt5 scale) of the participants with dizziness.
+    pub dhi_answers: Option<[u8; N_ITEMS]>,
+    /// Axis-1 counts of every minute of the recording, from Monday 00:00.
+    pub minutes: Vec<u32>,
+}
+
 /// Minutes of each class in one day: (sedentary, light, moderate, vigorous).
 type DayPlan = [usize; 4];
 
-pub fn run(a: &SynthCohortArgs) -> CmdResult {
-    if a.n == 0 {
-        return Err("--n 0: the cohort needs at least one participant".into());
-    }
-    if a.epoch_s != 5 && a.epoch_s != 60 {
-        return Err(format!(
-            "--epoch-s {}: use 60 (one count per minute) or 5 (the thesis' epochs)",
-            a.epoch_s
-        ));
-    }
-    let epochs_dir = a.out_dir.join("epochs");
-    std::fs::create_dir_all(&epochs_dir)
-        .map_err(|e| format!("{}: cannot create: {e}", epochs_dir.display()))?;
-    let mut rng = StdRng::seed_from_u64(a.seed);
-    let mut info = String::from("id,age_years,bmi_kg_m2,sport_impact,dizziness\n");
-    let mut dhi = String::from("id");
-    for i in 1..=25 {
-        dhi.push_str(&format!(",dhi{i}"));
-    }
-    dhi.push('\n');
-    let mut truth = Vec::new();
-    let width = a.n.to_string().len().max(2);
-    for p in 0..a.n {
+/// Generates the cohort participant by participant, handing each to `emit` (which
+/// writes its files) so that only one recording is in memory at a time.
+pub fn generate<E>(
+    s: &CohortSettings,
+    mut emit: impl FnMut(Participant) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut rng = StdRng::seed_from_u64(s.seed);
+    let width = s.n.to_string().len().max(2);
+    for p in 0..s.n {
         let id = format!("P{:0width$}", p + 1);
-        let light = normal(&mut rng, 300.0, 60.0).clamp(120.0, 480.0);
-        let moderate = normal(&mut rng, 30.0, 12.0).clamp(5.0, 80.0);
-        let vigorous: f64 = Gamma::new(2.0, 2.5).expect("valid gamma").sample(&mut rng);
-        let vigorous = vigorous.min(30.0);
-        let plans: Vec<(DayPlan, usize)> = (0..a.days)
-            .map(|_| day_plan(&mut rng, light, moderate, vigorous))
-            .collect();
-        let valid: Vec<&DayPlan> = plans
-            .iter()
-            .filter(|(_, wear)| *wear >= 8 * 60)
-            .map(|(d, _)| d)
-            .collect();
-        let mean = |k: usize| {
-            if valid.is_empty() {
-                f64::NAN
-            } else {
-                valid.iter().map(|d| d[k] as f64).sum::<f64>() / valid.len() as f64
-            }
-        };
-        let (v_mean, l_mean) = (mean(3), mean(1));
-        let logit = 1.0 + 0.16 * (v_mean - 5.0) - 0.004 * (l_mean - 300.0);
-        let dizzy = rng.gen::<f64>() < 1.0 / (1.0 + (-logit).exp());
-        let age = rng.gen_range(19..=34);
-        let bmi = normal(&mut rng, 21.3, 1.9);
-        let impact = if rng.gen::<bool>() { "high" } else { "low" };
-        info.push_str(&format!(
-            "{id},{age},{bmi:.1},{impact},{}\n",
-            if dizzy { "yes" } else { "no" }
-        ));
-        let mut dhi_total = None;
-        if dizzy {
-            let total = (10.0 + 1.5 * (v_mean - 5.0) - 0.04 * (l_mean - 300.0)
-                + normal(&mut rng, 0.0, 4.0))
+        emit(participant(&mut rng, id, s.days))?;
+    }
+    Ok(())
+}
+
+/// One participant's activity, dizziness, DHI answers and minutes, in the draw order
+/// that fixes the cohort of a seed.
+fn participant(rng: &mut StdRng, id: String, days: usize) -> Participant {
+    let light = normal(rng, 300.0, 60.0).clamp(120.0, 480.0);
+    let moderate = normal(rng, 30.0, 12.0).clamp(5.0, 80.0);
+    let vigorous: f64 = Gamma::new(2.0, 2.5).expect("valid gamma").sample(rng);
+    let vigorous = vigorous.min(30.0);
+    let plans: Vec<(DayPlan, usize)> = (0..days)
+        .map(|_| day_plan(rng, light, moderate, vigorous))
+        .collect();
+    let valid: Vec<&DayPlan> = plans
+        .iter()
+        .filter(|(_, wear)| *wear >= 8 * 60)
+        .map(|(d, _)| d)
+        .collect();
+    let mean = |k: usize| {
+        if valid.is_empty() {
+            f64::NAN
+        } else {
+            valid.iter().map(|d| d[k] as f64).sum::<f64>() / valid.len() as f64
+        }
+    };
+    let (v_mean, l_mean) = (mean(3), mean(1));
+    let logit = 1.0 + 0.16 * (v_mean - 5.0) - 0.004 * (l_mean - 300.0);
+    let dizzy = rng.gen::<f64>() < 1.0 / (1.0 + (-logit).exp());
+    let age_years = rng.gen_range(19..=34);
+    let bmi_kg_m2 = normal(rng, 21.3, 1.9);
+    let sport_impact = if rng.gen::<bool>() { "high" } else { "low" };
+    let (mut dhi_total, mut dhi_answers) = (None, None);
+    if dizzy {
+        let total = (10.0 + 1.5 * (v_mean - 5.0) - 0.04 * (l_mean - 300.0) + normal(rng, 0.0, 4.0))
             .round()
             .clamp(1.0, 60.0) as u32;
-            let answers = spread_dhi(&mut rng, total);
-            dhi.push_str(&id);
-            for v in answers {
-                dhi.push_str(&format!(",{v}"));
-            }
-            dhi.push('\n');
-            dhi_total = Some(total);
-        }
-        let path = epochs_dir.join(if a.gzip {
-            format!("{id}.csv.gz")
-        } else {
-            format!("{id}.csv")
-        });
-        write_epochs(&path, &mut rng, &plans, a.epoch_s, a.gzip)?;
-        truth.push(TruthRow {
-            id,
-            sedentary_min_per_day: mean(0),
-            light_min_per_day: l_mean,
-            moderate_min_per_day: mean(2),
-            vigorous_min_per_day: v_mean,
-            valid_days: valid.len(),
-            dizziness: if dizzy { "yes" } else { "no" }.into(),
-            dhi_total,
-        });
+        dhi_answers = Some(spread_dhi(rng, total));
+        dhi_total = Some(total);
     }
-    write_text(&a.out_dir.join("info.csv"), &info)?;
-    write_text(&a.out_dir.join("dhi.csv"), &dhi)?;
-    let truth_path = a.out_dir.join("truth.csv");
-    let mut w = csv::Writer::from_path(&truth_path)
-        .map_err(|e| format!("{}: {e}", truth_path.display()))?;
-    for t in &truth {
-        w.serialize(t)
-            .map_err(|e| format!("{}: {e}", truth_path.display()))?;
+    let minutes = week_minutes(rng, &plans);
+    let truth = TruthRow {
+        id,
+        sedentary_min_per_day: mean(0),
+        light_min_per_day: l_mean,
+        moderate_min_per_day: mean(2),
+        vigorous_min_per_day: v_mean,
+        valid_days: valid.len(),
+        dizziness: if dizzy { "yes" } else { "no" }.into(),
+        dhi_total,
+    };
+    Participant {
+        truth,
+        age_years,
+        bmi_kg_m2,
+        sport_impact,
+        dhi_answers,
+        minutes,
     }
-    w.flush()
-        .map_err(|e| format!("{}: {e}", truth_path.display()))?;
-    let dizzy = truth.iter().filter(|t| t.dizziness == "yes").count();
-    println!(
-        "{} participants ({} with dizziness, {:.1} %), {} days of {} s epochs each, seed {}",
-        a.n,
-        dizzy,
-        100.0 * dizzy as f64 / a.n as f64,
-        a.days,
-        a.epoch_s,
-        a.seed
-    );
-    println!(
-        "wrote {0}/epochs/, {0}/dhi.csv (pt5 scale), {0}/info.csv, {0}/truth.csv",
-        a.out_dir.display()
-    );
-    Ok(())
 }
 
 fn normal(rng: &mut StdRng, mean: f64, sd: f64) -> f64 {
@@ -195,9 +215,9 @@ fn day_plan(rng: &mut StdRng, light: f64, moderate: f64, vigorous: f64) -> (DayP
 /// DHI answers (0-4 each) summing to `total`, each point going to a non-full item with
 /// weight 3 (physical), 2 (functional) or 1 (emotional).
 fn spread_dhi(rng: &mut StdRng, total: u32) -> [u8; 25] {
-    let weight = |item: usize| match crate::study::dhi::subscale_of(item as u8) {
-        Some(crate::study::dhi::Subscale::Physical) => 3.0,
-        Some(crate::study::dhi::Subscale::Functional) => 2.0,
+    let weight = |item: usize| match subscale_of(item as u8) {
+        Some(Subscale::Physical) => 3.0,
+        Some(Subscale::Functional) => 2.0,
         _ => 1.0,
     };
     let mut a = [0u8; 25];
@@ -218,18 +238,13 @@ fn spread_dhi(rng: &mut StdRng, total: u32) -> [u8; 25] {
     a
 }
 
-/// A week of epochs: the recording starts on Monday 3 March 2014 at 00:00 (device
-/// clock); each day is worn from a random morning start for its wear minutes, the
+/// The minutes of the recording (it starts on Monday 3 March 2014 at 00:00, device
+/// clock): each day is worn from a random morning start for its wear minutes, the
 /// classes in blocks (vigorous and moderate in bouts of up to 20 min) in random order;
 /// sedentary minutes are never 0 for long inside wear, so only the unworn hours are
 /// non-wear.
-fn write_epochs(
-    path: &Path,
-    rng: &mut StdRng,
-    plans: &[(DayPlan, usize)],
-    epoch_s: u32,
-    gzip: bool,
-) -> CmdResult {
+fn week_minutes(rng: &mut StdRng, plans: &[(DayPlan, usize)]) -> Vec<u32> {
+    let ranges = class_ranges();
     let mut minutes: Vec<u32> = Vec::with_capacity(plans.len() * 1440);
     for (plan, wear) in plans {
         // Off by 23:00 at the latest, so every unworn stretch (also the last one, at
@@ -256,7 +271,7 @@ fn write_epochs(
         let mut day = vec![0u32; 1440];
         let mut t = start;
         for (class, len) in blocks {
-            let (lo, hi) = [SEDENTARY, LIGHT, MODERATE, VIGOROUS][class];
+            let (lo, hi) = ranges[class];
             for m in &mut day[t..t + len] {
                 // Sedentary minutes: 1-99 counts (a worn sensor is rarely at 0 for
                 // long; zero runs of 60 min would read as non-wear).
@@ -266,49 +281,7 @@ fn write_epochs(
         }
         minutes.extend(day);
     }
-    // ActiLife's epoch CSV export, as ActiLife 6.10 wrote the thesis' files: the ten
-    // header lines, a column header, one row per epoch. Axis 1 only (the vertical
-    // axis of a hip-worn GT1M; the cut points and Troiano's non-wear use it alone).
-    let mut text = format!(
-        "------------ Data File Created By ActiGraph GT1M ActiLife v6.10.2 Firmware v7.5.0 \
-         date format M/d/yyyy Filter Normal -----------\r\n\
-         Serial Number: VESTIBSYNTH\r\n\
-         Start Time 00:00:00\r\n\
-         Start Date 3/3/2014\r\n\
-         Epoch Period (hh:mm:ss) 00:{:02}:{:02}\r\n\
-         Download Time 00:00:00\r\n\
-         Download Date 3/{}/2014\r\n\
-         Current Memory Address: 0\r\n\
-         Current Battery Voltage: 4.10     Mode = 0\r\n\
-         --------------------------------------------------\r\n\
-         Axis1\r\n",
-        epoch_s / 60,
-        epoch_s % 60,
-        (3 + plans.len()).min(31)
-    );
-    let per_min = (60 / epoch_s) as usize;
-    for &c in &minutes {
-        // The minute's count over its epochs: equal shares, the remainder on the first
-        // epochs, so the minute sums back exactly.
-        for k in 0..per_min {
-            let share = c / per_min as u32 + u32::from((k as u32) < c % per_min as u32);
-            text.push_str(&format!("{share}\r\n"));
-        }
-    }
-    if gzip {
-        let file = std::fs::File::create(path)
-            .map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
-        let mut enc = flate2::write::GzEncoder::new(file, flate2::Compression::best());
-        enc.write_all(text.as_bytes())
-            .and_then(|_| enc.finish().map(|_| ()))
-            .map_err(|e| format!("{}: {e}", path.display()))
-    } else {
-        write_text(path, &text)
-    }
-}
-
-fn write_text(path: &Path, text: &str) -> CmdResult {
-    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    minutes
 }
 
 #[cfg(test)]
@@ -323,6 +296,14 @@ mod tests {
             assert_eq!(a.iter().map(|&v| v as u32).sum::<u32>(), total);
             assert!(a.iter().all(|&v| v <= 4));
         }
+    }
+
+    #[test]
+    fn classes_follow_the_troiano_cut_points() {
+        assert_eq!(
+            class_ranges(),
+            [(0, 99), (100, 2019), (2020, 5998), (5999, 9500)]
+        );
     }
 
     #[test]

@@ -1,0 +1,244 @@
+//! The firmware calibration of a recording: its metadata (units, offsets,
+//! sensitivities, full scale, placement) with the user's overrides over them; and the
+//! six-position static calibration that measures offsets and sensitivities.
+
+use crate::recording::Recording;
+use std::path::PathBuf;
+use vestib_firmware::calibrate::{AxisCalibration, SixPositionCalibrator, SixPositionParams};
+use vestib_firmware::frame::{RemapError, AXIS_NAMES};
+use vestib_firmware::{AccUnit, AxisRemap, Calibration, GyroUnit, STANDARD_GRAVITY_MPS2};
+
+/// Overrides of a recording's own calibration metadata (from the command line).
+#[derive(Clone, Debug, Default)]
+pub struct CalibrationOverrides {
+    /// Unit of the accelerometer values.
+    pub acc_unit: Option<AccUnit>,
+    /// Unit of the gyroscope values.
+    pub gyro_unit: Option<GyroUnit>,
+    /// Per-axis raw reading at 0 g, in the accelerometer unit.
+    pub acc_offset: Option<[f64; 3]>,
+    /// Per-axis raw change per g, in the accelerometer unit per g.
+    pub acc_sensitivity: Option<[f64; 3]>,
+    /// Sensor axes onto the head frame, `+x,-z,+y` style.
+    pub placement: Option<String>,
+}
+
+/// Why a recording cannot be calibrated or run through an estimator: the recording,
+/// what is missing and the flag that gives it.
+#[derive(Debug, thiserror::Error)]
+pub enum MotionError {
+    /// Neither the file nor the flags say the accelerometer unit.
+    #[error("{}: the accelerometer unit is not known; pass --acc-unit V|g|m/s2|counts", source_path.display())]
+    NoAccUnit {
+        /// The recording.
+        source_path: PathBuf,
+    },
+    /// Neither the file nor the flags say the gyroscope unit.
+    #[error("{}: the gyroscope unit is not known; pass --gyro-unit deg/s|rad/s", source_path.display())]
+    NoGyroUnit {
+        /// The recording.
+        source_path: PathBuf,
+    },
+    /// Volts or counts without an offset and a sensitivity.
+    #[error(
+        "{}: raw {unit:?} need an offset and a sensitivity ({what}); pass --acc-offset \
+         X,Y,Z and --acc-sensitivity X,Y,Z (or run `vestib calibrate` on a six-position \
+         recording)",
+        source_path.display(),
+        what = if *unit == AccUnit::Volts { "V at 0 g and V/g" } else { "counts at 0 g and counts/g" }
+    )]
+    NoOffsetSensitivity {
+        /// The recording.
+        source_path: PathBuf,
+        /// Its unit.
+        unit: AccUnit,
+    },
+    /// A zero or non-finite sensitivity.
+    #[error("{}: sensitivity of axis {} is {value}; it must be a non-zero number", source_path.display(), AXIS_NAMES[*axis])]
+    BadSensitivity {
+        /// The recording.
+        source_path: PathBuf,
+        /// 0 = x, 1 = y, 2 = z.
+        axis: usize,
+        /// The sensitivity given.
+        value: f64,
+    },
+    /// A placement that is not a proper rotation of the axes.
+    #[error("{}: placement `{placement}`: {error}", source_path.display())]
+    Placement {
+        /// The recording.
+        source_path: PathBuf,
+        /// The placement given.
+        placement: String,
+        /// Why it was refused.
+        error: RemapError,
+    },
+    /// `--method fusion` on a recording without a gyroscope.
+    #[error(
+        "{}: --method fusion needs gyroscope columns, and this recording has none; use \
+         --method tilt or pendulum, or name them with --gyro COL,COL,COL",
+        source_path.display()
+    )]
+    NoGyro {
+        /// The recording.
+        source_path: PathBuf,
+    },
+    /// A pendulum radius outside 0 < R < 2 m.
+    #[error("{flag} {value}: expected a radius in metres, 0 < R < 2")]
+    Radius {
+        /// The flag that sets it.
+        flag: &'static str,
+        /// The radius given (or read from the recording).
+        value: f64,
+    },
+    /// A filter needs the sample rate and the recording does not give it.
+    #[error("{}: --lowpass-hz needs the sample rate; pass --rate-hz", source_path.display())]
+    NoRate {
+        /// The recording.
+        source_path: PathBuf,
+    },
+    /// A filter that cannot be built at this rate.
+    #[error("{}: --lowpass-hz: {message}", source_path.display())]
+    Filter {
+        /// The recording.
+        source_path: PathBuf,
+        /// The firmware's reason.
+        message: String,
+    },
+    /// The six-position calibration cannot tell which axis is vertical.
+    #[error(
+        "{}: raw {unit:?} need nominal `acc_offset` and `acc_sensitivity` metadata to tell \
+         which axis is vertical",
+        source_path.display()
+    )]
+    NoNominalCalibration {
+        /// The recording.
+        source_path: PathBuf,
+        /// Its unit.
+        unit: AccUnit,
+    },
+    /// The six postures were not all found.
+    #[error("{}: {message}", source_path.display())]
+    SixPosition {
+        /// The recording.
+        source_path: PathBuf,
+        /// The firmware's reason.
+        message: String,
+    },
+}
+
+/// Builds the firmware calibration from the recording's metadata and the overrides.
+pub fn calibration_for(
+    rec: &Recording,
+    o: &CalibrationOverrides,
+) -> Result<Calibration, MotionError> {
+    let source_path = rec.source.clone();
+    let unit = o
+        .acc_unit
+        .or(rec.meta.acc_unit)
+        .ok_or_else(|| MotionError::NoAccUnit {
+            source_path: source_path.clone(),
+        })?;
+    let mut cal = Calibration::for_unit(unit);
+    let offset = o.acc_offset.or(rec.meta.acc_offset);
+    let sens = o.acc_sensitivity.or(rec.meta.acc_sensitivity);
+    let raw = matches!(unit, AccUnit::Volts | AccUnit::AdcCounts);
+    if raw && (offset.is_none() || sens.is_none()) {
+        return Err(MotionError::NoOffsetSensitivity { source_path, unit });
+    }
+    for i in 0..3 {
+        if let Some(off) = offset {
+            cal.acc[i].offset = off[i] as f32;
+        }
+        if let Some(s) = sens {
+            if s[i] == 0.0 || !s[i].is_finite() {
+                return Err(MotionError::BadSensitivity {
+                    source_path,
+                    axis: i,
+                    value: s[i],
+                });
+            }
+            cal.acc[i].sensitivity = s[i] as f32;
+        }
+    }
+    if let Some((lo, hi)) = rec.meta.acc_full_scale {
+        cal.acc_full_scale = (lo as f32, hi as f32);
+    }
+    if let Some(u) = o.gyro_unit.or(rec.meta.gyro_unit) {
+        cal.gyro_unit = u;
+    } else if rec.gyro.is_some() {
+        return Err(MotionError::NoGyroUnit { source_path });
+    }
+    if let Some(p) = o.placement.as_ref().or(rec.meta.placement.as_ref()) {
+        cal.remap = AxisRemap::parse(p).map_err(|error| MotionError::Placement {
+            source_path,
+            placement: p.clone(),
+            error,
+        })?;
+    }
+    Ok(cal)
+}
+
+/// How the six-position calibration looks for still postures.
+#[derive(Clone, Copy, Debug)]
+pub struct SixPositionSettings {
+    /// The accelerometer unit, overriding the file's.
+    pub acc_unit: Option<AccUnit>,
+    /// Samples per stillness block (at least 2).
+    pub block_len: u16,
+    /// A block is still when every axis' SD is below this, g.
+    pub max_std_g: f32,
+}
+
+/// The result of a six-position calibration.
+#[derive(Clone, Debug)]
+pub struct SixPosition {
+    /// The unit the offsets and sensitivities are in.
+    pub unit: AccUnit,
+    /// Offset and sensitivity of the x, y and z axes.
+    pub axes: [AxisCalibration; 3],
+    /// Still segments that did not fit a posture.
+    pub rejected_segments: u16,
+}
+
+/// Measures each axis' offset and sensitivity from a recording of the sensor held
+/// still with each axis up and down (any order).
+pub fn six_position(rec: &Recording, s: &SixPositionSettings) -> Result<SixPosition, MotionError> {
+    let source_path = rec.source.clone();
+    let unit = s
+        .acc_unit
+        .or(rec.meta.acc_unit)
+        .ok_or_else(|| MotionError::NoAccUnit {
+            source_path: source_path.clone(),
+        })?;
+    let (nominal_offset, nominal_sensitivity) = match unit {
+        AccUnit::G => (0.0, 1.0),
+        AccUnit::Mps2 => (0.0, STANDARD_GRAVITY_MPS2 as f64),
+        AccUnit::Volts | AccUnit::AdcCounts => {
+            match (rec.meta.acc_offset, rec.meta.acc_sensitivity) {
+                (Some(o), Some(s)) => (o[0], s[0]),
+                _ => return Err(MotionError::NoNominalCalibration { source_path, unit }),
+            }
+        }
+    };
+    let mut cal = SixPositionCalibrator::new(SixPositionParams {
+        nominal_offset: nominal_offset as f32,
+        nominal_sensitivity: nominal_sensitivity as f32,
+        block_len: s.block_len.max(2),
+        max_std_g: s.max_std_g,
+        ..Default::default()
+    });
+    for v in &rec.acc {
+        cal.push(v.map(|x| x as f32));
+    }
+    cal.finish_segment();
+    let axes = cal.solve().map_err(|e| MotionError::SixPosition {
+        source_path,
+        message: e.to_string(),
+    })?;
+    Ok(SixPosition {
+        unit,
+        axes,
+        rejected_segments: cal.rejected_segments(),
+    })
+}
