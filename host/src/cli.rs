@@ -135,7 +135,7 @@ pub struct StreamArgs {
     pub baud: u32,
     /// What the device sends: `frame` (vestib's COBS frames with CRC-32C, sequence
     /// number and device time) or `csv` (text lines `t,ax,ay,az[,gx,gy,gz]`, t in s).
-    #[arg(long, value_enum, default_value_t = crate::serial::Protocol::Frame)]
+    #[arg(long, default_value = "frame", value_parser = parse_from_str::<crate::serial::Protocol>)]
     pub protocol: crate::serial::Protocol,
     /// Unit of the accelerometer values: g, m/s2, V or counts (V and counts need
     /// --acc-offset and --acc-sensitivity). Default: the frame's own unit; g for CSV.
@@ -145,16 +145,8 @@ pub struct StreamArgs {
     /// deg/s for CSV.
     #[arg(long, value_name = "UNIT", value_parser = parse_gyro_unit)]
     pub gyro_unit: Option<vestib_firmware::GyroUnit>,
-    /// Per-axis raw reading at 0 g, in the accelerometer unit (V or counts).
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_offset: Option<[f64; 3]>,
-    /// Per-axis raw change per g, in the accelerometer unit per g (e.g. V/g).
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_sensitivity: Option<[f64; 3]>,
-    /// Sensor axes onto the head frame (x nasal, y left, z up), e.g. `+x,-z,+y`.
-    /// Default: identity.
-    #[arg(long, value_name = "REMAP", allow_hyphen_values = true)]
-    pub placement: Option<String>,
+    #[command(flatten)]
+    pub calibration: CalibrationArgs,
     /// Write every intact sample, as it arrives, into this vestib recording (device
     /// time in s, values as received, exactly); flushed every second, so a killed run
     /// loses at most the last second. `vestib replay FILE` reads it.
@@ -192,7 +184,7 @@ pub struct EmulateArgs {
     pub input: InputArgs,
     /// What to send: `frame` (vestib COBS frames), `csv` (text lines) or `raw` (the
     /// file's bytes as they are, e.g. a capture, at --baud / 10 bytes per second).
-    #[arg(long, value_enum, default_value_t = crate::serial::EmulateProtocol::Frame)]
+    #[arg(long, default_value = "frame", value_parser = parse_from_str::<crate::serial::EmulateProtocol>)]
     pub protocol: crate::serial::EmulateProtocol,
     /// Baud rate of --port (and the pace of `--protocol raw`).
     #[arg(long, default_value_t = 115_200)]
@@ -794,6 +786,77 @@ impl SynthArgs {
             options,
             pivot_radius_m: self.pivot_radius_m,
             out: self.out.clone(),
+        })
+    }
+}
+
+/// A number of seconds >= 0, for `flag`.
+fn check_seconds(flag: &str, v: Option<f64>) -> Result<(), String> {
+    match v {
+        Some(s) if !(s >= 0.0 && s.is_finite()) => {
+            Err(format!("{flag}: expected a number of seconds >= 0"))
+        }
+        _ => Ok(()),
+    }
+}
+
+impl EmulateArgs {
+    /// The validated settings of `vestib emulate`.
+    pub fn settings(&self) -> Result<crate::commands::emulate::Emulate, String> {
+        let settings = crate::serial::emulate::EmulateSettings {
+            port: self.port.clone(),
+            protocol: self.protocol,
+            baud: self.baud,
+            rate_x: self.rate_x,
+            corrupt: self.corrupt,
+            seed: self.seed,
+            pty: self.pty,
+            link: self.link.clone(),
+            disconnect_after_s: self.disconnect_after_s,
+            reconnect_after_s: self.reconnect_after_s,
+            disconnects: self.disconnects,
+            stray_every: self.stray_every,
+            repeat_every: self.repeat_every,
+            no_header: self.no_header,
+            truth: self.truth.clone(),
+            linger_s: self.linger_s,
+        };
+        settings.validate()?;
+        Ok(crate::commands::emulate::Emulate {
+            recording: self.recording.clone(),
+            read: read_options(&self.input)?,
+            settings,
+            json: self.json,
+        })
+    }
+}
+
+impl StreamArgs {
+    /// The validated settings of `vestib stream`.
+    pub fn settings(&self) -> Result<crate::serial::stream::StreamSettings, String> {
+        let c = &self.calibration;
+        if let Some(p) = &c.placement {
+            vestib_firmware::AxisRemap::parse(p).map_err(|e| format!("--placement `{p}`: {e}"))?;
+        }
+        check_seconds("--idle-timeout-s", self.idle_timeout_s)?;
+        check_seconds("--reconnect-timeout-s", Some(self.reconnect_timeout_s))?;
+        Ok(crate::serial::stream::StreamSettings {
+            port: self.port.clone(),
+            baud: self.baud,
+            protocol: self.protocol,
+            acc_unit: self.acc_unit,
+            gyro_unit: self.gyro_unit,
+            calibration: crate::serial::live::CalibrationFlags {
+                acc_offset: c.acc_offset,
+                acc_sensitivity: c.acc_sensitivity,
+                placement: c.placement.clone(),
+            },
+            record: self.record.clone(),
+            scene: self.scene.clone(),
+            max_samples: self.max_samples,
+            idle_timeout_s: self.idle_timeout_s,
+            reconnect_timeout_s: self.reconnect_timeout_s,
+            json: self.json,
         })
     }
 }

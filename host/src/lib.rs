@@ -15,6 +15,7 @@
 //!
 //! A live sensor: [`serial`] port -> frames or CSV lines -> the same pipeline per sample.
 
+#![forbid(unsafe_code)]
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 

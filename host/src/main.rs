@@ -21,9 +21,9 @@ fn main() -> ExitCode {
         Command::Stats(a) => a.settings().and_then(|s| commands::stats::run(&s)),
         Command::Study(a) => a.settings().and_then(|s| commands::study::run(&s)),
         Command::Tone(a) => vestib::tone::run(a),
-        Command::Ports(a) => vestib::serial::ports::run(a),
-        Command::Stream(a) => vestib::serial::stream::run(a),
-        Command::Emulate(a) => vestib::serial::emulate::run(a),
+        Command::Ports(a) => commands::ports::run(&commands::ports::Ports { json: a.json }),
+        Command::Stream(a) => a.settings().and_then(|s| commands::stream::run(&s)),
+        Command::Emulate(a) => a.settings().and_then(|s| commands::emulate::run(&s)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

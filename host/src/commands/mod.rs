@@ -5,9 +5,12 @@
 pub mod calibrate;
 pub mod counts;
 pub mod dhi;
+pub mod emulate;
 pub mod epochs;
 pub mod motion;
+pub mod ports;
 pub mod stats;
+pub mod stream;
 pub mod study;
 pub mod synth;
 

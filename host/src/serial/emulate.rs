@@ -1,4 +1,4 @@
-//! `vestib emulate`: a sensor played from a recording. Each sample becomes a unit of
+//! A sensor played from a recording (`vestib emulate`). Each sample becomes a unit of
 //! bytes (a frame, or a CSV line), optionally preceded by a stray text line and
 //! followed by a repeat; the bytes are damaged on request ([`Damage`]), paced at the
 //! recording's timing (times `--rate-x`), and written to a port or a pseudo-terminal
@@ -13,8 +13,6 @@
 //! racing it for the last bytes can make that count slightly high).
 
 use super::EmulateProtocol;
-use crate::cli::EmulateArgs;
-use crate::commands::{read, CmdResult};
 use crate::recording::Recording;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -41,6 +39,70 @@ const STRAY_LINES: [&str; 7] = [
 const RAW_CHUNK: usize = 64;
 /// Time the reader's queue must stay empty at the end before the link is closed.
 const DRAINED_FOR: Duration = Duration::from_millis(200);
+
+/// A failed emulation: the message is for the user.
+type CmdResult = Result<(), String>;
+
+/// What to play and how (the settings of `vestib emulate`, validated by
+/// [`EmulateSettings::validate`]).
+#[derive(Clone, Debug)]
+pub struct EmulateSettings {
+    /// The serial port to write to (not with `pty`).
+    pub port: Option<String>,
+    /// What to send.
+    pub protocol: EmulateProtocol,
+    /// Baud rate of the port (and the pace of the raw protocol).
+    pub baud: u32,
+    /// Speed-up over the recording's timing (0: as fast as the reader takes it).
+    pub rate_x: f64,
+    /// Probability per byte of a flipped bit (half as likely: a dropped byte).
+    pub corrupt: f64,
+    /// Seed of the damage.
+    pub seed: u64,
+    /// Create a pseudo-terminal pair and write to its master.
+    pub pty: bool,
+    /// With `pty`: a symlink to the slave, kept pointing at the current pair.
+    pub link: Option<PathBuf>,
+    /// Drop the connection after this many seconds.
+    pub disconnect_after_s: Option<f64>,
+    /// Seconds between dropping the connection and coming back.
+    pub reconnect_after_s: f64,
+    /// How many times to drop the connection.
+    pub disconnects: u32,
+    /// Insert a stray text line before every Nth sample.
+    pub stray_every: Option<u64>,
+    /// Send every Nth sample's frame twice.
+    pub repeat_every: Option<u64>,
+    /// CSV: no header line.
+    pub no_header: bool,
+    /// Write every sample sent, and whether it can arrive intact, to this CSV.
+    pub truth: Option<PathBuf>,
+    /// At the end, wait up to this many seconds for the reader.
+    pub linger_s: f64,
+}
+
+impl EmulateSettings {
+    /// Checks the settings against each other; the message names the flag.
+    pub fn validate(&self) -> Result<(), String> {
+        check_args(self)
+    }
+}
+
+/// What to play: a recording's samples, or a file's bytes as they are.
+pub enum Source {
+    /// The samples of a recording (frames or CSV lines).
+    Recording(Box<Recording>),
+    /// Bytes sent as they are (`--protocol raw`).
+    Raw(Vec<u8>),
+}
+
+/// What the emulator tells the user while it runs.
+pub enum Notice<'a> {
+    /// How the reader must be told the CSV units.
+    CsvHint(&'a str),
+    /// The pseudo-terminal's slave path, ready to be opened (with `pty`).
+    PtyReady(&'a str),
+}
 
 /// One sample to send: its frame or line, and the text of its values for the truth.
 struct Encoded {
@@ -315,7 +377,7 @@ enum Link {
 }
 
 impl Link {
-    fn open(a: &EmulateArgs) -> Result<(Link, String), String> {
+    fn open(a: &EmulateSettings) -> Result<(Link, String), String> {
         if a.pty {
             return open_pty(a);
         }
@@ -416,7 +478,7 @@ impl Link {
 }
 
 #[cfg(unix)]
-fn open_pty(a: &EmulateArgs) -> Result<(Link, String), String> {
+fn open_pty(a: &EmulateSettings) -> Result<(Link, String), String> {
     let (master, slave) = serialport::TTYPort::pair()
         .map_err(|e| format!("cannot create a pseudo-terminal pair: {e}"))?;
     let path = slave
@@ -429,7 +491,7 @@ fn open_pty(a: &EmulateArgs) -> Result<(Link, String), String> {
 }
 
 #[cfg(not(unix))]
-fn open_pty(_a: &EmulateArgs) -> Result<(Link, String), String> {
+fn open_pty(_a: &EmulateSettings) -> Result<(Link, String), String> {
     Err("--pty needs a Unix system (pseudo-terminals)".into())
 }
 
@@ -526,7 +588,7 @@ fn sleep_until(until: Instant) -> bool {
 
 /// The sender: link, damage, bookkeeping of what went where.
 struct Sender<'a> {
-    a: &'a EmulateArgs,
+    a: &'a EmulateSettings,
     /// `None` while the connection is dropped.
     link: Option<Link>,
     path: String,
@@ -651,7 +713,7 @@ impl<'a> Sender<'a> {
     }
 }
 
-fn check_args(a: &EmulateArgs) -> Result<(), String> {
+fn check_args(a: &EmulateSettings) -> Result<(), String> {
     if !(a.rate_x >= 0.0 && a.rate_x.is_finite()) {
         return Err(format!(
             "--rate-x {}: expected a speed-up >= 0 (1 = real time, 0 = as fast as possible)",
@@ -688,31 +750,28 @@ fn check_args(a: &EmulateArgs) -> Result<(), String> {
     Ok(())
 }
 
-pub fn run(a: &EmulateArgs) -> CmdResult {
+/// Plays `source` into the port or pseudo-terminal, with the damage and the
+/// disconnections asked for; writes the truth; returns the report.
+pub fn run(
+    a: &EmulateSettings,
+    source: Source,
+    notify: &mut dyn FnMut(Notice),
+) -> Result<EmulateReport, String> {
     check_args(a)?;
     let started = Instant::now();
-    let source = match a.protocol {
-        EmulateProtocol::Raw => None,
-        p => Some(Samples::new(read(&a.recording, &a.input)?, p)?),
+    let (samples, raw) = match source {
+        Source::Recording(rec) => (Some(Samples::new(*rec, a.protocol)?), None),
+        Source::Raw(bytes) => (None, Some(bytes)),
     };
-    let raw = match a.protocol {
-        EmulateProtocol::Raw => Some(
-            std::fs::read(&a.recording)
-                .map_err(|e| format!("{}: cannot read the file: {e}", a.recording.display()))?,
-        ),
-        _ => None,
-    };
-    if let Some(src) = source
+    if let Some(src) = samples
         .as_ref()
         .filter(|s| s.protocol == EmulateProtocol::Csv)
     {
-        eprintln!("{}", src.csv_hint());
+        notify(Notice::CsvHint(&src.csv_hint()));
     }
     let (link, path) = Link::open(a)?;
     if a.pty {
-        // The first line on stdout: what the reader opens.
-        println!("{path}");
-        let _ = std::io::stdout().flush();
+        notify(Notice::PtyReady(&path));
     }
     super::install_sigint();
     let mut s = Sender {
@@ -731,7 +790,7 @@ pub fn run(a: &EmulateArgs) -> CmdResult {
     };
     s.disconnect_at = s.next_disconnect();
     let mut truth = Vec::new();
-    let outcome = match (&source, &raw) {
+    let outcome = match (&samples, &raw) {
         (Some(src), _) => send_samples(&mut s, src, &mut truth),
         (None, Some(bytes)) => send_raw(&mut s, bytes),
         _ => unreachable!("one source"),
@@ -750,18 +809,10 @@ pub fn run(a: &EmulateArgs) -> CmdResult {
     s.report.bytes_corrupted = s.damage.bytes_corrupted;
     s.report.bytes_dropped = s.damage.bytes_dropped;
     s.report.duration_s = started.elapsed().as_secs_f64();
-    if let (Some(p), Some(src)) = (&a.truth, &source) {
+    if let (Some(p), Some(src)) = (&a.truth, &samples) {
         write_truth(p, src, &truth)?;
     }
-    if a.json {
-        println!(
-            "{}",
-            serde_json::to_string(&s.report).map_err(|e| e.to_string())?
-        );
-    } else {
-        print!("{}", describe_report(&s.report));
-    }
-    Ok(())
+    Ok(s.report)
 }
 
 /// Plays every sample; fills `truth`.
@@ -885,6 +936,7 @@ fn write_truth(path: &PathBuf, src: &Samples, rows: &[TruthRow]) -> CmdResult {
     std::fs::write(path, o).map_err(|e| format!("--truth {}: {e}", path.display()))
 }
 
+/// The report as text.
 pub fn describe_report(r: &EmulateReport) -> String {
     let mut o = String::new();
     let _ = writeln!(

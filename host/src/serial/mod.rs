@@ -22,10 +22,13 @@ pub mod stream;
 pub mod view;
 
 use std::fmt::Write as _;
+use std::str::FromStr;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Once;
 use vestib_firmware::{AccUnit, GyroUnit};
 
 /// What a device sends (`vestib stream --protocol`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Protocol {
     /// vestib's binary frames (firmware `wire::frame`): COBS-delimited, CRC-32C,
     /// with sequence number, device time (us) and units in every frame.
@@ -36,6 +39,7 @@ pub enum Protocol {
 }
 
 impl Protocol {
+    /// `frame` or `csv`, as `FromStr` takes it.
     pub fn name(self) -> &'static str {
         match self {
             Protocol::Frame => "frame",
@@ -44,8 +48,19 @@ impl Protocol {
     }
 }
 
+impl FromStr for Protocol {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "frame" => Ok(Self::Frame),
+            "csv" => Ok(Self::Csv),
+            _ => Err(format!("`{s}`: the protocols are frame and csv")),
+        }
+    }
+}
+
 /// What `vestib emulate` sends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EmulateProtocol {
     /// vestib's binary frames, one per sample.
     Frame,
@@ -53,6 +68,18 @@ pub enum EmulateProtocol {
     Csv,
     /// The file's bytes as they are (e.g. a capture of a serial session).
     Raw,
+}
+
+impl FromStr for EmulateProtocol {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "frame" => Ok(Self::Frame),
+            "csv" => Ok(Self::Csv),
+            "raw" => Ok(Self::Raw),
+            _ => Err(format!("`{s}`: the protocols are frame, csv and raw")),
+        }
+    }
 }
 
 /// Three values as they arrived: `f32` from a frame, `f64` from a CSV line. Kept in
@@ -123,59 +150,26 @@ pub struct Layout {
     pub gyro_unit: Option<GyroUnit>,
 }
 
+/// Set by the Ctrl-C / SIGTERM handler of [`install_sigint`].
+static STOP: AtomicBool = AtomicBool::new(false);
+
 /// Whether Ctrl-C was pressed (SIGINT) or the process was asked to end (SIGTERM).
 /// [`install_sigint`] sets up the handler.
 pub fn interrupted() -> bool {
-    sigint::STOP.load(std::sync::atomic::Ordering::Relaxed)
+    STOP.load(Ordering::Relaxed)
 }
 
 /// Makes Ctrl-C (and SIGTERM) set a flag that [`interrupted`] reads, instead of killing
 /// the process, so that `stream` and `emulate` can end cleanly (flush, report, remove
-/// links).
+/// links). The handler is the `ctrlc` crate's (its `termination` feature adds SIGTERM
+/// and SIGHUP); installing it more than once is harmless.
 pub fn install_sigint() {
-    sigint::install();
-}
-
-#[cfg(unix)]
-mod sigint {
-    use std::sync::atomic::{AtomicBool, Ordering};
-
-    pub static STOP: AtomicBool = AtomicBool::new(false);
-
-    /// `SIGINT` and `SIGTERM`: the same numbers on every Unix.
-    const SIGINT: i32 = 2;
-    const SIGTERM: i32 = 15;
-
-    extern "C" {
-        // From the C library that std links; `sighandler_t` is a pointer-sized integer.
-        fn signal(signum: i32, handler: usize) -> usize;
-    }
-
-    extern "C" fn on_sigint(_signum: i32) {
-        // Only an atomic store: async-signal-safe.
-        STOP.store(true, Ordering::Relaxed);
-    }
-
-    pub fn install() {
-        let handler: extern "C" fn(i32) = on_sigint;
-        // SAFETY: `signal` is the C library's; the handler only stores to an atomic,
-        // which is async-signal-safe, and lives for the whole program.
-        unsafe {
-            signal(SIGINT, handler as usize);
-            signal(SIGTERM, handler as usize);
-        }
-    }
-}
-
-#[cfg(not(unix))]
-mod sigint {
-    use std::sync::atomic::AtomicBool;
-
-    pub static STOP: AtomicBool = AtomicBool::new(false);
-
-    /// Without a handler Ctrl-C ends the process; the recording was flushed within the
-    /// last second.
-    pub fn install() {}
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // Fails only if another handler was installed by someone else; then Ctrl-C
+        // ends the process as usual, and the recording was flushed within a second.
+        let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
+    });
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! `vestib ports`: the serial ports of this machine and what is known about each.
+//! The serial ports of this machine and what is known about each (`vestib ports`).
 //!
 //! `serialport` is built without libudev, so on Linux the ports are found by reading
 //! sysfs directly, as udev-less tools do: every `/sys/class/tty/NAME` with a `device`
@@ -14,8 +14,6 @@
 //! merged in. Pseudo-terminals (`vestib emulate --pty`) are not devices and are never
 //! listed.
 
-use crate::cli::PortsArgs;
-use crate::commands::CmdResult;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::Path;
@@ -323,32 +321,6 @@ pub fn describe(p: &PortInfo) -> String {
         parts.push(format!("({})", via.join(", ")));
     }
     format!("{}  {}", p.path, parts.join("  "))
-}
-
-pub fn run(a: &PortsArgs) -> CmdResult {
-    let ports = list_ports();
-    if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&ports).map_err(|e| e.to_string())?
-        );
-        return Ok(());
-    }
-    if ports.is_empty() {
-        println!("no serial ports found");
-        println!(
-            "(USB adapters appear as /dev/ttyUSB* or /dev/ttyACM* when plugged in; \
-             pseudo-terminals such as `vestib emulate --pty` are not listed)"
-        );
-        return Ok(());
-    }
-    let width = ports.iter().map(|p| p.path.len()).max().unwrap_or(0);
-    for p in &ports {
-        let line = describe(p);
-        let rest = &line[p.path.len()..];
-        println!("{:<width$}{rest}", p.path);
-    }
-    Ok(())
 }
 
 #[cfg(test)]

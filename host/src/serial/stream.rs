@@ -1,6 +1,6 @@
-//! `vestib stream`: read a port, decode, keep each intact sample once, run it through
-//! the live pipeline, show and record it; reopen the port when it goes away; stop on
-//! Ctrl-C, a sample count or silence, and report the counters.
+//! The streaming loop of `vestib stream`: read a port, decode, keep each intact sample
+//! once, run it through the live pipeline, show and record it; reopen the port when it
+//! goes away; stop on Ctrl-C, a sample count or silence, and report the counters.
 
 use super::decode::{CsvUnits, DecodeCounts, StreamDecoder};
 use super::live::{load_scene, CalibrationFlags, LiveHead};
@@ -8,12 +8,55 @@ use super::record::{Meta, Recorder};
 use super::seq::{SeqTracker, SeqVerdict};
 use super::view::{RateMeter, Snapshot, View};
 use super::{interrupted, Protocol, WireSample};
-use crate::cli::StreamArgs;
-use crate::commands::CmdResult;
 use serialport::SerialPort;
 use std::io::{ErrorKind, IsTerminal, Read};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use vestib_firmware::{AccUnit, AxisRemap, GyroUnit};
+use vestib_firmware::{AccUnit, GyroUnit};
+
+/// What to stream and how (the settings of `vestib stream`, validated).
+#[derive(Clone, Debug)]
+pub struct StreamSettings {
+    /// The serial port or pseudo-terminal.
+    pub port: String,
+    /// Baud rate.
+    pub baud: u32,
+    /// What the device sends.
+    pub protocol: Protocol,
+    /// Unit of the accelerometer values, over the frames' own (CSV default g).
+    pub acc_unit: Option<AccUnit>,
+    /// Unit of the gyroscope values, over the frames' own (CSV default deg/s).
+    pub gyro_unit: Option<GyroUnit>,
+    /// Offsets, sensitivities and placement over the stream's units.
+    pub calibration: CalibrationFlags,
+    /// Write every intact sample into this vestib recording.
+    pub record: Option<PathBuf>,
+    /// Also run this scene's canals live.
+    pub scene: Option<PathBuf>,
+    /// Stop after this many intact samples.
+    pub max_samples: Option<u64>,
+    /// Stop after this many seconds without an intact sample.
+    pub idle_timeout_s: Option<f64>,
+    /// Give up on a port that went away after this many seconds.
+    pub reconnect_timeout_s: f64,
+    /// No live view (the report will be printed as JSON); status lines on stderr.
+    pub json: bool,
+}
+
+/// How a stream ended: the counters, why it stopped, and an error if it stopped on one.
+#[derive(Clone, Debug)]
+pub struct StreamOutcome {
+    /// The final counters.
+    pub report: StreamReport,
+    /// Why it stopped, in words.
+    pub why: String,
+    /// The recording written and its samples, with `--record`.
+    pub recording: Option<(PathBuf, u64)>,
+    /// What went wrong, when it ended on an error (the report is still valid).
+    pub error: Option<String>,
+    /// Whether the view was drawn on a terminal (the report then starts on a new line).
+    pub on_terminal: bool,
+}
 
 /// Time a read waits for bytes before the loop looks at its clocks.
 pub const READ_TIMEOUT: Duration = Duration::from_millis(100);
@@ -37,7 +80,7 @@ pub enum StopReason {
 }
 
 impl StopReason {
-    fn describe(&self, a: &StreamArgs) -> String {
+    fn describe(&self, a: &StreamSettings) -> String {
         match self {
             StopReason::Interrupted => "interrupted (Ctrl-C or SIGTERM)".into(),
             StopReason::MaxSamples => format!(
@@ -105,7 +148,7 @@ pub struct StreamReport {
 
 /// Everything one run of `vestib stream` holds.
 struct Session<'a> {
-    a: &'a StreamArgs,
+    a: &'a StreamSettings,
     started: Instant,
     decoder: StreamDecoder,
     seq: SeqTracker,
@@ -133,16 +176,17 @@ fn open(port: &str, baud: u32) -> serialport::Result<Box<dyn SerialPort>> {
     serialport::new(port, baud).timeout(READ_TIMEOUT).open()
 }
 
-fn recording_meta(a: &StreamArgs) -> Meta {
+fn recording_meta(a: &StreamSettings) -> Meta {
     let mut m: Meta = Vec::new();
     let three = |v: [f64; 3]| format!("{},{},{}", v[0], v[1], v[2]);
-    if let Some(v) = a.acc_offset {
+    let c = &a.calibration;
+    if let Some(v) = c.acc_offset {
         m.push(("acc_offset".into(), three(v)));
     }
-    if let Some(v) = a.acc_sensitivity {
+    if let Some(v) = c.acc_sensitivity {
         m.push(("acc_sensitivity".into(), three(v)));
     }
-    if let Some(p) = &a.placement {
+    if let Some(p) = &c.placement {
         m.push(("placement".into(), p.clone()));
     }
     m.push(("source".into(), "vestib stream".into()));
@@ -162,18 +206,7 @@ fn recording_meta(a: &StreamArgs) -> Meta {
 }
 
 impl<'a> Session<'a> {
-    fn new(a: &'a StreamArgs) -> Result<Self, String> {
-        if let Some(p) = &a.placement {
-            AxisRemap::parse(p).map_err(|e| format!("--placement `{p}`: {e}"))?;
-        }
-        for (flag, v) in [
-            ("--idle-timeout-s", a.idle_timeout_s),
-            ("--reconnect-timeout-s", Some(a.reconnect_timeout_s)),
-        ] {
-            if v.is_some_and(|s| !(s >= 0.0 && s.is_finite())) {
-                return Err(format!("{flag}: expected a number of seconds >= 0"));
-            }
-        }
+    fn new(a: &'a StreamSettings) -> Result<Self, String> {
         let scene = a.scene.as_deref().map(load_scene).transpose()?;
         let recorder = a
             .record
@@ -191,11 +224,7 @@ impl<'a> Session<'a> {
             seq: SeqTracker::default(),
             head: None,
             scene,
-            flags: CalibrationFlags {
-                acc_offset: a.acc_offset,
-                acc_sensitivity: a.acc_sensitivity,
-                placement: a.placement.clone(),
-            },
+            flags: a.calibration.clone(),
             recorder,
             view: View::new(std::io::stdout().is_terminal() && !a.json),
             rate: RateMeter::default(),
@@ -443,7 +472,10 @@ impl<'a> Session<'a> {
     }
 }
 
-pub fn run(a: &StreamArgs) -> CmdResult {
+/// Streams until it is time to stop (see [`StopReason`]); an error only when the port
+/// cannot be opened or the session cannot start (a scene or a recording that cannot be
+/// made).
+pub fn run(a: &StreamSettings) -> Result<StreamOutcome, String> {
     let mut s = Session::new(a)?;
     let mut port = open(&a.port, a.baud).map_err(|e| {
         format!(
@@ -461,10 +493,8 @@ pub fn run(a: &StreamArgs) -> CmdResult {
     }
     let mut buf = vec![0u8; 4096];
     let stop = loop {
-        if let Some(f) = &s.fatal {
-            let f = f.clone();
-            finish(&mut s, StopReason::Failed)?;
-            return Err(f);
+        if s.fatal.is_some() {
+            break StopReason::Failed;
         }
         if let Some(r) = s.stop_reason() {
             break r;
@@ -491,19 +521,11 @@ pub fn run(a: &StreamArgs) -> CmdResult {
         }
         s.tick();
     };
-    let gone = stop == StopReason::PortGone;
-    finish(&mut s, stop)?;
-    if gone {
-        return Err(format!(
-            "{} went away and did not come back within {} s",
-            a.port, a.reconnect_timeout_s
-        ));
-    }
-    Ok(())
+    Ok(finish(&mut s, stop))
 }
 
-/// Flushes the recording and prints the report.
-fn finish(s: &mut Session, stop: StopReason) -> CmdResult {
+/// Flushes the recording and gathers the outcome.
+fn finish(s: &mut Session, stop: StopReason) -> StreamOutcome {
     s.tick();
     let flushed = match s.recorder.as_mut() {
         Some(r) => r
@@ -512,27 +534,25 @@ fn finish(s: &mut Session, stop: StopReason) -> CmdResult {
         None => Ok(()),
     };
     let a = s.a;
-    let why = stop.describe(a);
-    let r = s.report(stop);
-    if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
-        );
-    } else {
-        if s.view.is_tty() {
-            println!();
-        }
-        print!("{}", describe_report(&r, &why));
-        if let Some(rec) = &s.recorder {
-            println!(
-                "recording    {} ({} samples)",
-                rec.path().display(),
-                rec.samples
-            );
-        }
+    let error = match (&stop, s.fatal.take(), flushed) {
+        (StopReason::Failed, Some(f), _) => Some(f),
+        (_, _, Err(e)) => Some(e),
+        (StopReason::PortGone, _, _) => Some(format!(
+            "{} went away and did not come back within {} s",
+            a.port, a.reconnect_timeout_s
+        )),
+        _ => None,
+    };
+    StreamOutcome {
+        why: stop.describe(a),
+        report: s.report(stop),
+        recording: s
+            .recorder
+            .as_ref()
+            .map(|r| (r.path().to_path_buf(), r.samples)),
+        error,
+        on_terminal: s.view.is_tty(),
     }
-    flushed
 }
 
 /// The report as text.
