@@ -1,0 +1,72 @@
+//! Value parsers of the flags: each turns one flag's text into a typed value through
+//! the vocabulary's own `FromStr` (units, delimiters, axis orders, methods, ...), so a
+//! spelling means the same on the command line as in a file.
+
+/// Any `FromStr` type whose error displays, as a clap value parser.
+pub(super) fn parse_from_str<T: std::str::FromStr>(s: &str) -> Result<T, String>
+where
+    T::Err: std::fmt::Display,
+{
+    s.parse::<T>().map_err(|e| e.to_string())
+}
+
+/// An accelerometer unit (`vestib_firmware::units`).
+pub(super) fn parse_acc_unit(s: &str) -> Result<vestib_firmware::AccUnit, String> {
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// A gyroscope unit (`vestib_firmware::units`).
+pub(super) fn parse_gyro_unit(s: &str) -> Result<vestib_firmware::GyroUnit, String> {
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// A time unit (`vestib_firmware::units`).
+pub(super) fn parse_time_unit(s: &str) -> Result<vestib_firmware::TimeUnit, String> {
+    s.parse().map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// The affected ear of a clinical maneuver.
+pub(super) fn parse_side(s: &str) -> Result<vestib_sim::motion::Side, String> {
+    s.parse()
+}
+
+/// `KEY=VALUE`, both trimmed.
+pub(super) fn parse_key_value(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(format!("`{s}`: expected KEY=VALUE, e.g. hold_s=30")),
+    }
+}
+
+/// An integrator of the canal simulator.
+pub(super) fn parse_integrator(s: &str) -> Result<vestib_sim::integrate::IntegratorKind, String> {
+    s.parse()
+        .map_err(|e: vestib_sim::integrate::UnknownIntegrator| e.to_string())
+}
+
+/// A field delimiter: one ASCII character, `tab` or `space` (`crate::table::delimiter`).
+pub(super) fn parse_delimiter(s: &str) -> Result<u8, String> {
+    crate::table::Delimiter::parse_option(s)
+}
+
+/// Three numbers separated by commas, `X,Y,Z`.
+pub(super) fn parse_triple(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
+        })?;
+    <[f64; 3]>::try_from(v).map_err(|_| format!("`{s}`: expected exactly three numbers"))
+}
+
+/// A number of seconds >= 0, for `flag`.
+pub(super) fn check_seconds(flag: &str, v: Option<f64>) -> Result<(), String> {
+    match v {
+        Some(s) if !(s >= 0.0 && s.is_finite()) => {
+            Err(format!("{flag}: expected a number of seconds >= 0"))
+        }
+        _ => Ok(()),
+    }
+}
