@@ -36,6 +36,7 @@ pub mod sph_commands;
 pub mod study;
 pub mod synth;
 pub mod table;
+#[cfg(any(test, feature = "testdata"))]
 pub mod testdata;
 pub mod tone;
 pub mod vtk;
