@@ -154,7 +154,7 @@ impl EmulateArgs {
             truth: self.truth.clone(),
             linger_s: self.linger_s,
         };
-        settings.validate()?;
+        settings.validate().map_err(|e| e.to_string())?;
         Ok(crate::commands::emulate::Emulate {
             recording: self.recording.clone(),
             read: read_options(&self.input)?,

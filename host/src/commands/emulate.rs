@@ -37,7 +37,8 @@ pub fn run(a: &Emulate) -> CmdResult {
             println!("{path}");
             let _ = std::io::stdout().flush();
         }
-    })?;
+    })
+    .map_err(|e| e.to_string())?;
     if a.json {
         println!(
             "{}",

@@ -6,7 +6,7 @@ use crate::serial::stream::{self, describe_report, StreamSettings};
 
 /// Stream until told to stop, then print the counters (JSON or text).
 pub fn run(a: &StreamSettings) -> CmdResult {
-    let outcome = stream::run(a)?;
+    let outcome = stream::run(a).map_err(|e| e.to_string())?;
     if a.json {
         println!(
             "{}",

@@ -40,8 +40,10 @@ const RAW_CHUNK: usize = 64;
 /// Time the reader's queue must stay empty at the end before the link is closed.
 const DRAINED_FOR: Duration = Duration::from_millis(200);
 
-/// A failed emulation: the message is for the user.
-type CmdResult = Result<(), String>;
+use super::SerialError;
+
+/// A failed step of the emulation.
+type CmdResult = Result<(), SerialError>;
 
 /// What to play and how (the settings of `vestib emulate`, validated by
 /// [`EmulateSettings::validate`]).
@@ -83,7 +85,7 @@ pub struct EmulateSettings {
 
 impl EmulateSettings {
     /// Checks the settings against each other; the message names the flag.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SerialError> {
         check_args(self)
     }
 }
@@ -122,17 +124,21 @@ struct Samples {
 }
 
 impl Samples {
-    fn new(rec: Recording, protocol: EmulateProtocol) -> Result<Self, String> {
-        let src = rec.source.display().to_string();
+    fn new(rec: Recording, protocol: EmulateProtocol) -> Result<Self, SerialError> {
+        let source = |message: String| SerialError::Source {
+            path: rec.source.clone(),
+            message,
+        };
         let unit = rec.meta.acc_unit;
         let gyro_unit = match (&rec.gyro, rec.meta.gyro_unit) {
             (None, _) => None,
             (Some(_), Some(u)) => Some(u),
             (Some(_), None) if protocol == EmulateProtocol::Csv => Some(GyroUnit::DegPerS),
             (Some(_), None) => {
-                return Err(format!(
-                    "{src}: the gyroscope unit is not known, and frames state it; pass \
-                     --gyro-unit deg/s|rad/s"
+                return Err(source(
+                    "the gyroscope unit is not known, and frames state it; pass --gyro-unit \
+                     deg/s|rad/s"
+                        .into(),
                 ))
             }
         };
@@ -143,32 +149,33 @@ impl Samples {
                 match (rec.meta.acc_offset, rec.meta.acc_sensitivity) {
                     (Some(off), Some(sens)) => (AccUnit::G, Some((off, sens))),
                     _ => {
-                        return Err(format!(
-                            "{src}: the accelerometer is in {} without its calibration \
+                        return Err(source(format!(
+                            "the accelerometer is in {} without its calibration \
                              (acc_offset and acc_sensitivity), so it cannot be sent in g; \
                              send it as --protocol csv (the reader then needs \
                              --acc-offset/--acc-sensitivity), or add the calibration to \
                              the file's metadata",
                             u.name()
-                        ))
+                        )))
                     }
                 }
             }
             (_, None) => {
-                return Err(format!(
-                    "{src}: the accelerometer unit is not known, and frames state it; pass \
+                return Err(source(
+                    "the accelerometer unit is not known, and frames state it; pass \
                      --acc-unit g|m/s2 (or V|counts with the calibration in the file)"
+                        .into(),
                 ))
             }
         };
         if protocol == EmulateProtocol::Frame {
             if let Some(i) = rec.t_s.iter().position(|t| !(*t >= 0.0 && t.is_finite())) {
-                return Err(format!(
-                    "{src}: sample {} has time {} s; frames carry the device time as \
-                     unsigned microseconds",
+                return Err(source(format!(
+                    "sample {} has time {} s; frames carry the device time as unsigned \
+                     microseconds",
                     i + 1,
                     rec.t_s[i]
-                ));
+                )));
             }
         }
         Ok(Self {
@@ -377,17 +384,23 @@ enum Link {
 }
 
 impl Link {
-    fn open(a: &EmulateSettings) -> Result<(Link, String), String> {
+    fn open(a: &EmulateSettings) -> Result<(Link, String), SerialError> {
         if a.pty {
             return open_pty(a);
         }
         let port = a.port.as_deref().ok_or_else(|| {
-            "emulate needs a PORT to write to, or --pty to create a pseudo-terminal".to_string()
+            SerialError::Settings(
+                "emulate needs a PORT to write to, or --pty to create a pseudo-terminal".into(),
+            )
         })?;
         let p = serialport::new(port, a.baud)
             .timeout(Duration::from_millis(100))
             .open()
-            .map_err(|e| format!("cannot open {port}: {e}"))?;
+            .map_err(|e| SerialError::Open {
+                port: port.to_string(),
+                message: e.to_string(),
+                hint: None,
+            })?;
         Ok((Link::Port(p), port.to_string()))
     }
 
@@ -400,7 +413,11 @@ impl Link {
     }
 
     /// Writes `bytes`, waiting while the reader is behind, until `deadline`.
-    fn write_all(&mut self, bytes: &[u8], deadline: Option<Instant>) -> Result<Written, String> {
+    fn write_all(
+        &mut self,
+        bytes: &[u8],
+        deadline: Option<Instant>,
+    ) -> Result<Written, SerialError> {
         let mut done = 0;
         while done < bytes.len() {
             if super::interrupted() {
@@ -415,7 +432,7 @@ impl Link {
                 Err(e) if e.kind() == ErrorKind::WouldBlock => {
                     std::thread::sleep(Duration::from_millis(5))
                 }
-                Err(e) => return Err(format!("writing: {e}")),
+                Err(e) => return Err(SerialError::Write(e)),
             }
         }
         Ok(Written::All)
@@ -478,21 +495,23 @@ impl Link {
 }
 
 #[cfg(unix)]
-fn open_pty(a: &EmulateSettings) -> Result<(Link, String), String> {
+fn open_pty(a: &EmulateSettings) -> Result<(Link, String), SerialError> {
     let (master, slave) = serialport::TTYPort::pair()
-        .map_err(|e| format!("cannot create a pseudo-terminal pair: {e}"))?;
+        .map_err(|e| SerialError::Pty(format!("cannot create a pseudo-terminal pair: {e}")))?;
     let path = slave
         .name()
-        .ok_or("the pseudo-terminal has no slave path")?;
+        .ok_or_else(|| SerialError::Pty("the pseudo-terminal has no slave path".into()))?;
     if let Some(link) = &a.link {
-        point_link(link, &path)?;
+        point_link(link, &path).map_err(SerialError::Pty)?;
     }
     Ok((Link::Pty { master, slave }, path))
 }
 
 #[cfg(not(unix))]
-fn open_pty(_a: &EmulateSettings) -> Result<(Link, String), String> {
-    Err("--pty needs a Unix system (pseudo-terminals)".into())
+fn open_pty(_a: &EmulateSettings) -> Result<(Link, String), SerialError> {
+    Err(SerialError::Pty(
+        "--pty needs a Unix system (pseudo-terminals)".into(),
+    ))
 }
 
 /// Makes `link` a symlink to `target`, atomically (a new link renamed over the old).
@@ -621,12 +640,17 @@ impl<'a> Sender<'a> {
     }
 
     /// Damages and writes one record.
-    fn send(&mut self, bytes: &[u8]) -> Result<Sent, String> {
+    fn send(&mut self, bytes: &[u8]) -> Result<Sent, SerialError> {
         let mut out = std::mem::take(&mut self.scratch);
         out.clear();
         let harm = self.damage.apply(bytes, &mut out);
         let deadline = self.deadline();
-        let link = self.link.as_mut().ok_or("the connection is closed")?;
+        let link = self.link.as_mut().ok_or_else(|| {
+            SerialError::Write(std::io::Error::new(
+                ErrorKind::NotConnected,
+                "the connection is closed",
+            ))
+        })?;
         let r = link.write_all(&out, deadline)?;
         let n = match r {
             Written::All => out.len(),
@@ -645,7 +669,7 @@ impl<'a> Sender<'a> {
 
     /// A stray text line (in frame mode followed by a delimiter, as a separate bad
     /// packet). Returns false if the connection was cut meanwhile.
-    fn stray(&mut self, frames: bool) -> Result<bool, String> {
+    fn stray(&mut self, frames: bool) -> Result<bool, SerialError> {
         let mut bytes = self.damage.stray_text().as_bytes().to_vec();
         bytes.push(b'\n');
         if frames {
@@ -667,7 +691,7 @@ impl<'a> Sender<'a> {
         &mut self,
         truth: &mut [TruthRow],
         header: Option<&[u8]>,
-    ) -> Result<bool, String> {
+    ) -> Result<bool, SerialError> {
         let unread = self.link.as_mut().and_then(Link::take_unread).unwrap_or(0);
         let read_up_to = self.written.saturating_sub(unread);
         for &(row, end) in &self.ends {
@@ -713,7 +737,11 @@ impl<'a> Sender<'a> {
     }
 }
 
-fn check_args(a: &EmulateSettings) -> Result<(), String> {
+fn check_args(a: &EmulateSettings) -> Result<(), SerialError> {
+    check_settings(a).map_err(SerialError::Settings)
+}
+
+fn check_settings(a: &EmulateSettings) -> Result<(), String> {
     if !(a.rate_x >= 0.0 && a.rate_x.is_finite()) {
         return Err(format!(
             "--rate-x {}: expected a speed-up >= 0 (1 = real time, 0 = as fast as possible)",
@@ -756,7 +784,7 @@ pub fn run(
     a: &EmulateSettings,
     source: Source,
     notify: &mut dyn FnMut(Notice),
-) -> Result<EmulateReport, String> {
+) -> Result<EmulateReport, SerialError> {
     check_args(a)?;
     let started = Instant::now();
     let (samples, raw) = match source {
@@ -933,7 +961,8 @@ fn write_truth(path: &PathBuf, src: &Samples, rows: &[TruthRow]) -> CmdResult {
             r.connection
         );
     }
-    std::fs::write(path, o).map_err(|e| format!("--truth {}: {e}", path.display()))
+    std::fs::write(path, o)
+        .map_err(|e| SerialError::Output(format!("--truth {}: {e}", path.display())))
 }
 
 /// The report as text.

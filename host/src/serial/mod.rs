@@ -150,6 +150,45 @@ pub struct Layout {
     pub gyro_unit: Option<GyroUnit>,
 }
 
+/// Why streaming or emulating could not start or go on: what, where, and (in the
+/// message) the flag or the fix.
+#[derive(Debug, thiserror::Error)]
+pub enum SerialError {
+    /// Settings that do not fit together; the message names the flag.
+    #[error("{0}")]
+    Settings(String),
+    /// A recording that cannot be sent as asked (units, times).
+    #[error("{}: {message}", path.display())]
+    Source {
+        /// The recording.
+        path: std::path::PathBuf,
+        /// Why, and what to pass.
+        message: String,
+    },
+    /// A port that cannot be opened.
+    #[error("cannot open {port}: {message}{}", hint.as_deref().map(|h| format!("\n  hint: {h}")).unwrap_or_default())]
+    Open {
+        /// The port.
+        port: String,
+        /// The system's reason.
+        message: String,
+        /// What to do.
+        hint: Option<String>,
+    },
+    /// A pseudo-terminal that cannot be made, or a link to it.
+    #[error("{0}")]
+    Pty(String),
+    /// Writing to the port failed.
+    #[error("writing: {0}")]
+    Write(std::io::Error),
+    /// A file vestib writes (the recording, the truth) failed; the message names it.
+    #[error("{0}")]
+    Output(String),
+    /// The live pipeline cannot start (a scene, units that cannot be calibrated).
+    #[error("{0}")]
+    Session(String),
+}
+
 /// Set by the Ctrl-C / SIGTERM handler of [`install_sigint`].
 static STOP: AtomicBool = AtomicBool::new(false);
 

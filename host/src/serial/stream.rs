@@ -7,7 +7,7 @@ use super::live::{load_scene, CalibrationFlags, LiveHead};
 use super::record::{Meta, Recorder};
 use super::seq::{SeqTracker, SeqVerdict};
 use super::view::{RateMeter, Snapshot, View};
-use super::{interrupted, Protocol, WireSample};
+use super::{interrupted, Protocol, SerialError, WireSample};
 use serialport::SerialPort;
 use std::io::{ErrorKind, IsTerminal, Read};
 use std::path::PathBuf;
@@ -206,13 +206,19 @@ fn recording_meta(a: &StreamSettings) -> Meta {
 }
 
 impl<'a> Session<'a> {
-    fn new(a: &'a StreamSettings) -> Result<Self, String> {
-        let scene = a.scene.as_deref().map(load_scene).transpose()?;
+    fn new(a: &'a StreamSettings) -> Result<Self, SerialError> {
+        let scene = a
+            .scene
+            .as_deref()
+            .map(load_scene)
+            .transpose()
+            .map_err(SerialError::Session)?;
         let recorder = a
             .record
             .as_deref()
             .map(|p| Recorder::create(p, recording_meta(a)))
-            .transpose()?;
+            .transpose()
+            .map_err(SerialError::Output)?;
         let csv_units = CsvUnits {
             acc: a.acc_unit.unwrap_or(AccUnit::G),
             gyro: a.gyro_unit.unwrap_or(GyroUnit::DegPerS),
@@ -475,14 +481,16 @@ impl<'a> Session<'a> {
 /// Streams until it is time to stop (see [`StopReason`]); an error only when the port
 /// cannot be opened or the session cannot start (a scene or a recording that cannot be
 /// made).
-pub fn run(a: &StreamSettings) -> Result<StreamOutcome, String> {
+pub fn run(a: &StreamSettings) -> Result<StreamOutcome, SerialError> {
     let mut s = Session::new(a)?;
-    let mut port = open(&a.port, a.baud).map_err(|e| {
-        format!(
-            "cannot open {}: {e}\n  hint: `vestib ports` lists the serial ports; `vestib \
-             emulate --pty` prints the pseudo-terminal to open",
-            a.port
-        )
+    let mut port = open(&a.port, a.baud).map_err(|e| SerialError::Open {
+        port: a.port.clone(),
+        message: e.to_string(),
+        hint: Some(
+            "`vestib ports` lists the serial ports; `vestib emulate --pty` prints the \
+             pseudo-terminal to open"
+                .into(),
+        ),
     })?;
     super::install_sigint();
     s.view.start();
