@@ -37,6 +37,15 @@ pub fn run(a: &Emulate) -> CmdResult {
             println!("{path}");
             let _ = std::io::stdout().flush();
         }
+        Notice::Dropped {
+            after_s,
+            unread,
+            back_in_s,
+        } => eprintln!(
+            "emulate: dropped the connection after {after_s:.1} s ({unread} bytes unread \
+             were lost); back in {back_in_s} s"
+        ),
+        Notice::Connected(path) => eprintln!("emulate: connected again: {path}"),
     })
     .map_err(|e| e.to_string())?;
     if a.json {

@@ -104,6 +104,17 @@ pub enum Notice<'a> {
     CsvHint(&'a str),
     /// The pseudo-terminal's slave path, ready to be opened (with `pty`).
     PtyReady(&'a str),
+    /// The connection was dropped on purpose (`disconnect_after_s`).
+    Dropped {
+        /// Seconds it had been up.
+        after_s: f64,
+        /// Bytes the reader had not taken, lost with it.
+        unread: u64,
+        /// Seconds until it comes back.
+        back_in_s: f64,
+    },
+    /// The connection is back, at this path.
+    Connected(&'a str),
 }
 
 /// One sample to send: its frame or line, and the text of its values for the truth.
@@ -608,6 +619,7 @@ fn sleep_until(until: Instant) -> bool {
 /// The sender: link, damage, bookkeeping of what went where.
 struct Sender<'a> {
     a: &'a EmulateSettings,
+    notify: &'a mut dyn FnMut(Notice),
     /// `None` while the connection is dropped.
     link: Option<Link>,
     path: String,
@@ -703,18 +715,16 @@ impl<'a> Sender<'a> {
         self.report.disconnects += 1;
         // Both ends closed: the reader sees a hang-up.
         self.link = None;
-        eprintln!(
-            "emulate: dropped the connection after {:.1} s ({} bytes unread were lost); back \
-             in {} s",
-            self.connected_at.elapsed().as_secs_f64(),
+        (self.notify)(Notice::Dropped {
+            after_s: self.connected_at.elapsed().as_secs_f64(),
             unread,
-            self.a.reconnect_after_s
-        );
+            back_in_s: self.a.reconnect_after_s,
+        });
         if !sleep_until(Instant::now() + Duration::from_secs_f64(self.a.reconnect_after_s)) {
             return Ok(false);
         }
         let (link, path) = Link::open(self.a)?;
-        eprintln!("emulate: connected again: {path}");
+        (self.notify)(Notice::Connected(&path));
         self.link = Some(link);
         self.path = path;
         self.connection += 1;
@@ -804,6 +814,7 @@ pub fn run(
     super::install_sigint();
     let mut s = Sender {
         a,
+        notify,
         link: Some(link),
         path,
         damage: Damage::new(a.corrupt, a.seed),
