@@ -186,7 +186,8 @@ impl Skips {
     }
 }
 
-/// Decode `.cwa` bytes; `path` is only used in messages.
+/// Decode `.cwa` bytes; `path` is only used in messages. The header, then every data
+/// block in order through a [`Decoder`], then the warnings of what was skipped.
 pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
     let fmt_err = |block: usize, expected: &str, found: String, hint: &str| CwaError::Format {
         path: path.to_path_buf(),
@@ -196,52 +197,8 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
         hint: hint.to_string(),
     };
     let mut warnings = Vec::new();
-
-    // ---- header ----
-    if bytes.len() < BLOCK_LEN {
-        return Err(fmt_err(
-            0,
-            "a 512-byte \"MD\" header block",
-            format!("a {}-byte file", bytes.len()),
-            "the file is empty or cut short; is it a complete .cwa download?",
-        ));
-    }
-    let magic = u16_at(bytes, 0);
-    if magic != 0x444D {
-        return Err(fmt_err(
-            0,
-            "header packet \"MD\" (0x444D)",
-            format!("0x{magic:04X}"),
-            "not an Axivity .cwa file (or a .cwa converted to another format, e.g. .csv/.wav)",
-        ));
-    }
-    let header_len = usize::from(u16_at(bytes, 2)) + 4;
-    let mut first_data_block = header_len.div_ceil(BLOCK_LEN);
-    if !(1..=8).contains(&first_data_block) {
-        warnings.push(format!(
-            "header packetLength {} is implausible; assuming data starts at block 2",
-            header_len - 4
-        ));
-        first_data_block = 2;
-    }
-    let hardware_type = bytes[4];
-    let is_ax6 = hardware_type == 0x64;
-    let lower_id = u32::from(u16_at(bytes, 5));
-    let session_id = u32_at(bytes, 7);
-    let upper_id = match u16_at(bytes, 11) {
-        0xffff => 0,
-        u => u32::from(u),
-    };
-    let device_id = lower_id | (upper_id << 16);
-    let sensor_config = bytes[35];
-    let header_rate_code = bytes[36];
-    let header_gyro_range = if is_ax6 && sensor_config != 0 && sensor_config != 0xff {
-        Some(8000.0 / f64::from(1u32 << (sensor_config & 0x0f).min(15)))
-    } else {
-        None
-    };
-
-    // ---- data blocks ----
+    let header = Header::parse(bytes, &mut warnings)
+        .map_err(|(expected, found, hint)| fmt_err(0, expected, found, hint))?;
     let n_full = bytes.len() / BLOCK_LEN;
     if bytes.len() % BLOCK_LEN != 0 {
         warnings.push(format!(
@@ -250,148 +207,325 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
             bytes.len() % BLOCK_LEN
         ));
     }
+    let mut d = Decoder::new(&header);
+    for bi in header.first_data_block..n_full {
+        d.block(
+            bi,
+            &bytes[bi * BLOCK_LEN..(bi + 1) * BLOCK_LEN],
+            &mut warnings,
+        );
+    }
+    d.warn(&mut warnings);
+    let Some((_, axes, _)) = d.layout else {
+        return Err(fmt_err(
+            header.first_data_block,
+            "at least one valid \"AX\" data block",
+            format!(
+                "none in {} block(s) after the header ({} bad checksum, {} not AX, {} unsupported)",
+                n_full.saturating_sub(header.first_data_block),
+                d.bad_checksum.count,
+                d.not_ax.count,
+                d.unsupported.count
+            ),
+            "the device may not have recorded, or the file is truncated/corrupt",
+        ));
+    };
+    Ok(CwaRecording {
+        sample_rate_hz: d.rate_hz,
+        start_unix_s: d.start_unix_s,
+        device_id: Some(header.device_id),
+        session_id: Some(header.session_id),
+        acc_g: d.acc,
+        gyro_dps: (axes == 6).then_some(d.gyro),
+        filled: d.filled,
+        warnings,
+    })
+}
 
-    let mut bad_checksum = Skips::default();
-    let mut not_ax = Skips::default();
-    let mut unsupported = Skips::default();
-    let mut mismatched = Skips::default();
-    let mut other_session = Skips::default();
-    let mut no_timestamp = Skips::default();
-    let mut gaps: Vec<String> = Vec::new();
-    let mut n_gaps = 0usize;
-    let mut gap_total_s = 0.0f64;
+/// What the "MD" header says.
+struct Header {
+    first_data_block: usize,
+    device_id: u32,
+    session_id: u32,
+    /// `samplingRate` code (0: not stated).
+    rate_code: u8,
+    /// AX6 gyro range from `sensorConfig`, deg/s.
+    gyro_range: Option<f64>,
+}
 
-    // (rate code low nibble, axes, packing) of the first kept block
-    let mut layout: Option<(u8, u8, u8)> = None;
-    let mut rate_hz = 0.0f64;
-    let mut start_unix_s = 0.0f64;
-    let mut acc: Vec<[f32; 3]> = Vec::new();
-    let mut gyro: Vec<[f32; 3]> = Vec::new();
-    let mut filled: Vec<bool> = Vec::new();
-    let mut prev: Option<(f64, usize, u32)> = None; // (t0, count, seq)
-    let mut gyro_default_used = false;
+impl Header {
+    /// The header block; an error is (expected, found, hint) of block 0.
+    fn parse(
+        bytes: &[u8],
+        warnings: &mut Vec<String>,
+    ) -> Result<Self, (&'static str, String, &'static str)> {
+        if bytes.len() < BLOCK_LEN {
+            return Err((
+                "a 512-byte \"MD\" header block",
+                format!("a {}-byte file", bytes.len()),
+                "the file is empty or cut short; is it a complete .cwa download?",
+            ));
+        }
+        let magic = u16_at(bytes, 0);
+        if magic != 0x444D {
+            return Err((
+                "header packet \"MD\" (0x444D)",
+                format!("0x{magic:04X}"),
+                "not an Axivity .cwa file (or a .cwa converted to another format, e.g. .csv/.wav)",
+            ));
+        }
+        let header_len = usize::from(u16_at(bytes, 2)) + 4;
+        let mut first_data_block = header_len.div_ceil(BLOCK_LEN);
+        if !(1..=8).contains(&first_data_block) {
+            warnings.push(format!(
+                "header packetLength {} is implausible; assuming data starts at block 2",
+                header_len - 4
+            ));
+            first_data_block = 2;
+        }
+        let is_ax6 = bytes[4] == 0x64;
+        let lower_id = u32::from(u16_at(bytes, 5));
+        let upper_id = match u16_at(bytes, 11) {
+            0xffff => 0,
+            u => u32::from(u),
+        };
+        let sensor_config = bytes[35];
+        let gyro_range = if is_ax6 && sensor_config != 0 && sensor_config != 0xff {
+            Some(8000.0 / f64::from(1u32 << (sensor_config & 0x0f).min(15)))
+        } else {
+            None
+        };
+        Ok(Self {
+            first_data_block,
+            device_id: lower_id | (upper_id << 16),
+            session_id: u32_at(bytes, 7),
+            rate_code: bytes[36],
+            gyro_range,
+        })
+    }
+}
 
-    for bi in first_data_block..n_full {
-        let blk = &bytes[bi * BLOCK_LEN..(bi + 1) * BLOCK_LEN];
+/// The fields of an "AX" data block that decoding needs.
+struct DataBlock {
+    dev_frac: u16,
+    session: u32,
+    seq: u32,
+    ts: u32,
+    light_scale: u16,
+    rate_code: u8,
+    ts_offset: i32,
+    count: usize,
+    axes: u8,
+    packing: u8,
+}
+
+/// Why a block is not decoded.
+enum Skip {
+    NotAx,
+    BadChecksum,
+    Unsupported,
+}
+
+impl DataBlock {
+    fn parse(blk: &[u8]) -> Result<Self, Skip> {
         if u16_at(blk, 0) != 0x5841 {
-            not_ax.add(bi);
-            continue;
+            return Err(Skip::NotAx);
         }
         if !checksum_ok(blk) {
-            bad_checksum.add(bi);
-            continue;
+            return Err(Skip::BadChecksum);
         }
         if u16_at(blk, 2) != 508 {
-            unsupported.add(bi);
-            continue;
+            return Err(Skip::Unsupported);
         }
-        let dev_frac = u16_at(blk, 4);
-        let blk_session = u32_at(blk, 6);
-        let seq = u32_at(blk, 10);
-        let ts = u32_at(blk, 14);
-        let light_scale = u16_at(blk, 18);
-        let rate_code = blk[24];
         let axes_bps = blk[25];
-        let mut ts_offset = i32::from(i16_at(blk, 26));
-        let count = usize::from(u16_at(blk, 28));
-        let axes = axes_bps >> 4;
-        let packing = axes_bps & 0x0f;
+        let (axes, packing) = (axes_bps >> 4, axes_bps & 0x0f);
         let bytes_per_sample = match (axes, packing) {
             (3, 0) => 4,
             (3, 2) => 6,
             (6, 2) => 12,
             _ => 0,
         };
+        let count = usize::from(u16_at(blk, 28));
+        let rate_code = blk[24];
         if rate_code == 0 || bytes_per_sample == 0 || count * bytes_per_sample > 480 {
-            unsupported.add(bi);
-            continue;
+            return Err(Skip::Unsupported);
         }
-        let this_layout = (rate_code & 0x0f, axes, packing);
-        match layout {
+        Ok(Self {
+            dev_frac: u16_at(blk, 4),
+            session: u32_at(blk, 6),
+            seq: u32_at(blk, 10),
+            ts: u32_at(blk, 14),
+            light_scale: u16_at(blk, 18),
+            rate_code,
+            ts_offset: i32::from(i16_at(blk, 26)),
+            count,
+            axes,
+            packing,
+        })
+    }
+}
+
+/// The stream being decoded, block after block.
+struct Decoder {
+    session_id: u32,
+    header_rate_code: u8,
+    header_gyro_range: Option<f64>,
+    bad_checksum: Skips,
+    not_ax: Skips,
+    unsupported: Skips,
+    mismatched: Skips,
+    other_session: Skips,
+    no_timestamp: Skips,
+    gaps: Vec<String>,
+    n_gaps: usize,
+    gap_total_s: f64,
+    /// (rate code low nibble, axes, packing) of the first kept block.
+    layout: Option<(u8, u8, u8)>,
+    rate_hz: f64,
+    start_unix_s: f64,
+    acc: Vec<[f32; 3]>,
+    gyro: Vec<[f32; 3]>,
+    filled: Vec<bool>,
+    /// (t0, count, seq) of the previous kept block.
+    prev: Option<(f64, usize, u32)>,
+    gyro_default_used: bool,
+}
+
+impl Decoder {
+    fn new(h: &Header) -> Self {
+        Self {
+            session_id: h.session_id,
+            header_rate_code: h.rate_code,
+            header_gyro_range: h.gyro_range,
+            bad_checksum: Skips::default(),
+            not_ax: Skips::default(),
+            unsupported: Skips::default(),
+            mismatched: Skips::default(),
+            other_session: Skips::default(),
+            no_timestamp: Skips::default(),
+            gaps: Vec::new(),
+            n_gaps: 0,
+            gap_total_s: 0.0,
+            layout: None,
+            rate_hz: 0.0,
+            start_unix_s: 0.0,
+            acc: Vec::new(),
+            gyro: Vec::new(),
+            filled: Vec::new(),
+            prev: None,
+            gyro_default_used: false,
+        }
+    }
+
+    /// One 512-byte block: skipped (counted), or its samples appended.
+    fn block(&mut self, bi: usize, blk: &[u8], warnings: &mut Vec<String>) {
+        let b = match DataBlock::parse(blk) {
+            Ok(b) => b,
+            Err(Skip::NotAx) => return self.not_ax.add(bi),
+            Err(Skip::BadChecksum) => return self.bad_checksum.add(bi),
+            Err(Skip::Unsupported) => return self.unsupported.add(bi),
+        };
+        let this_layout = (b.rate_code & 0x0f, b.axes, b.packing);
+        match self.layout {
             None => {
-                layout = Some(this_layout);
-                rate_hz = decode_rate_code(rate_code).0;
-                if header_rate_code != 0 && (header_rate_code & 0x0f) != (rate_code & 0x0f) {
+                self.layout = Some(this_layout);
+                self.rate_hz = decode_rate_code(b.rate_code).0;
+                let hc = self.header_rate_code;
+                if hc != 0 && (hc & 0x0f) != (b.rate_code & 0x0f) {
                     warnings.push(format!(
-                        "header rate code 0x{header_rate_code:02X} ({} Hz) differs from data block {bi} (0x{rate_code:02X}, {rate_hz} Hz); using the data blocks' rate",
-                        decode_rate_code(header_rate_code).0
+                        "header rate code 0x{hc:02X} ({} Hz) differs from data block {bi} (0x{:02X}, {} Hz); using the data blocks' rate",
+                        decode_rate_code(hc).0,
+                        b.rate_code,
+                        self.rate_hz
                     ));
                 }
             }
-            Some(l) if l != this_layout => {
-                mismatched.add(bi);
-                continue;
-            }
+            Some(l) if l != this_layout => return self.mismatched.add(bi),
             Some(_) => {}
         }
-        if blk_session != 0 && blk_session != session_id {
-            other_session.add(bi);
+        if b.session != 0 && b.session != self.session_id {
+            self.other_session.add(bi);
         }
+        self.timing(bi, &b);
+        self.samples(&b, &blk[30..510]);
+        self.filled.resize(self.acc.len(), false);
+    }
 
-        // timing
-        let mut t = match decode_timestamp(ts) {
+    /// The block's first-sample time; a jump from where the previous block ended is a
+    /// gap, forward gaps of up to two weeks filled with the last sample.
+    fn timing(&mut self, bi: usize, b: &DataBlock) {
+        let rate_hz = self.rate_hz;
+        let mut ts_offset = b.ts_offset;
+        let mut t = match decode_timestamp(b.ts) {
             Some(s) => s as f64,
             None => {
-                no_timestamp.add(bi);
+                self.no_timestamp.add(bi);
                 // continue the stream's clock
-                prev.map(|(t0, c, _)| t0 + c as f64 / rate_hz)
+                self.prev
+                    .map(|(t0, c, _)| t0 + c as f64 / rate_hz)
                     .unwrap_or(0.0)
                     + f64::from(ts_offset) / rate_hz
             }
         };
-        if dev_frac & 0x8000 != 0 {
-            let frac16 = i64::from(dev_frac & 0x7fff) << 1;
+        if b.dev_frac & 0x8000 != 0 {
+            let frac16 = i64::from(b.dev_frac & 0x7fff) << 1;
             ts_offset += ((frac16 * rate_hz as i64) >> 16) as i32;
             t += frac16 as f64 / 65536.0;
         }
         let t0 = t - f64::from(ts_offset) / rate_hz;
-        match prev {
-            None => start_unix_s = t0,
+        match self.prev {
+            None => self.start_unix_s = t0,
             Some((pt0, pc, pseq)) => {
-                let expected = pt0 + pc as f64 / rate_hz;
-                let jump = t0 - expected;
-                let seq_jump = seq != pseq.wrapping_add(1);
+                let jump = t0 - (pt0 + pc as f64 / rate_hz);
+                let seq_jump = b.seq != pseq.wrapping_add(1);
                 if jump.abs() > 1.0 + 2.0 / rate_hz || seq_jump {
-                    n_gaps += 1;
-                    gap_total_s += jump;
-                    // A forward gap of up to two weeks is filled with the last sample so
-                    // that time stays uniform; a backward or absurd jump is not.
-                    let fill = if jump > 0.0 && jump < 14.0 * 86_400.0 {
-                        (jump * rate_hz).round() as usize
-                    } else {
-                        0
-                    };
-                    if let (Some(&a), true) = (acc.last(), fill > 0) {
-                        let g = gyro.last().copied();
-                        for _ in 0..fill {
-                            acc.push(a);
-                            if let Some(g) = g {
-                                gyro.push(g);
-                            }
-                            filled.push(true);
-                        }
-                    }
-                    if gaps.len() < 10 {
-                        let mut g = format!(
-                            "gap before block {bi}: timestamp {jump:+.3} s from the previous block's end (sample {}), {}",
-                            acc.len() - fill.min(acc.len()),
-                            if fill > 0 { format!("filled with {fill} copies of the last sample") } else { "not filled".to_string() }
-                        );
-                        if seq_jump {
-                            let _ = write!(g, "; sequence id {pseq} -> {seq}");
-                        }
-                        gaps.push(g);
-                    }
+                    self.gap(bi, jump, seq_jump.then_some((pseq, b.seq)));
                 }
             }
         }
-        prev = Some((t0, count, seq));
+        self.prev = Some((t0, b.count, b.seq));
+    }
 
-        // samples
-        let data = &blk[30..510];
-        match (axes, packing) {
+    /// A gap of `jump` s before block `bi`: counted, described (the first ten), and a
+    /// forward one of up to two weeks filled with the last sample so that time stays
+    /// uniform; a backward or absurd jump is not.
+    fn gap(&mut self, bi: usize, jump: f64, seq: Option<(u32, u32)>) {
+        self.n_gaps += 1;
+        self.gap_total_s += jump;
+        let fill = if jump > 0.0 && jump < 14.0 * 86_400.0 {
+            (jump * self.rate_hz).round() as usize
+        } else {
+            0
+        };
+        if let (Some(&a), true) = (self.acc.last(), fill > 0) {
+            let g = self.gyro.last().copied();
+            for _ in 0..fill {
+                self.acc.push(a);
+                if let Some(g) = g {
+                    self.gyro.push(g);
+                }
+                self.filled.push(true);
+            }
+        }
+        if self.gaps.len() < 10 {
+            let mut g = format!(
+                "gap before block {bi}: timestamp {jump:+.3} s from the previous block's end (sample {}), {}",
+                self.acc.len() - fill.min(self.acc.len()),
+                if fill > 0 { format!("filled with {fill} copies of the last sample") } else { "not filled".to_string() }
+            );
+            if let Some((pseq, seq)) = seq {
+                let _ = write!(g, "; sequence id {pseq} -> {seq}");
+            }
+            self.gaps.push(g);
+        }
+    }
+
+    /// Unpacks the block's samples: packed or unpacked 3-axis, or AX6 6-axis.
+    fn samples(&mut self, b: &DataBlock, data: &[u8]) {
+        let unit = 1.0 / f64::from(1u32 << (8 + (b.light_scale >> 13)));
+        match (b.axes, b.packing) {
             (3, 0) => {
-                for s in 0..count {
+                for s in 0..b.count {
                     let v = u32_at(data, s * 4);
                     let e = v >> 30;
                     let mut xyz = [0f32; 3];
@@ -400,98 +534,77 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
                         let se = i32::from(((raw << 6) as i16) >> 6);
                         *out = ((se << e) as f64 / 256.0) as f32;
                     }
-                    acc.push(xyz);
+                    self.acc.push(xyz);
                 }
             }
             (3, 2) => {
-                let unit = 1.0 / f64::from(1u32 << (8 + (light_scale >> 13)));
-                for s in 0..count {
+                for s in 0..b.count {
                     let o = s * 6;
-                    acc.push([0, 2, 4].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
+                    self.acc
+                        .push([0, 2, 4].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
                 }
             }
             (6, 2) => {
-                let unit = 1.0 / f64::from(1u32 << (8 + (light_scale >> 13)));
-                let gyro_range = header_gyro_range.unwrap_or_else(|| {
-                    let m = (light_scale >> 10) & 7;
+                let gyro_range = self.header_gyro_range.unwrap_or_else(|| {
+                    let m = (b.light_scale >> 10) & 7;
                     if m != 0 {
                         8000.0 / f64::from(1u32 << m)
                     } else {
-                        gyro_default_used = true;
+                        self.gyro_default_used = true;
                         2000.0
                     }
                 });
-                for s in 0..count {
+                for s in 0..b.count {
                     let o = s * 12;
-                    gyro.push(
+                    self.gyro.push(
                         [0, 2, 4].map(|k| {
                             (f64::from(i16_at(data, o + k)) * gyro_range / 32768.0) as f32
                         }),
                     );
-                    acc.push([6, 8, 10].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
+                    self.acc
+                        .push([6, 8, 10].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
                 }
             }
-            _ => unreachable!(),
+            _ => unreachable!("DataBlock::parse keeps these layouts only"),
         }
-        filled.resize(acc.len(), false);
     }
 
-    bad_checksum.warn("with a bad checksum (data lost there)", &mut warnings);
-    not_ax.warn(
-        "that are not \"AX\" data packets (erased or other packet type)",
-        &mut warnings,
-    );
-    unsupported.warn(
-        "with an unsupported layout (old rate-code-0 format, magnetometer, or bad length/sample count)",
-        &mut warnings,
-    );
-    mismatched.warn(
-        "whose rate or axis layout differs from the first data block",
-        &mut warnings,
-    );
-    other_session.warn(
-        "whose session id differs from the header's (kept)",
-        &mut warnings,
-    );
-    no_timestamp.warn(
-        "with no timestamp (time continued from the previous block)",
-        &mut warnings,
-    );
-    if gyro_default_used {
-        warnings.push("AX6 gyro range not stated in header or blocks; assumed 2000 deg/s".into());
+    /// The warnings of everything skipped, assumed and filled.
+    fn warn(&self, warnings: &mut Vec<String>) {
+        self.bad_checksum
+            .warn("with a bad checksum (data lost there)", warnings);
+        self.not_ax.warn(
+            "that are not \"AX\" data packets (erased or other packet type)",
+            warnings,
+        );
+        self.unsupported.warn(
+            "with an unsupported layout (old rate-code-0 format, magnetometer, or bad length/sample count)",
+            warnings,
+        );
+        self.mismatched.warn(
+            "whose rate or axis layout differs from the first data block",
+            warnings,
+        );
+        self.other_session.warn(
+            "whose session id differs from the header's (kept)",
+            warnings,
+        );
+        self.no_timestamp.warn(
+            "with no timestamp (time continued from the previous block)",
+            warnings,
+        );
+        if self.gyro_default_used {
+            warnings
+                .push("AX6 gyro range not stated in header or blocks; assumed 2000 deg/s".into());
+        }
+        if self.n_gaps > 0 {
+            warnings.extend(self.gaps.iter().cloned());
+            warnings.push(format!(
+                "{} gap(s) between data blocks, net {:+.3} s; forward gaps are filled with the last sample (flagged in `filled`)",
+                self.n_gaps, self.gap_total_s
+            ));
+        }
     }
-    if n_gaps > 0 {
-        warnings.extend(gaps);
-        warnings.push(format!(
-            "{n_gaps} gap(s) between data blocks, net {gap_total_s:+.3} s; forward gaps are filled with the last sample (flagged in `filled`)"
-        ));
-    }
-
-    let Some((_, axes, _)) = layout else {
-        return Err(fmt_err(
-            first_data_block,
-            "at least one valid \"AX\" data block",
-            format!(
-                "none in {} block(s) after the header ({} bad checksum, {} not AX, {} unsupported)",
-                n_full.saturating_sub(first_data_block),
-                bad_checksum.count,
-                not_ax.count,
-                unsupported.count
-            ),
-            "the device may not have recorded, or the file is truncated/corrupt",
-        ));
-    };
-
-    Ok(CwaRecording {
-        sample_rate_hz: rate_hz,
-        start_unix_s,
-        device_id: Some(device_id),
-        session_id: Some(session_id),
-        acc_g: acc,
-        gyro_dps: (axes == 6).then_some(gyro),
-        filled,
-        warnings,
-    })
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@ use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, DeviceFileError, Locatio
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;
+use vestib_firmware::frame::AxisOrder;
 
 /// Acceleration Scale (counts per g) of the 12-bit GT3X+ / wGT3X+ / wGT3X-BT
 /// activity format, used when `info.txt` has no "Acceleration Scale" line
@@ -180,7 +181,7 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
 fn decode_activity_bin(bytes: &[u8], info: &Info) -> RawRecording {
     let mut rec = info.empty_recording();
     let mut raw = Vec::with_capacity(bytes.len() * 2 / 9);
-    unpack_12bit(bytes, AxisOrder::Yxz, &mut raw);
+    unpack_12bit(bytes, STORED_YXZ, &mut raw);
     // Up to 11 bits of byte padding are normal; a whole 12-bit value or more is a cut.
     let trailing_bits = bytes.len() * 8 - raw.len() * 36;
     if trailing_bits >= 12 {
@@ -341,152 +342,162 @@ struct Tally {
     no_last_value: usize,
 }
 
-/// Decodes `log.bin` from `reader`. Never fails: problems become warnings.
-fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
-    let mut rec = info.empty_recording();
-    let per_s = info.samples_per_s;
-    let inv_scale = 1.0 / info.scale;
-    let mut log = BufReader::with_capacity(1 << 16, reader);
-    let mut tally = Tally::default();
-    let mut offset: u64 = 0;
-    let mut index: usize = 0;
-    // The second the next activity record should start at, once one has been read.
-    let mut next_s: Option<u32> = None;
-    let mut first_s: Option<u32> = None;
-    let mut idle_sleep_since: Option<u32> = None;
-    let mut last_record_s: Option<u32> = None;
-    let mut raw: Vec<[i16; 3]> = Vec::with_capacity(per_s);
-    let mut payload = Vec::with_capacity(1024);
+/// One record of `log.bin` as read.
+enum Record {
+    /// A record with a good checksum: type, second, payload size, and where it is
+    /// (`record N (byte B)`).
+    Good {
+        kind: u8,
+        second: u32,
+        size: usize,
+        place: String,
+    },
+    /// A record whose checksum failed (skipped, counted).
+    BadChecksum,
+    /// The end of `log.bin`, or where it could not be read on (a warning says why).
+    End,
+}
 
-    loop {
+/// `log.bin` read record by record.
+struct LogReader<R: Read> {
+    log: BufReader<R>,
+    offset: u64,
+    index: usize,
+    payload: Vec<u8>,
+}
+
+impl<R: Read> LogReader<R> {
+    /// The next record, its payload in `self.payload[..size]`; problems that end the
+    /// log become warnings in `rec`.
+    fn next(&mut self, rec: &mut RawRecording, tally: &mut Tally) -> Record {
+        let (offset, index) = (self.offset, self.index);
         // Find the next separator; zero bytes between records do occur and are harmless.
-        match skip_to_separator(&mut log) {
+        match skip_to_separator(&mut self.log) {
             Ok(0) => {}
             Ok(n) => {
                 tally.stray_bytes += n;
                 tally.stray_runs += 1;
-                offset += n;
+                self.offset += n;
             }
             Err(e) => {
                 rec.warnings.push(format!(
                     "log.bin could not be read past byte {offset} ({e}); kept the {index} records before it"
                 ));
-                break;
+                return Record::End;
             }
         }
+        let offset = self.offset;
         let mut header = [0u8; HEADER_LEN];
-        let got = match read_up_to(&mut log, &mut header) {
+        let got = match read_up_to(&mut self.log, &mut header) {
             Ok(n) => n,
             Err(e) => {
                 rec.warnings.push(format!(
                     "log.bin could not be read at byte {offset} ({e}); kept the {index} records before it"
                 ));
-                break;
+                return Record::End;
             }
         };
         if got == 0 {
-            break;
+            return Record::End;
         }
-        index += 1;
-        let place = format!("record {index} (byte {offset})");
+        self.index += 1;
+        let place = format!("record {} (byte {offset})", self.index);
         if got < HEADER_LEN {
             rec.warnings.push(format!(
-                "log.bin is truncated: {place} has {got} of {HEADER_LEN} header bytes; kept the {} complete records before it",
-                index - 1
+                "log.bin is truncated: {place} has {got} of {HEADER_LEN} header bytes; kept the {index} complete records before it"
             ));
-            break;
+            return Record::End;
         }
         let kind = header[1];
         let second = u32::from_le_bytes([header[2], header[3], header[4], header[5]]);
         let size = u16::from_le_bytes([header[6], header[7]]) as usize;
-        payload.resize(size + 1, 0);
-        let got = match read_up_to(&mut log, &mut payload) {
+        self.payload.resize(size + 1, 0);
+        let got = match read_up_to(&mut self.log, &mut self.payload) {
             Ok(n) => n,
             Err(e) => {
                 rec.warnings.push(format!(
-                    "log.bin could not be read in {place} ({e}); kept the {} records before it",
-                    index - 1
+                    "log.bin could not be read in {place} ({e}); kept the {index} records before it"
                 ));
-                break;
+                return Record::End;
             }
         };
         if got < size + 1 {
             rec.warnings.push(format!(
-                "log.bin is truncated: {place} (type 0x{kind:02X}, second {second}) declares {size} payload bytes + 1 checksum byte but only {got} remain; kept the {} complete records before it",
-                index - 1
+                "log.bin is truncated: {place} (type 0x{kind:02X}, second {second}) declares {size} payload bytes + 1 checksum byte but only {got} remain; kept the {index} complete records before it"
             ));
-            break;
+            return Record::End;
         }
-        offset += (HEADER_LEN + size + 1) as u64;
-        let checksum = payload[size];
-        let body = &payload[..size];
-        if checksum != record_checksum(&header, body) {
+        self.offset += (HEADER_LEN + size + 1) as u64;
+        if self.payload[size] != record_checksum(&header, &self.payload[..size]) {
             tally.bad_checksums += 1;
             if tally.bad_checksums <= MAX_LISTED {
                 rec.warnings.push(format!(
                     "bad checksum in log.bin {place} (type 0x{kind:02X}, second {second}); record skipped"
                 ));
             }
-            continue;
+            return Record::BadChecksum;
         }
-        last_record_s = Some(second);
+        Record::Good {
+            kind,
+            second,
+            size,
+            place,
+        }
+    }
+}
 
-        raw.clear();
-        match kind {
-            TYPE_ACTIVITY if size > 1 => unpack_12bit(body, AxisOrder::Yxz, &mut raw),
-            // A 1-byte ACTIVITY record marks a USB connection, not samples.
-            TYPE_ACTIVITY => continue,
-            TYPE_ACTIVITY3 if size > 1 => unpack_12bit(body, AxisOrder::Xyz, &mut raw),
-            TYPE_ACTIVITY2 => {
-                if size % 6 != 0 {
-                    note_odd(&mut tally, &place, size, "a multiple of 6 (i16 X, Y, Z)");
-                }
-                unpack_i16(body, &mut raw);
-            }
-            TYPE_EVENT => {
-                match body {
-                    [EVENT_IDLE_SLEEP_ENTER] => idle_sleep_since = Some(second),
-                    [EVENT_IDLE_SLEEP_EXIT] => {}
-                    _ => {}
-                }
-                continue;
-            }
-            _ => continue,
-        }
-        if raw.is_empty() {
+/// Where the samples stand in time while `log.bin` is decoded.
+#[derive(Default)]
+struct Timeline {
+    /// The second the next activity record should start at, once one has been read.
+    next_s: Option<u32>,
+    first_s: Option<u32>,
+    idle_sleep_since: Option<u32>,
+    last_record_s: Option<u32>,
+}
+
+/// Decodes `log.bin` from `reader`. Never fails: problems become warnings.
+fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
+    let mut rec = info.empty_recording();
+    let per_s = info.samples_per_s;
+    let mut log = LogReader {
+        log: BufReader::with_capacity(1 << 16, reader),
+        offset: 0,
+        index: 0,
+        payload: Vec::with_capacity(1024),
+    };
+    let mut tally = Tally::default();
+    let mut time = Timeline::default();
+    let mut raw: Vec<[i16; 3]> = Vec::with_capacity(per_s);
+    loop {
+        let (kind, second, size, place) = match log.next(&mut rec, &mut tally) {
+            Record::End => break,
+            Record::BadChecksum => continue,
+            Record::Good {
+                kind,
+                second,
+                size,
+                place,
+            } => (kind, second, size, place),
+        };
+        time.last_record_s = Some(second);
+        if !unpack_record(
+            kind,
+            second,
+            &log.payload[..size],
+            &place,
+            &mut raw,
+            &mut time,
+            &mut tally,
+        ) {
             continue;
         }
         if raw.len() != per_s {
-            note_odd(
-                &mut tally,
-                &place,
-                size,
-                &format!("{per_s} samples per record, got {}", raw.len()),
-            );
+            let expected = format!("{per_s} samples per record, got {}", raw.len());
+            note_odd(&mut tally, &place, size, &expected);
         }
-
-        // Place the record in time: fill a gap since the last one, note time going back.
-        match next_s {
-            None => first_s = Some(second),
-            Some(next) if second > next => {
-                let explained = idle_sleep_since.is_some();
-                fill_gap(
-                    &mut rec,
-                    &mut tally,
-                    (second - next) as usize * per_s,
-                    explained,
-                    &place,
-                );
-            }
-            Some(next) if second < next => {
-                tally.backwards += 1;
-                tally.backwards_first.get_or_insert_with(|| {
-                    format!("{place} is at second {second}, before second {next} which was already read")
-                });
-            }
-            Some(_) => {}
-        }
-        idle_sleep_since = None;
+        place_in_time(&mut rec, &mut tally, &mut time, second, per_s, &place);
+        let inv_scale = 1.0 / info.scale;
         rec.acc_g.extend(raw.iter().map(|s| {
             [
                 (s[0] as f64 * inv_scale) as f32,
@@ -495,23 +506,97 @@ fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
             ]
         }));
         rec.filled.resize(rec.acc_g.len(), false);
-        next_s = Some(second.saturating_add(raw.len().div_ceil(per_s) as u32));
+        time.next_s = Some(second.saturating_add(raw.len().div_ceil(per_s) as u32));
     }
+    finish_log(&mut rec, &mut tally, &time, info);
+    rec
+}
 
-    // Idle sleep entered and never left before the end: fill up to the last record.
-    if let (Some(_), Some(next), Some(last)) = (idle_sleep_since, next_s, last_record_s) {
-        if last > next {
+/// The samples of one record into `raw` (cleared first); events update the idle-sleep
+/// state. `false` when the record holds no samples.
+fn unpack_record(
+    kind: u8,
+    second: u32,
+    body: &[u8],
+    place: &str,
+    raw: &mut Vec<[i16; 3]>,
+    time: &mut Timeline,
+    tally: &mut Tally,
+) -> bool {
+    raw.clear();
+    let size = body.len();
+    match kind {
+        TYPE_ACTIVITY if size > 1 => unpack_12bit(body, STORED_YXZ, raw),
+        // A 1-byte ACTIVITY record marks a USB connection, not samples.
+        TYPE_ACTIVITY => return false,
+        TYPE_ACTIVITY3 if size > 1 => unpack_12bit(body, AxisOrder::XYZ, raw),
+        TYPE_ACTIVITY2 => {
+            if size % 6 != 0 {
+                note_odd(tally, place, size, "a multiple of 6 (i16 X, Y, Z)");
+            }
+            unpack_i16(body, raw);
+        }
+        TYPE_EVENT => {
+            match body {
+                [EVENT_IDLE_SLEEP_ENTER] => time.idle_sleep_since = Some(second),
+                // The next activity record ends the sleep (and fills the gap).
+                [EVENT_IDLE_SLEEP_EXIT] => {}
+                _ => {}
+            }
+            return false;
+        }
+        _ => return false,
+    }
+    !raw.is_empty()
+}
+
+/// Places a record in time: fills a gap since the last one (explained when the
+/// device announced idle sleep), notes time going back.
+fn place_in_time(
+    rec: &mut RawRecording,
+    tally: &mut Tally,
+    time: &mut Timeline,
+    second: u32,
+    per_s: usize,
+    place: &str,
+) {
+    match time.next_s {
+        None => time.first_s = Some(second),
+        Some(next) if second > next => {
+            let explained = time.idle_sleep_since.is_some();
             fill_gap(
-                &mut rec,
-                &mut tally,
-                (last - next) as usize * per_s,
-                true,
-                "the end of log.bin",
+                rec,
+                tally,
+                (second - next) as usize * per_s,
+                explained,
+                place,
             );
         }
+        Some(next) if second < next => {
+            tally.backwards += 1;
+            tally.backwards_first.get_or_insert_with(|| {
+                format!(
+                    "{place} is at second {second}, before second {next} which was already read"
+                )
+            });
+        }
+        Some(_) => {}
     }
+    time.idle_sleep_since = None;
+}
 
-    match (first_s, info.start_unix_s) {
+/// After the last record: idle sleep left open, the start, the tallies as warnings.
+fn finish_log(rec: &mut RawRecording, tally: &mut Tally, time: &Timeline, info: &Info) {
+    // Idle sleep entered and never left before the end: fill up to the last record.
+    if let (Some(_), Some(next), Some(last)) =
+        (time.idle_sleep_since, time.next_s, time.last_record_s)
+    {
+        if last > next {
+            let n = (last - next) as usize * info.samples_per_s;
+            fill_gap(rec, tally, n, true, "the end of log.bin");
+        }
+    }
+    match (time.first_s, info.start_unix_s) {
         (Some(first), Some(start)) => {
             rec.start_unix_s = first as f64;
             if (first as f64 - start).abs() >= 1.0 {
@@ -525,8 +610,7 @@ fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
             .warnings
             .push("log.bin holds no activity samples".into()),
     }
-    push_tally(&mut rec.warnings, &tally);
-    rec
+    push_tally(&mut rec.warnings, tally);
 }
 
 fn note_odd(tally: &mut Tally, place: &str, size: usize, expected: &str) {
@@ -649,16 +733,13 @@ fn record_checksum(header: &[u8; HEADER_LEN], payload: &[u8]) -> u8 {
     !x
 }
 
-#[derive(Clone, Copy)]
-enum AxisOrder {
-    /// Stored Y, X, Z (ACTIVITY, 0x00).
-    Yxz,
-    /// Stored X, Y, Z.
-    Xyz,
-}
+/// The payload order of ACTIVITY (0x00) records and `activity.bin`: Y, X, Z; read back
+/// into X, Y, Z by the same swap ([`AxisOrder::ACTILIFE`] is its own inverse).
+const STORED_YXZ: AxisOrder = AxisOrder::ACTILIFE;
 
 /// Unpacks 12-bit two's complement values (big-endian bit order, 36 bits per
-/// sample) into X, Y, Z samples. A trailing partial sample is ignored.
+/// sample) stored in `order` into X, Y, Z samples. A trailing partial sample is
+/// ignored.
 fn unpack_12bit(bytes: &[u8], order: AxisOrder, out: &mut Vec<[i16; 3]>) {
     let n_values = bytes.len() * 2 / 3;
     let value = |k: usize| -> i16 {
@@ -673,11 +754,7 @@ fn unpack_12bit(bytes: &[u8], order: AxisOrder, out: &mut Vec<[i16; 3]>) {
         ((v << 4) as i16) >> 4
     };
     for s in 0..n_values / 3 {
-        let (a, b, c) = (value(3 * s), value(3 * s + 1), value(3 * s + 2));
-        out.push(match order {
-            AxisOrder::Yxz => [b, a, c],
-            AxisOrder::Xyz => [a, b, c],
-        });
+        out.push(order.apply([value(3 * s), value(3 * s + 1), value(3 * s + 2)]));
     }
 }
 
@@ -939,7 +1016,7 @@ mod tests {
             0x00, 0x60, 0x08, 0xEB, 0xD0, 0x07, 0x00, 0x9E, 0xBF, 0x00, 0x70, 0x08, 0xEB, 0xF0,
         ];
         let mut out = Vec::new();
-        unpack_12bit(&bytes, AxisOrder::Yxz, &mut out);
+        unpack_12bit(&bytes, STORED_YXZ, &mut out);
         // Returned as X, Y, Z.
         assert_eq!(out, vec![[8, 6, -323], [9, 7, -321], [8, 7, -321]]);
     }
