@@ -19,6 +19,7 @@
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod choice;
 pub mod cli;
 pub mod clock;
 pub mod commands;

@@ -127,18 +127,22 @@ pub enum MotionError {
     },
 }
 
+/// The accelerometer unit: the one given, else the recording's.
+fn acc_unit(rec: &Recording, given: Option<AccUnit>) -> Result<AccUnit, MotionError> {
+    given
+        .or(rec.meta.acc_unit)
+        .ok_or_else(|| MotionError::NoAccUnit {
+            source_path: rec.source.clone(),
+        })
+}
+
 /// Builds the firmware calibration from the recording's metadata and the overrides.
 pub fn calibration_for(
     rec: &Recording,
     o: &CalibrationOverrides,
 ) -> Result<Calibration, MotionError> {
     let source_path = rec.source.clone();
-    let unit = o
-        .acc_unit
-        .or(rec.meta.acc_unit)
-        .ok_or_else(|| MotionError::NoAccUnit {
-            source_path: source_path.clone(),
-        })?;
+    let unit = acc_unit(rec, o.acc_unit)?;
     let mut cal = Calibration::for_unit(unit);
     let offset = o.acc_offset.or(rec.meta.acc_offset);
     let sens = o.acc_sensitivity.or(rec.meta.acc_sensitivity);
@@ -205,12 +209,7 @@ pub struct SixPosition {
 /// still with each axis up and down (any order).
 pub fn six_position(rec: &Recording, s: &SixPositionSettings) -> Result<SixPosition, MotionError> {
     let source_path = rec.source.clone();
-    let unit = s
-        .acc_unit
-        .or(rec.meta.acc_unit)
-        .ok_or_else(|| MotionError::NoAccUnit {
-            source_path: source_path.clone(),
-        })?;
+    let unit = acc_unit(rec, s.acc_unit)?;
     let (nominal_offset, nominal_sensitivity) = match unit {
         AccUnit::G => (0.0, 1.0),
         AccUnit::Mps2 => (0.0, STANDARD_GRAVITY_MPS2 as f64),

@@ -9,8 +9,6 @@ pub use calibration::{calibration_for, CalibrationOverrides, MotionError};
 pub use summary::{summarize, MotionSummary};
 
 use crate::recording::Recording;
-use std::fmt;
-use std::str::FromStr;
 use vestib_firmware::filter::{Biquad3, BiquadKind, ButterworthParams};
 use vestib_firmware::motion::{MahonyParams, PendulumParams, TiltParams};
 use vestib_firmware::{
@@ -32,37 +30,12 @@ pub enum Method {
     Fusion,
 }
 
-impl Method {
-    /// Every method, in the order of `--help`.
-    pub const ALL: [Method; 4] = [Method::Auto, Method::Tilt, Method::Pendulum, Method::Fusion];
-
-    /// `auto`, `tilt`, `pendulum`, `fusion`: as `FromStr` takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Auto => "auto",
-            Method::Tilt => "tilt",
-            Method::Pendulum => "pendulum",
-            Method::Fusion => "fusion",
-        }
-    }
-}
-
-impl FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let t = s.trim();
-        Self::ALL
-            .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(t))
-            .ok_or_else(|| format!("`{s}`: use auto, tilt, pendulum or fusion"))
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+crate::named!(Method, "head-motion method", {
+    Auto => "auto",
+    Tilt => "tilt",
+    Pendulum => "pendulum",
+    Fusion => "fusion",
+});
 
 /// Everything the pipeline needs besides the samples.
 #[derive(Clone, Debug)]

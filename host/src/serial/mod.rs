@@ -22,7 +22,6 @@ pub mod stream;
 pub mod view;
 
 use std::fmt::Write as _;
-use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 use vestib_firmware::{AccUnit, GyroUnit};
@@ -38,26 +37,7 @@ pub enum Protocol {
     Csv,
 }
 
-impl Protocol {
-    /// `frame` or `csv`, as `FromStr` takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Protocol::Frame => "frame",
-            Protocol::Csv => "csv",
-        }
-    }
-}
-
-impl FromStr for Protocol {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "frame" => Ok(Self::Frame),
-            "csv" => Ok(Self::Csv),
-            _ => Err(format!("`{s}`: the protocols are frame and csv")),
-        }
-    }
-}
+crate::named!(Protocol, "protocol", { Frame => "frame", Csv => "csv" });
 
 /// What `vestib emulate` sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,17 +50,11 @@ pub enum EmulateProtocol {
     Raw,
 }
 
-impl FromStr for EmulateProtocol {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "frame" => Ok(Self::Frame),
-            "csv" => Ok(Self::Csv),
-            "raw" => Ok(Self::Raw),
-            _ => Err(format!("`{s}`: the protocols are frame, csv and raw")),
-        }
-    }
-}
+crate::named!(EmulateProtocol, "protocol", {
+    Frame => "frame",
+    Csv => "csv",
+    Raw => "raw",
+});
 
 /// Three values as they arrived: `f32` from a frame, `f64` from a CSV line. Kept in
 /// their own type so that a recording writes them back with the shortest text that

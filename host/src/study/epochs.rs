@@ -17,9 +17,7 @@ use crate::recording::ReadOptions;
 use crate::study::counts::{self, CountsError, CountsSettings};
 use crate::study::devices::{self, DeviceFileError, EpochRecording};
 use chrono::{NaiveDate, TimeZone};
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 use vestib_firmware::epochs::{
     BoutParams, Choi2011, ChoiParams, CutPoints, Epoch, EpochAggregator, Intensity, MvpaBouts,
     NonWearDetector, Segment, Troiano2008, TroianoParams,
@@ -35,35 +33,7 @@ pub enum NonWearRule {
     Choi,
 }
 
-impl NonWearRule {
-    /// `troiano`, `choi`.
-    pub const CHOICES: [&'static str; 2] = ["troiano", "choi"];
-
-    /// The rule's name as `FromStr` takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Troiano => "troiano",
-            Self::Choi => "choi",
-        }
-    }
-}
-
-impl FromStr for NonWearRule {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "troiano" => Ok(Self::Troiano),
-            "choi" => Ok(Self::Choi),
-            _ => Err(format!("`{s}`: the non-wear rules are troiano and choi")),
-        }
-    }
-}
-
-impl fmt::Display for NonWearRule {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+crate::named!(NonWearRule, "non-wear rule", { Troiano => "troiano", Choi => "choi" });
 
 /// Settings of the study pipeline.
 #[derive(Clone, Debug)]

@@ -22,9 +22,7 @@ use crate::study::dhi::{self, DhiError, DhiScore, DhiSummary, Scale, SeverityBan
 use crate::study::stats::{self, ChiSquareTests, Crosstab, Descriptives, Frequency};
 use crate::table::{yes_no, Table, TableError};
 use std::collections::BTreeMap;
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 /// The minutes-per-day columns of `vestib epochs` participants.csv, with the labels
 /// of the thesis.
@@ -47,25 +45,10 @@ pub enum NoDizzinessScore {
     Missing,
 }
 
-impl FromStr for NoDizzinessScore {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "zero" => Ok(Self::Zero),
-            "missing" => Ok(Self::Missing),
-            _ => Err(format!("`{s}`: use zero or missing")),
-        }
-    }
-}
-
-impl fmt::Display for NoDizzinessScore {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Zero => "zero",
-            Self::Missing => "missing",
-        })
-    }
-}
+crate::named!(NoDizzinessScore, "score for no dizziness", {
+    Zero => "zero",
+    Missing => "missing",
+});
 
 /// What the study analysis reads and how.
 #[derive(Clone, Debug)]
