@@ -15,10 +15,10 @@ pub struct Epoch {
 }
 
 impl Epoch {
-    /// Vector magnitude `sqrt(a1^2 + a2^2 + a3^2)` of the epoch's counts.
+    /// Vector magnitude `sqrt(a1^2 + a2^2 + a3^2)` of the epoch's counts
+    /// ([`crate::activity::vector_magnitude`]).
     pub fn vector_magnitude(&self) -> f64 {
-        let [a, b, c] = self.counts.map(|v| v as f64);
-        libm::sqrt(a * a + b * b + c * c)
+        crate::activity::vector_magnitude(self.counts)
     }
 }
 

@@ -175,11 +175,17 @@ pub struct EpochCounts {
     pub counts: [u32; 3],
 }
 
+/// Vector magnitude `sqrt(c0^2 + c1^2 + c2^2)` of three axes' counts: the one formula
+/// for every epoch and file (ActiLife's "Vector Magnitude").
+pub fn vector_magnitude(counts: [u32; 3]) -> f64 {
+    let [a, b, c] = counts.map(|v| v as f64);
+    libm::sqrt(a * a + b * b + c * c)
+}
+
 impl EpochCounts {
-    /// Vector magnitude `sqrt(c0^2 + c1^2 + c2^2)`.
+    /// [`vector_magnitude`] of the epoch's counts.
     pub fn vector_magnitude(&self) -> f64 {
-        let [a, b, c] = self.counts.map(|v| v as f64);
-        libm::sqrt(a * a + b * b + c * c)
+        vector_magnitude(self.counts)
     }
 }
 

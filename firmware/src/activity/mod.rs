@@ -8,4 +8,4 @@
 pub mod counts;
 mod resample;
 
-pub use counts::{ActivityCounter, CountsParams, CountsParamsError, EpochCounts};
+pub use counts::{vector_magnitude, ActivityCounter, CountsParams, CountsParamsError, EpochCounts};

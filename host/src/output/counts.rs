@@ -17,7 +17,7 @@ pub fn write_counts_csv(path: &Path, run: &CountsRun) -> Result<(), OutputError>
 pub fn write_counts<W: Write>(mut w: W, run: &CountsRun) -> std::io::Result<()> {
     writeln!(w, "timestamp,axis1,axis2,axis3,vm,filled_samples")?;
     for (i, c) in run.epochs.iter().enumerate() {
-        let vm = c.iter().map(|v| (*v as f64).powi(2)).sum::<f64>().sqrt();
+        let vm = vestib_firmware::activity::vector_magnitude(*c);
         writeln!(
             w,
             "{},{},{},{},{vm:.3},{}",

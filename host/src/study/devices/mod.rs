@@ -75,8 +75,7 @@ impl EpochRecording {
 
     /// Vector magnitude of epoch `i`'s counts, sqrt(a1^2 + a2^2 + a3^2).
     pub fn vector_magnitude(&self, i: usize) -> f64 {
-        let [a, b, c] = [self.axis1[i], self.axis2[i], self.axis3[i]].map(f64::from);
-        (a * a + b * b + c * c).sqrt()
+        vestib_firmware::activity::vector_magnitude([self.axis1[i], self.axis2[i], self.axis3[i]])
     }
 }
 
