@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 use vestib_sim::geometry::{CanalId, Labyrinth};
-use vestib_sim::motion::kinematics::{mat_mul, rot_y_deg, rot_z_deg};
+use vestib_sim::math::{quat_wxyz, rot_y_deg, rot_z_deg, Rotation, Vector};
 use vestib_sim::motion::{HeadMotion, KeyframeMotion, MotionSample, SampledMotion};
 use vestib_sim::otoconia::{wall_factor, Location};
 use vestib_sim::scene::Scene;
@@ -230,8 +230,8 @@ fn stokes_settling_in_a_still_canal_matches_the_wall_corrected_speed() {
 /// Supine roll test: supine, then the head turned 90 deg to one side and held.
 fn roll_test(turn_right: bool, attached: bool) -> f64 {
     let supine = rot_y_deg(-90.0);
-    let turned = mat_mul(&supine, &rot_z_deg(if turn_right { -90.0 } else { 90.0 }));
-    let motion = KeyframeMotion::starting_at(vestib_sim::motion::kinematics::IDENTITY)
+    let turned = supine * rot_z_deg(if turn_right { -90.0 } else { 90.0 });
+    let motion = KeyframeMotion::starting_at(Rotation::identity())
         .hold("sit", 1.0)
         .move_to("lie back", supine, 2.0)
         .hold("supine", 30.0)
@@ -334,7 +334,14 @@ fn stiff_and_extreme_inputs_stay_bounded_and_explicit_instability_is_reported() 
     }
     // Zero gravity: a still head with no specific force; the otoconium does not move.
     let samples: Vec<MotionSample> = (0..=100)
-        .map(|i| MotionSample::from_quat(i as f64 * 0.1, [1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0; 3]))
+        .map(|i| {
+            MotionSample::from_quat(
+                i as f64 * 0.1,
+                &quat_wxyz(1.0, 0.0, 0.0, 0.0),
+                Vector::zeros(),
+                Vector::zeros(),
+            )
+        })
         .collect();
     let zero_g = SampledMotion::new("zero g", samples).unwrap();
     let s = variant(&[]);

@@ -11,6 +11,7 @@ use vestib::motion::{CalibrationOverrides, Method};
 use vestib::recording::{Recording, RecordingMeta};
 use vestib_firmware::{AccUnit, GyroUnit};
 use vestib_sim::geometry::{CanalDimensions, CanalId};
+use vestib_sim::math::{quat_wxyz, Vector};
 use vestib_sim::motion::kinematics::up_in_head;
 use vestib_sim::motion::profiles::{Profile, SinusoidParams};
 use vestib_sim::motion::{HeadMotion, ProfileMotion};
@@ -25,7 +26,7 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
         frequency_hz: 0.3,
         phase_deg: 0.0,
     });
-    let truth = ProfileMotion::new([0.6, 0.0, 0.8], p, secs).unwrap();
+    let truth = ProfileMotion::new(Vector::new(0.6, 0.0, 0.8), p, secs).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let n = (secs * rate) as usize;
     let mut rec = Recording {
@@ -42,14 +43,14 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
         let t = i as f64 / rate;
         let s = truth.state(t);
         rec.t_s.push(t);
-        rec.acc.push(
-            s.specific_force_mps2
-                .map(|v| v / 9.80665 + rng.gen_range(-0.017..0.017)),
-        );
-        rec.gyro.as_mut().unwrap().push(
-            s.omega_rad_s
-                .map(|w| w.to_degrees() + 0.5 + rng.gen_range(-0.35..0.35)),
-        );
+        let f: [f64; 3] = s.specific_force_mps2.into();
+        rec.acc
+            .push(f.map(|v| v / 9.80665 + rng.gen_range(-0.017..0.017)));
+        let w: [f64; 3] = s.omega_rad_s.into();
+        rec.gyro
+            .as_mut()
+            .unwrap()
+            .push(w.map(|w| w.to_degrees() + 0.5 + rng.gen_range(-0.35..0.35)));
     }
     let (motion, run) = vestib::sim_commands::recording_motion(
         &rec,
@@ -65,16 +66,14 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
         let est = [e.up[0] as f64, e.up[1] as f64, e.up[2] as f64];
         assert!(est.iter().all(|v| v.is_finite()));
         if rec.t_s[i] > secs - 600.0 {
-            worst_tilt = worst_tilt.max(angle_deg(est, up));
+            worst_tilt = worst_tilt.max(angle_deg(est, up.into()));
         }
         // Yaw error: the rotation between the true and the estimated orientation,
         // projected on the vertical.
         let q = e.orientation.unwrap();
-        let re = vestib_sim::motion::kinematics::matrix_from_quat([
-            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
-        ]);
-        let fe = [re[0][0], re[1][0]];
-        let ft = [r[0][0], r[1][0]];
+        let re = quat_wxyz(q.w as f64, q.x as f64, q.y as f64, q.z as f64).to_rotation_matrix();
+        let fe = [re[(0, 0)], re[(1, 0)]];
+        let ft = [r[(0, 0)], r[(1, 0)]];
         last_yaw = (ft[0] * fe[1] - ft[1] * fe[0])
             .atan2(ft[0] * fe[0] + ft[1] * fe[1])
             .to_degrees();

@@ -10,9 +10,8 @@
 
 use std::path::Path;
 use vestib_sim::constants::STANDARD_GRAVITY_MPS2;
-use vestib_sim::motion::kinematics::{
-    self, angle_between, exp_map, mat_mul, mat_t_vec, mat_vec, rot_z_deg, scale, IDENTITY, M3, V3,
-};
+use vestib_sim::math::{angle_between, exp_map, quat_wxyz, rot_z_deg, Rotation, Vector};
+use vestib_sim::motion::kinematics;
 use vestib_sim::motion::maneuvers::{
     BbqRollParams, DixHallpikeParams, EpleyParams, GufoniParams, SemontParams, ShamParams,
 };
@@ -23,32 +22,29 @@ use vestib_sim::motion::{
 };
 use vestib_tests::{angle_deg, recording, rms, run_vestib};
 
-const NOSE: V3 = [1.0, 0.0, 0.0];
-const LEFT_EAR: V3 = [0.0, 1.0, 0.0];
-const RIGHT_EAR: V3 = [0.0, -1.0, 0.0];
-const TOP: V3 = [0.0, 0.0, 1.0];
+const NOSE: [f64; 3] = [1.0, 0.0, 0.0];
+const LEFT_EAR: [f64; 3] = [0.0, 1.0, 0.0];
+const RIGHT_EAR: [f64; 3] = [0.0, -1.0, 0.0];
+const TOP: [f64; 3] = [0.0, 0.0, 1.0];
 
 /// Right and left posterior canal plane normals, head frame (Della Santina et al. 2005,
 /// JARO 6:191, Table 1; REFERENCE section 2).
-const RP: V3 = [-0.69248, 0.66561, -0.27826];
-const LP: V3 = [-0.69611, -0.66820, -0.26257];
+const RP: [f64; 3] = [-0.69248, 0.66561, -0.27826];
+const LP: [f64; 3] = [-0.69611, -0.66820, -0.26257];
 
 /// Earth-frame direction of a head-frame vector in the orientation `r`.
-fn earth(r: &M3, v: V3) -> V3 {
-    mat_vec(r, v)
+fn earth(r: &Rotation, v: [f64; 3]) -> Vector {
+    r * Vector::from(v)
 }
 
 /// Elevation of a head-frame vector above the horizontal, deg.
-fn elevation_deg(r: &M3, v: V3) -> f64 {
+fn elevation_deg(r: &Rotation, v: [f64; 3]) -> f64 {
     let e = earth(r, v);
-    (e[2] / kinematics::norm(e))
-        .clamp(-1.0, 1.0)
-        .asin()
-        .to_degrees()
+    (e[2] / e.norm()).clamp(-1.0, 1.0).asin().to_degrees()
 }
 
 /// Orientation of a hold, by label.
-fn hold(m: &KeyframeMotion, label: &str) -> M3 {
+fn hold(m: &KeyframeMotion, label: &str) -> Rotation {
     let s = m
         .step(label)
         .unwrap_or_else(|| panic!("{}: no step `{label}`", m.name()));
@@ -58,13 +54,13 @@ fn hold(m: &KeyframeMotion, label: &str) -> M3 {
 
 /// Integrates the head-frame angular velocity of `m` over [t0, t1] from `start` with
 /// the exponential map of the midpoint rate, step `dt`.
-fn integrate(m: &dyn HeadMotion, start: M3, t0: f64, t1: f64, dt: f64) -> M3 {
+fn integrate(m: &dyn HeadMotion, start: Rotation, t0: f64, t1: f64, dt: f64) -> Rotation {
     let n = ((t1 - t0) / dt).ceil() as usize;
     let h = (t1 - t0) / n as f64;
     let mut r = start;
     for k in 0..n {
         let w = m.state(t0 + (k as f64 + 0.5) * h).omega_rad_s;
-        r = mat_mul(&r, &exp_map(scale(w, h)));
+        r *= exp_map(&(w * h));
     }
     r
 }
@@ -129,13 +125,13 @@ fn a_still_head_feels_only_gravity_and_a_pivot_adds_the_rigid_body_terms() {
     for m in all_maneuvers() {
         for s in m.holds() {
             let st = m.state(0.5 * (s.start_s + s.end_s));
-            assert_eq!(st.omega_rad_s, [0.0; 3]);
+            assert_eq!(st.omega_rad_s, Vector::zeros());
             assert_eq!(
                 st.specific_force_mps2,
-                mat_t_vec(&st.rotation, [0.0, 0.0, g])
+                st.rotation.inverse() * Vector::new(0.0, 0.0, g)
             );
             let f = st.specific_force_mps2;
-            assert!((kinematics::norm(f) - g).abs() < 1e-12);
+            assert!((f.norm() - g).abs() < 1e-12);
         }
     }
     assert_eq!(
@@ -144,14 +140,14 @@ fn a_still_head_feels_only_gravity_and_a_pivot_adds_the_rigid_body_terms() {
             .unwrap()
             .state(0.0)
             .specific_force_mps2,
-        [0.0, 0.0, g]
+        Vector::new(0.0, 0.0, g)
     );
     // About a neck pivot 0.2 m below the labyrinth, the analytic specific force matches
     // second differences of the labyrinth's position.
     let m = EpleyParams::thesis_19s()
         .build(Side::Right)
         .unwrap()
-        .with_pivot_offset([0.0, 0.0, 0.2]);
+        .with_pivot_offset(Vector::new(0.0, 0.0, 0.2));
     let mut worst: f64 = 0.0;
     for k in 0..1900 {
         let t = k as f64 * 0.01;
@@ -235,8 +231,8 @@ fn epley_right_goes_through_its_four_positions_and_ends_upright() {
     assert!(earth(&side, LEFT_EAR)[2] < -0.6);
     // 4. Sitting upright, facing forward, still.
     let end = m.state(m.duration_s());
-    assert!(angle_between(&end.rotation, &IDENTITY) < 1e-12);
-    assert_eq!(end.omega_rad_s, [0.0; 3]);
+    assert!(angle_between(&end.rotation, &Rotation::identity()) < 1e-12);
+    assert_eq!(end.omega_rad_s, Vector::zeros());
     assert_eq!(m.duration_s(), 104.0);
 }
 
@@ -253,13 +249,13 @@ fn thesis_epley_lasts_19_s_with_the_supine_head_turn_at_5_4_to_11_5_s() {
     let before = m.state(5.4).rotation;
     let after = m.state(11.5).rotation;
     assert!(angle_between(&before, &hold(&m, "dix-hallpike")) < 1e-12);
-    let rel = kinematics::mat_t_mul(&before, &after);
+    let rel = before.inverse() * after;
     assert!(angle_between(&rel, &rot_z_deg(90.0)) < 1e-9);
     // Still between 3.5 and 5.4 s (the Dix-Hallpike hold) and after 6.9 s.
     for t in [3.6, 5.3, 7.0, 11.4] {
-        assert_eq!(m.state(t).omega_rad_s, [0.0; 3], "t {t}");
+        assert_eq!(m.state(t).omega_rad_s, Vector::zeros(), "t {t}");
     }
-    assert!(kinematics::norm(m.state(6.15).omega_rad_s) > 1.0);
+    assert!(m.state(6.15).omega_rad_s.norm() > 1.0);
 }
 
 #[test]
@@ -275,7 +271,7 @@ fn semont_drops_onto_the_affected_side_and_swings_through_sitting() {
         "nose to the floor"
     );
     let swing = m.step("swing to healthy side").unwrap();
-    assert!((kinematics::norm(swing.phi_rad).to_degrees() - 180.0).abs() < 1e-9);
+    assert!((swing.phi_rad.norm().to_degrees() - 180.0).abs() < 1e-9);
     assert_eq!(swing.duration_s(), 1.5);
     // Halfway through the swing the patient sits upright.
     let mid = m.state(0.5 * (swing.start_s + swing.end_s)).rotation;
@@ -337,8 +333,8 @@ fn gufoni_and_sham() {
         assert!(w[0].abs() < 1e-12 && w[2].abs() < 1e-12, "{w:?}");
     }
     assert!(elevation_deg(&hold(&s, "supine"), NOSE) > 89.999);
-    let end = integrate(&s, IDENTITY, 0.0, s.duration_s(), 1e-3);
-    assert!(angle_between(&end, &IDENTITY).to_degrees() < 1e-6);
+    let end = integrate(&s, Rotation::identity(), 0.0, s.duration_s(), 1e-3);
+    assert!(angle_between(&end, &Rotation::identity()).to_degrees() < 1e-6);
 }
 
 #[test]
@@ -388,20 +384,20 @@ fn profiles_take_their_closed_form_values() {
 
 #[test]
 fn fixed_axis_orientation_is_the_integral_of_the_rate() {
-    let axis = [0.3, -0.5, 0.8];
+    let axis = Vector::new(0.3, -0.5, 0.8);
     for profile in [
         Profile::Sinusoid(SinusoidParams::default()),
         Profile::W1(ThesisStepParams::default()),
         Profile::Ramp(RampParams::default()),
     ] {
         let m = ProfileMotion::new(axis, profile, 3.0).unwrap();
-        let r = integrate(&m, IDENTITY, 0.0, 3.0, 1e-4);
+        let r = integrate(&m, Rotation::identity(), 0.0, 3.0, 1e-4);
         let e = angle_between(&r, &m.state(3.0).rotation).to_degrees();
         assert!(e < 1e-5, "{profile:?}: {e} deg");
         // The axis is fixed: the head turns about it, it does not move.
         let n = m.axis();
-        let moved = mat_vec(&m.state(1.7).rotation, n);
-        assert!(angle_deg(moved, n) < 1e-9);
+        let moved = m.state(1.7).rotation * n;
+        assert!(angle_deg(moved.into(), n.into()) < 1e-9);
     }
 }
 
@@ -409,7 +405,7 @@ fn fixed_axis_orientation_is_the_integral_of_the_rate() {
 fn an_angular_velocity_csv_round_trips_to_the_profile_orientation() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("omega.csv");
-    let axis = kinematics::scale([0.3, -0.5, 0.8], 1.0 / (0.98f64).sqrt());
+    let axis = Vector::new(0.3, -0.5, 0.8) * (1.0 / (0.98f64).sqrt());
     let m = ProfileMotion::new(axis, Profile::Sinusoid(SinusoidParams::default()), 4.0).unwrap();
     let mut text = String::from("t_s,wx,wy,wz\n");
     for k in 0..=4000 {
@@ -428,8 +424,8 @@ fn an_angular_velocity_csv_round_trips_to_the_profile_orientation() {
     assert!(worst < 0.01, "{worst}");
     // Gravity only, in the head frame.
     let st = s.state(2.2);
-    let g = mat_t_vec(&st.rotation, [0.0, 0.0, STANDARD_GRAVITY_MPS2]);
-    for (f, g) in st.specific_force_mps2.iter().zip(g) {
+    let g = st.rotation.inverse() * Vector::new(0.0, 0.0, STANDARD_GRAVITY_MPS2);
+    for (f, g) in st.specific_force_mps2.iter().zip(g.iter()) {
         assert!((f - g).abs() < 1e-3, "{f} vs {g}");
     }
 
@@ -507,7 +503,7 @@ fn synthetic_epley_recording_replays_through_fusion() {
     let truth = vestib::synth::read_truth(&dir.path().join("epley.truth.csv")).unwrap();
     assert_eq!(truth.len(), 3801);
     let text = std::fs::read_to_string(&out).unwrap();
-    let up: Vec<V3> = text
+    let up: Vec<[f64; 3]> = text
         .lines()
         .skip(1)
         .map(|l| {
@@ -532,7 +528,7 @@ fn synthetic_epley_recording_replays_through_fusion() {
     assert!(err < 1.0 && max < 2.0, "{err} {max}");
     // The truth is the maneuver: at 4.5 s (Dix-Hallpike hold) the right ear is down.
     let dh = truth.iter().find(|t| (t.t_s - 4.5).abs() < 1e-9).unwrap();
-    let r = kinematics::matrix_from_quat(dh.q);
+    let r = quat_wxyz(dh.q[0], dh.q[1], dh.q[2], dh.q[3]).to_rotation_matrix();
     assert!(earth(&r, RIGHT_EAR)[2] < -0.6, "{:?}", earth(&r, RIGHT_EAR));
 }
 

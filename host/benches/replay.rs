@@ -9,12 +9,13 @@ use vestib::motion::{CalibrationOverrides, Method};
 use vestib::recording::{Recording, RecordingMeta};
 use vestib_firmware::{AccUnit, GyroUnit};
 use vestib_sim::geometry::{CanalDimensions, CanalId};
+use vestib_sim::math::Vector;
 use vestib_sim::motion::profiles::{Profile, SinusoidParams};
 use vestib_sim::motion::{HeadMotion, ProfileMotion};
 use vestib_sim::simulation::{simulate, SimulationSetup};
 
 fn recording() -> Recording {
-    let axis = [0.6, 0.0, 0.8];
+    let axis = Vector::new(0.6, 0.0, 0.8);
     let p = Profile::Sinusoid(SinusoidParams {
         amplitude_deg_s: 40.0,
         frequency_hz: 0.3,
@@ -36,11 +37,12 @@ fn recording() -> Recording {
         let t = i as f64 / 200.0;
         let s = m.state(t);
         rec.t_s.push(t);
-        rec.acc.push(s.specific_force_mps2.map(|v| v / 9.80665));
+        rec.acc
+            .push(s.specific_force_mps2.map(|v| v / 9.80665).into());
         rec.gyro
             .as_mut()
             .unwrap()
-            .push(s.omega_rad_s.map(f64::to_degrees));
+            .push(s.omega_rad_s.map(f64::to_degrees).into());
     }
     rec
 }

@@ -23,6 +23,7 @@ use vestib::serial::{Layout, Protocol, WireSample};
 use vestib_firmware::wire::frame::{encode_frame, SampleFrame, MAX_ENCODED_LEN};
 use vestib_firmware::{AccUnit, GyroUnit};
 use vestib_sim::live::LiveCanals;
+use vestib_sim::math::Vector;
 use vestib_sim::motion::profiles::{Profile, SinusoidParams};
 use vestib_sim::motion::{HeadMotion, ProfileMotion};
 
@@ -36,7 +37,7 @@ fn frames() -> Vec<u8> {
         frequency_hz: 0.3,
         phase_deg: 0.0,
     });
-    let m = ProfileMotion::new([0.6, 0.0, 0.8], p, SECONDS).unwrap();
+    let m = ProfileMotion::new(Vector::new(0.6, 0.0, 0.8), p, SECONDS).unwrap();
     let n = (SECONDS * RATE_HZ) as usize;
     let mut bytes = Vec::with_capacity(n * MAX_ENCODED_LEN);
     let mut buf = [0u8; MAX_ENCODED_LEN];
@@ -47,10 +48,10 @@ fn frames() -> Vec<u8> {
             seq: i as u32,
             t_us: (t * 1e6).round() as u64,
             acc_unit: AccUnit::G,
-            acc: s.specific_force_mps2.map(|v| (v / 9.80665) as f32),
+            acc: s.specific_force_mps2.map(|v| (v / 9.80665) as f32).into(),
             gyro: Some((
                 GyroUnit::DegPerS,
-                s.omega_rad_s.map(|v| v.to_degrees() as f32),
+                s.omega_rad_s.map(|v| v.to_degrees() as f32).into(),
             )),
         };
         let len = encode_frame(&f, &mut buf).unwrap();

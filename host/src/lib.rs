@@ -2,9 +2,9 @@
 //!
 //! The host side of vestib. A recording travels:
 //! [`recording`] (read any layout) -> [`motion`] (calibration + one head-motion
-//! estimator from `vestib-firmware`) -> CSV, summary and [`plot`]s. [`synth`] and
-//! [`kinematics`] make recordings from known motion, with ground truth. [`cli`] and
-//! [`commands`] are the `vestib` binary.
+//! estimator from `vestib-firmware`) -> CSV, summary and [`plot`]s. [`synth`] makes
+//! recordings from known motion (`vestib_sim::motion::kinematics`), with ground truth.
+//! [`cli`] and [`commands`] are the `vestib` binary.
 //!
 //! A physical-activity study travels: raw files ([`actigraph`], [`axivity`]) ->
 //! counts ([`pa_commands`], firmware `activity`) -> epochs, wear and intensity minutes
@@ -24,7 +24,6 @@ pub mod cli;
 pub mod commands;
 pub mod dhi;
 pub mod dhi_command;
-pub mod kinematics;
 pub mod modal_commands;
 pub mod modal_output;
 pub mod modal_plot;

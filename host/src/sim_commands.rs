@@ -13,7 +13,9 @@ use vestib_firmware::motion::{MahonyParams, PendulumParams, TiltParams};
 use vestib_sim::cupula::exact;
 use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::integrate::IntegratorKind;
-use vestib_sim::motion::kinematics::{self, Quat};
+use vestib_sim::math::{
+    log_map, quat_from_rotation, quat_wxyz, rotation_zyx, Rotation, UnitQuat, Vector,
+};
 use vestib_sim::motion::profiles::Profile;
 use vestib_sim::motion::{HeadMotion, MotionSample, MotionSpec, SampledMotion};
 use vestib_sim::scene::{Scene, SceneMotion};
@@ -122,15 +124,15 @@ pub fn recording_motion(
     };
     let run = head::run_motion(rec, &cfg).map_err(|e| e.to_string())?;
     let n = run.estimates.len();
-    let mut quats: Vec<Quat> = Vec::with_capacity(n);
+    let mut quats: Vec<UnitQuat> = Vec::with_capacity(n);
     for e in &run.estimates {
         let q = match e.orientation {
-            Some(q) => [q.w as f64, q.x as f64, q.y as f64, q.z as f64],
+            Some(q) => quat_wxyz(q.w as f64, q.x as f64, q.y as f64, q.z as f64),
             None => {
                 // Tilt-only methods: the rotation that levels the up-vector, yaw 0.
                 let up = e.up.map(|v| v as f64);
                 let r = leveling_rotation(up);
-                kinematics::quat_from_matrix(&r)
+                quat_from_rotation(&r)
             }
         };
         quats.push(q);
@@ -138,7 +140,7 @@ pub fn recording_motion(
     let mut samples = Vec::with_capacity(n);
     // A non-finite sample (flagged by the firmware) holds the last finite specific
     // force and takes its rate from the orientation, rather than inventing data.
-    let mut last_f = [0.0, 0.0, vestib_sim::constants::STANDARD_GRAVITY_MPS2];
+    let mut last_f = Vector::new(0.0, 0.0, vestib_sim::constants::STANDARD_GRAVITY_MPS2);
     for (i, e) in run.estimates.iter().enumerate() {
         let s = cfg.calibration.apply(
             rec.t_s[i],
@@ -148,22 +150,22 @@ pub fn recording_motion(
         let gyro = s.gyro_rad_s.filter(|w| w.iter().all(|v| v.is_finite()));
         let omega = match (gyro, e.gyro_bias_rad_s) {
             (Some(w), Some(b)) if run.method == Method::Fusion => {
-                core::array::from_fn(|k| (w[k] - b[k]) as f64)
+                Vector::from_fn(|k, _| (w[k] - b[k]) as f64)
             }
             _ => finite_difference_omega(&quats, &run, i),
         };
-        let f = s.acc_mps2.map(|v| v as f64);
+        let f = Vector::from(s.acc_mps2.map(|v| v as f64));
         if f.iter().all(|v| v.is_finite()) {
             last_f = f;
         }
-        samples.push(MotionSample::from_quat(e.t_s, quats[i], omega, last_f));
+        samples.push(MotionSample::from_quat(e.t_s, &quats[i], omega, last_f));
     }
     let name = format!("{} ({})", rec.source.display(), run.method.name());
     let motion = SampledMotion::new(&name, samples).map_err(|e| e.to_string())?;
     Ok((motion, run))
 }
 
-fn leveling_rotation(up: [f64; 3]) -> kinematics::M3 {
+fn leveling_rotation(up: [f64; 3]) -> Rotation {
     // Rotation R (head -> earth) with R^T e_z = up and no yaw: pitch and roll of the
     // firmware's convention.
     let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2])
@@ -172,25 +174,24 @@ fn leveling_rotation(up: [f64; 3]) -> kinematics::M3 {
     let u = up.map(|c| c / n);
     let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());
     let roll = u[1].atan2(u[2]);
-    kinematics::rotation_zyx(0.0, pitch, roll)
+    rotation_zyx(0.0, pitch, roll)
 }
 
 /// Head-frame angular velocity from neighbouring orientations, rad/s.
-fn finite_difference_omega(q: &[Quat], run: &MotionRun, i: usize) -> [f64; 3] {
+fn finite_difference_omega(q: &[UnitQuat], run: &MotionRun, i: usize) -> Vector {
     let n = q.len();
     if n < 2 {
-        return [0.0; 3];
+        return Vector::zeros();
     }
     let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
     let dt = run.estimates[b].t_s - run.estimates[a].t_s;
     if dt <= 0.0 {
-        return [0.0; 3];
+        return Vector::zeros();
     }
-    let ra = kinematics::matrix_from_quat(q[a]);
-    let rb = kinematics::matrix_from_quat(q[b]);
-    let rel = kinematics::mat_t_mul(&ra, &rb);
-    let phi = kinematics::log_map(&rel);
-    phi.map(|c| c / dt)
+    let ra = q[a].to_rotation_matrix();
+    let rb = q[b].to_rotation_matrix();
+    let phi = log_map(&(ra.inverse() * rb));
+    phi / dt
 }
 
 pub fn replay(a: &ReplayArgs) -> CmdResult {
@@ -384,8 +385,7 @@ fn analytic_reference(scene: &Scene, setup: &SimulationSetup) -> Option<Referenc
     };
     let cup = setup.cupula;
     let axis = p.axis;
-    let proj =
-        move |c: vestib_sim::geometry::CanalId| vestib_sim::geometry::dot(axis, c.arc_normal());
+    let proj = move |c: vestib_sim::geometry::CanalId| axis.dot(&c.arc_normal());
     match p.profile {
         Profile::Step(s) if s.rise_s > 0.0 => {
             let (w, start, rise) = (s.rate_deg_s.to_radians(), s.start_s, s.rise_s);

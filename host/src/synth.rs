@@ -11,7 +11,6 @@
 //! the *nominal* calibration, so any offset or gain error stays in the data until the
 //! user calibrates, as with a real sensor.
 
-use crate::kinematics::{self, KeyframeTrajectory, KinematicSample, Posture};
 use crate::recording::{Recording, RecordingMeta};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
@@ -19,6 +18,8 @@ use std::fmt;
 use std::io::Write;
 use std::path::Path;
 use vestib_firmware::{AccUnit, GyroUnit, STANDARD_GRAVITY_MPS2};
+use vestib_sim::math::{quat_from_rotation, wxyz, Vector};
+use vestib_sim::motion::kinematics::{self, KeyframeTrajectory, KinematicSample, Posture};
 use vestib_sim::motion::{HeadMotion, KeyframeMotion, ManeuverKind, ManeuverSpec, Side};
 
 /// The maneuvers `vestib synth maneuver` knows.
@@ -109,7 +110,11 @@ impl Maneuver {
         let spec = ManeuverSpec::from_pairs(kind, side, opts.preset.as_deref(), &opts.params)
             .map_err(|e| SynthError(e.to_string()))?;
         let m = spec.build().map_err(|e| SynthError(e.to_string()))?;
-        Ok(Some(m.with_pivot_offset([0.0, 0.0, pivot_radius_m])))
+        Ok(Some(m.with_pivot_offset(Vector::new(
+            0.0,
+            0.0,
+            pivot_radius_m,
+        ))))
     }
 
     /// The Euler-keyframed test movements (flexion-extension, postures, six-position);
@@ -136,7 +141,7 @@ impl Maneuver {
                     p(4.6, 0.0, 0.0, 0.0),
                     p(5.5, 0.0, 0.0, 0.0),
                 ],
-                [0.0, 0.0, pivot_radius_m],
+                Vector::new(0.0, 0.0, pivot_radius_m),
             ),
             Maneuver::Postures => (
                 vec![
@@ -157,7 +162,7 @@ impl Maneuver {
                     p(39.0, 0.0, 0.0, 0.0),
                     p(42.0, 0.0, 0.0, 0.0),
                 ],
-                [0.0, 0.0, pivot_radius_m],
+                Vector::new(0.0, 0.0, pivot_radius_m),
             ),
             Maneuver::SixPosition => (
                 vec![
@@ -174,7 +179,7 @@ impl Maneuver {
                     p(33.0, 0.0, 0.0, -180.0), // -z up
                     p(37.0, 0.0, 0.0, -180.0),
                 ],
-                [0.0; 3],
+                Vector::zeros(),
             ),
             _ => return None,
         };
@@ -453,7 +458,7 @@ pub fn synthesize_with(
             }));
         }
         let r = &k.rotation;
-        let up = [r[2][0], r[2][1], r[2][2]];
+        let up: [f64; 3] = kinematics::up_in_head(r).into();
         let p_rad = source.angle_rad(t);
         let h = 1e-3;
         let pa = |t: f64| source.angle_rad(t);
@@ -464,12 +469,12 @@ pub fn synthesize_with(
                 .to_degrees(),
             roll_deg: up[1].atan2(up[2]).to_degrees(),
             up,
-            q: kinematics::quat_from_matrix(r),
-            omega_rad_s: k.omega_rad_s,
+            q: wxyz(&quat_from_rotation(r)),
+            omega_rad_s: k.omega_rad_s.into(),
             angle_rad: p_rad,
             angvel_rad_s: (pa(t + h) - pa(t - h)) / (2.0 * h),
             angacc_rad_s2: (pa(t + h) - 2.0 * p_rad + pa(t - h)) / (h * h),
-            specific_force_mps2: f,
+            specific_force_mps2: f.into(),
         });
     }
     Ok(Synthetic {

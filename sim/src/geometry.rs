@@ -33,12 +33,9 @@
 //! common crus) above the vestibule.
 
 use crate::constants::{AMPULLA_RADIUS_M, CANAL_MAJOR_RADIUS_M, DUCT_RADIUS_M};
-/// The vector helpers are the kinematics module's, re-exported for the canal code.
-pub use crate::motion::kinematics::{add, cross, dot, norm, normalize, scale, sub};
+use crate::math::Vector;
 use std::f64::consts::PI;
 use std::fmt;
-
-pub type V3 = [f64; 3];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Ear {
@@ -106,23 +103,23 @@ impl CanalId {
 
     /// Della Santina et al. 2005 (JARO 6:191), Table 1, unit normals in Reid's frame
     /// (+x nasal, +y left, +z superior): mean of the measured human labyrinths.
-    pub fn della_santina_normal(self) -> V3 {
+    pub fn della_santina_normal(self) -> Vector {
         match self.name() {
-            "left-anterior" => [-0.58954, 0.78750, -0.17971],
-            "left-horizontal" => [-0.31645, -0.04108, 0.94772],
-            "left-posterior" => [-0.69611, -0.66820, -0.26257],
-            "right-anterior" => [-0.58905, -0.78928, -0.17334],
-            "right-horizontal" => [-0.32891, 0.03566, 0.94369],
-            _ => [-0.69248, 0.66561, -0.27826],
+            "left-anterior" => Vector::new(-0.58954, 0.78750, -0.17971),
+            "left-horizontal" => Vector::new(-0.31645, -0.04108, 0.94772),
+            "left-posterior" => Vector::new(-0.69611, -0.66820, -0.26257),
+            "right-anterior" => Vector::new(-0.58905, -0.78928, -0.17334),
+            "right-horizontal" => Vector::new(-0.32891, 0.03566, 0.94369),
+            _ => Vector::new(-0.69248, 0.66561, -0.27826),
         }
     }
 
     /// Head rotation about this axis (right-hand rule) excites the canal.
-    pub fn excitatory_axis(self) -> V3 {
-        let n = normalize(self.della_santina_normal());
+    pub fn excitatory_axis(self) -> Vector {
+        let n = self.della_santina_normal().normalize();
         match self.ear {
             Ear::Left => n,
-            Ear::Right => scale(n, -1.0),
+            Ear::Right => -n,
         }
     }
 
@@ -137,8 +134,8 @@ impl CanalId {
     }
 
     /// The arc normal m: s runs counter-clockwise about it.
-    pub fn arc_normal(self) -> V3 {
-        scale(self.excitatory_axis(), -self.excitation_sign())
+    pub fn arc_normal(self) -> Vector {
+        self.excitatory_axis() * -self.excitation_sign()
     }
 }
 
@@ -202,32 +199,32 @@ pub struct Canal {
     pub dims: CanalDimensions,
     /// Centre of the loop, head frame, m (relative to the head's origin at the
     /// labyrinth of that ear).
-    pub center_m: V3,
+    pub center_m: Vector,
     /// In-plane unit vector from the centre toward the vestibule (middle of the gap).
-    u_gap: V3,
+    u_gap: Vector,
     /// `m x u_gap`.
-    v_gap: V3,
+    v_gap: Vector,
     /// Arc normal m.
-    pub arc_normal: V3,
+    pub arc_normal: Vector,
     /// Half the gap angle, rad.
     half_gap_rad: f64,
 }
 
 impl Canal {
-    fn new(id: CanalId, dims: CanalDimensions, vestibule_m: V3) -> Self {
+    fn new(id: CanalId, dims: CanalDimensions, vestibule_m: Vector) -> Self {
         let m = id.arc_normal();
         // Anatomical direction from the vestibule toward the canal's centre (right ear;
         // mirrored for the left), before projection into the canal plane.
         let mirror = if id.ear == Ear::Left { -1.0 } else { 1.0 };
         let toward = match id.kind {
-            CanalKind::Horizontal => [-0.45, -0.85 * mirror, 0.0],
-            CanalKind::Anterior => [0.35, -0.35 * mirror, 0.85],
-            CanalKind::Posterior => [-0.75, -0.25 * mirror, -0.2],
+            CanalKind::Horizontal => Vector::new(-0.45, -0.85 * mirror, 0.0),
+            CanalKind::Anterior => Vector::new(0.35, -0.35 * mirror, 0.85),
+            CanalKind::Posterior => Vector::new(-0.75, -0.25 * mirror, -0.2),
         };
-        let far = normalize(sub(toward, scale(m, dot(toward, m))));
-        let center = add(vestibule_m, scale(far, dims.major_radius_m));
-        let u_gap = scale(far, -1.0);
-        let v_gap = cross(m, u_gap);
+        let far = (toward - m * toward.dot(&m)).normalize();
+        let center = vestibule_m + far * dims.major_radius_m;
+        let u_gap = -far;
+        let v_gap = m.cross(&u_gap);
         let half_gap_rad = 0.5 * (2.0 * PI - dims.arc_deg.to_radians());
         Self {
             id,
@@ -249,29 +246,23 @@ impl Canal {
     }
 
     /// Point on the duct's centre line at arc length s, head frame, m.
-    pub fn position(&self, s_m: f64) -> V3 {
+    pub fn position(&self, s_m: f64) -> Vector {
         let th = self.angle(s_m);
         let r = self.dims.major_radius_m;
-        add(
-            self.center_m,
-            add(
-                scale(self.u_gap, r * th.cos()),
-                scale(self.v_gap, r * th.sin()),
-            ),
-        )
+        self.center_m + (self.u_gap * (r * th.cos()) + self.v_gap * (r * th.sin()))
     }
 
     /// Unit tangent in the +s direction (away from the ampulla), head frame.
-    pub fn tangent(&self, s_m: f64) -> V3 {
+    pub fn tangent(&self, s_m: f64) -> Vector {
         let th = self.angle(s_m);
-        add(scale(self.u_gap, -th.sin()), scale(self.v_gap, th.cos()))
+        self.u_gap * -th.sin() + self.v_gap * th.cos()
     }
 
     /// In-plane coordinates (m) of a head-frame point, for drawing the canal: along
     /// `u_gap` and `m x u_gap` from the centre.
-    pub fn plane_coordinates(&self, p: V3) -> (f64, f64) {
-        let d = sub(p, self.center_m);
-        (dot(d, self.u_gap), dot(d, self.v_gap))
+    pub fn plane_coordinates(&self, p: Vector) -> (f64, f64) {
+        let d = p - self.center_m;
+        (d.dot(&self.u_gap), d.dot(&self.v_gap))
     }
 }
 
@@ -280,21 +271,24 @@ impl Canal {
 #[derive(Clone, Debug)]
 pub struct Crus {
     pub ear: Ear,
-    pub start_m: V3,
-    pub end_m: V3,
+    pub start_m: Vector,
+    /// End at the utricle, head frame, m.
+    pub end_m: Vector,
     /// Lumen radius, m. Default 0.2 mm (the crus is wider than the ducts).
     pub radius_m: f64,
 }
 
 impl Crus {
     pub fn length_m(&self) -> f64 {
-        norm(sub(self.end_m, self.start_m))
+        (self.end_m - self.start_m).norm()
     }
-    pub fn tangent(&self) -> V3 {
-        normalize(sub(self.end_m, self.start_m))
+    /// Unit vector from the junction toward the utricle, head frame.
+    pub fn tangent(&self) -> Vector {
+        (self.end_m - self.start_m).normalize()
     }
-    pub fn position(&self, s_m: f64) -> V3 {
-        add(self.start_m, scale(self.tangent(), s_m))
+    /// Point at arc length `s_m` from the junction, head frame, m.
+    pub fn position(&self, s_m: f64) -> Vector {
+        self.start_m + self.tangent() * s_m
     }
 }
 
@@ -312,7 +306,7 @@ impl Labyrinth {
     pub fn new(dims: CanalDimensions) -> Self {
         let canals: Vec<Canal> = CanalId::ALL
             .iter()
-            .map(|&id| Canal::new(id, dims, [0.0; 3]))
+            .map(|&id| Canal::new(id, dims, Vector::zeros()))
             .collect();
         let mut crura = Vec::new();
         for ear in [Ear::Left, Ear::Right] {
@@ -323,11 +317,11 @@ impl Labyrinth {
                     .unwrap()
             };
             let (a, p) = (find(CanalKind::Anterior), find(CanalKind::Posterior));
-            let junction = scale(add(a.position(a.length_m()), p.position(p.length_m())), 0.5);
+            let junction = (a.position(a.length_m()) + p.position(p.length_m())) * 0.5;
             crura.push(Crus {
                 ear,
                 start_m: junction,
-                end_m: [0.0; 3],
+                end_m: Vector::zeros(),
                 radius_m: 0.2e-3,
             });
         }
@@ -363,21 +357,17 @@ mod tests {
     fn arcs_are_circles_in_the_della_santina_planes() {
         let lab = Labyrinth::new(CanalDimensions::default());
         for c in &lab.canals {
-            let n = normalize(c.id.della_santina_normal());
+            let n = c.id.della_santina_normal().normalize();
             for i in 0..=10 {
                 let s = c.length_m() * i as f64 / 10.0;
                 let p = c.position(s);
-                assert!((norm(sub(p, c.center_m)) - 3.2e-3).abs() < 1e-12);
-                assert!(
-                    dot(sub(p, c.center_m), n).abs() < 1e-12,
-                    "{} off plane",
-                    c.id
-                );
-                assert!(dot(c.tangent(s), n).abs() < 1e-12);
+                assert!(((p - c.center_m).norm() - 3.2e-3).abs() < 1e-12);
+                assert!((p - c.center_m).dot(&n).abs() < 1e-12, "{} off plane", c.id);
+                assert!(c.tangent(s).dot(&n).abs() < 1e-12);
                 // Tangent is the derivative of position.
                 let h = 1e-7;
-                let d = scale(sub(c.position(s + h), c.position(s - h)), 0.5 / h);
-                assert!(norm(sub(d, c.tangent(s))) < 1e-6);
+                let d = (c.position(s + h) - c.position(s - h)) * (0.5 / h);
+                assert!((d - c.tangent(s)).norm() < 1e-6);
             }
         }
     }
@@ -416,7 +406,7 @@ mod tests {
         for ear in ["right", "left"] {
             let a = canal(&format!("{ear}-anterior"));
             let p = canal(&format!("{ear}-posterior"));
-            let gap = norm(sub(a.position(a.length_m()), p.position(p.length_m())));
+            let gap = (a.position(a.length_m()) - p.position(p.length_m())).norm();
             assert!(gap < 3.5e-3, "{ear}: crus ends {gap} m apart");
         }
     }

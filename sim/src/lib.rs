@@ -15,6 +15,7 @@ pub mod cupula;
 pub mod geometry;
 pub mod integrate;
 pub mod live;
+pub mod math;
 /// Cupula free vibration: FEM modal analysis (thesis Contributions IV-V).
 pub mod modal;
 pub mod motion;

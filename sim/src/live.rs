@@ -13,7 +13,8 @@
 //! time is ignored (and counted).
 
 use crate::constants::STANDARD_GRAVITY_MPS2;
-use crate::motion::kinematics::{matrix_from_quat, Quat};
+use crate::math::{nlerp, UnitQuat, Vector};
+use crate::motion::kinematics::up_in_head;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::Event;
 use crate::scene::Scene;
@@ -36,7 +37,7 @@ pub struct LiveCanal {
 pub struct LiveCanals {
     scene: Scene,
     stepper: Option<Stepper>,
-    prev: Option<(HeadState, Quat)>,
+    prev: Option<(HeadState, UnitQuat)>,
     events: Vec<Event>,
     /// Samples that did not advance time.
     pub ignored_samples: u64,
@@ -59,26 +60,16 @@ impl HeadMotion for Still {
     }
 }
 
-fn head_state(t_s: f64, q: Quat, omega: [f64; 3], alpha: [f64; 3]) -> HeadState {
-    let r = matrix_from_quat(q);
+fn head_state(t_s: f64, q: &UnitQuat, omega: Vector, alpha: Vector) -> HeadState {
+    let r = q.to_rotation_matrix();
     // Specific force of a head at rest: R^T (0, 0, g), R head -> earth (NWU).
-    let g = STANDARD_GRAVITY_MPS2;
     HeadState {
         t_s,
         rotation: r,
         omega_rad_s: omega,
         alpha_rad_s2: alpha,
-        specific_force_mps2: [r[2][0] * g, r[2][1] * g, r[2][2] * g],
+        specific_force_mps2: up_in_head(&r) * STANDARD_GRAVITY_MPS2,
     }
-}
-
-fn nlerp(a: Quat, b: Quat, x: f64) -> Quat {
-    // Take the short way round.
-    let d: f64 = (0..4).map(|i| a[i] * b[i]).sum();
-    let s = if d < 0.0 { -1.0 } else { 1.0 };
-    let q: Quat = core::array::from_fn(|i| a[i] * (1.0 - x) + s * b[i] * x);
-    let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
-    q.map(|c| c / n)
 }
 
 impl LiveCanals {
@@ -100,25 +91,24 @@ impl LiveCanals {
         }
     }
 
-    /// The head at `t_s` (device time, s): orientation head -> earth as a quaternion
-    /// `[w, x, y, z]`, angular velocity in the head frame, rad/s. The first sample
-    /// places the otoconia (as a scene's initial posture does).
+    /// The head at `t_s` (device time, s): orientation head -> earth, angular velocity
+    /// in the head frame, rad/s. The first sample places the otoconia (as a scene's
+    /// initial posture does).
     pub fn step(
         &mut self,
         t_s: f64,
-        q_head_to_earth_wxyz: [f64; 4],
-        omega_head_rad_s: [f64; 3],
+        q: UnitQuat,
+        omega_head_rad_s: Vector,
     ) -> Result<(), SimError> {
-        let q = q_head_to_earth_wxyz;
         if !(t_s.is_finite()
-            && q.iter().all(|c| c.is_finite())
+            && q.coords.iter().all(|c| c.is_finite())
             && omega_head_rad_s.iter().all(|c| c.is_finite()))
         {
             self.ignored_samples += 1;
             return Ok(());
         }
         let Some((prev, q0)) = self.prev else {
-            let s = head_state(t_s, q, omega_head_rad_s, [0.0; 3]);
+            let s = head_state(t_s, &q, omega_head_rad_s, Vector::zeros());
             let mut setup = self.scene.setup(&Still(s));
             setup.duration_s = f64::MAX;
             self.stepper = Some(Stepper::new(&setup)?);
@@ -131,14 +121,11 @@ impl LiveCanals {
             return Ok(());
         }
         let stepper = self.stepper.as_mut().expect("built with the first sample");
-        let alpha: [f64; 3] =
-            core::array::from_fn(|i| (omega_head_rad_s[i] - prev.omega_rad_s[i]) / h);
+        let alpha = (omega_head_rad_s - prev.omega_rad_s) / h;
         let n = (h / self.scene.dt_s).ceil().max(1.0) as usize;
         let at = |x: f64| {
-            let w: [f64; 3] = core::array::from_fn(|i| {
-                prev.omega_rad_s[i] + (omega_head_rad_s[i] - prev.omega_rad_s[i]) * x
-            });
-            head_state(prev.t_s + h * x, nlerp(q0, q, x), w, alpha)
+            let w = prev.omega_rad_s + (omega_head_rad_s - prev.omega_rad_s) * x;
+            head_state(prev.t_s + h * x, &nlerp(&q0, &q, x), w, alpha)
         };
         let mut start = prev;
         start.alpha_rad_s2 = alpha;
@@ -146,7 +133,7 @@ impl LiveCanals {
             let (x0, x1) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
             let mid = at(0.5 * (x0 + x1));
             let end = if k + 1 == n {
-                head_state(t_s, q, omega_head_rad_s, alpha)
+                head_state(t_s, &q, omega_head_rad_s, alpha)
             } else {
                 at(x1)
             };
@@ -226,7 +213,7 @@ rise_s = 0.05
         for k in 0..=n {
             let t = k as f64 * 0.005;
             let s = motion.state(t);
-            let q = crate::motion::kinematics::quat_from_matrix(&s.rotation);
+            let q = UnitQuat::from_rotation_matrix(&s.rotation);
             live.step(t, q, s.omega_rad_s).unwrap();
         }
         let got = live.canals();
@@ -245,7 +232,7 @@ rise_s = 0.05
         assert_eq!(live.ignored_samples, 0);
         // Repeated and non-finite samples are ignored, not fatal.
         let s = motion.state(4.0);
-        let q = crate::motion::kinematics::quat_from_matrix(&s.rotation);
+        let q = UnitQuat::from_rotation_matrix(&s.rotation);
         live.step(4.0, q, s.omega_rad_s).unwrap();
         live.step(f64::NAN, q, s.omega_rad_s).unwrap();
         assert_eq!(live.ignored_samples, 2);

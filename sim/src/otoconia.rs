@@ -29,7 +29,8 @@
 //! the three ducts gravity points down most (and stays if none), and the crus opens into
 //! the utricle. A particle that reaches the utricle is repositioned and stays there.
 
-use crate::geometry::{dot, CanalId, CanalKind, Ear, Labyrinth, V3};
+use crate::geometry::{CanalId, CanalKind, Ear, Labyrinth};
+use crate::math::Vector;
 use std::f64::consts::PI;
 
 /// What an otoconium is. `Copy`; defaults: a 7.5 um radius calcite otoconium
@@ -126,11 +127,11 @@ impl Location {
     }
 
     /// Head-frame position, m (relative to that ear's vestibule).
-    pub fn position(&self, lab: &Labyrinth) -> V3 {
+    pub fn position(&self, lab: &Labyrinth) -> Vector {
         match *self {
             Location::Canal { canal, s_m } => lab.canal(canal).position(s_m),
             Location::Crus { ear, s_m } => lab.crus(ear).position(s_m),
-            Location::Utricle { .. } => [0.0; 3],
+            Location::Utricle { .. } => Vector::zeros(),
         }
     }
 }
@@ -185,7 +186,7 @@ pub struct Surroundings<'a> {
     pub lab: &'a Labyrinth,
     pub fluid: &'a Fluid,
     /// Effective gravity (minus the specific force), head frame, m/s^2.
-    pub g_eff: V3,
+    pub g_eff: Vector,
     /// Endolymph volume velocity of each canal, m^3/s (ampullofugal positive).
     pub flow_m3_s: &'a dyn Fn(CanalId) -> f64,
 }
@@ -228,13 +229,13 @@ impl Otoconium {
         &self,
         lab: &Labyrinth,
         fluid: &Fluid,
-        g_eff: V3,
+        g_eff: Vector,
     ) -> Option<(CanalId, f64)> {
         let Location::Canal { canal, s_m } = self.location else {
             return None;
         };
         let c = lab.canal(canal);
-        let f = self.params.force_n(fluid, dot(g_eff, c.tangent(s_m)));
+        let f = self.params.force_n(fluid, g_eff.dot(&c.tangent(s_m)));
         let p = if self.attached {
             f / (PI * c.dims.ampulla_radius_m.powi(2))
         } else {
@@ -297,7 +298,7 @@ impl Otoconium {
         &self,
         lab: &Labyrinth,
         fluid: &Fluid,
-        g_eff: V3,
+        g_eff: Vector,
         flow: &dyn Fn(CanalId) -> f64,
         loc: Location,
     ) -> f64 {
@@ -308,7 +309,7 @@ impl Otoconium {
                 let u = flow(canal) / (PI * a * a);
                 let v = u + self
                     .params
-                    .settling_velocity(fluid, dot(g_eff, c.tangent(s_m)), a);
+                    .settling_velocity(fluid, g_eff.dot(&c.tangent(s_m)), a);
                 // Against the cupula it cannot go further.
                 if s_m <= 0.0 && v < 0.0 {
                     0.0
@@ -319,7 +320,7 @@ impl Otoconium {
             Location::Crus { ear, .. } => {
                 let cr = lab.crus(ear);
                 self.params
-                    .settling_velocity(fluid, dot(g_eff, cr.tangent()), cr.radius_m)
+                    .settling_velocity(fluid, g_eff.dot(&cr.tangent()), cr.radius_m)
             }
             Location::Utricle { .. } => 0.0,
         }
@@ -339,7 +340,14 @@ impl Otoconium {
     }
 
     /// Moves by `ds` and resolves the ends of the ducts.
-    fn move_by(&mut self, ds: f64, t_s: f64, lab: &Labyrinth, g_eff: V3, events: &mut Vec<Event>) {
+    fn move_by(
+        &mut self,
+        ds: f64,
+        t_s: f64,
+        lab: &Labyrinth,
+        g_eff: Vector,
+        events: &mut Vec<Event>,
+    ) {
         let id = self.id;
         let mut push = |kind| {
             events.push(Event {
@@ -389,7 +397,7 @@ impl Otoconium {
         ear: Ear,
         from: Option<CanalId>,
         lab: &Labyrinth,
-        g_eff: V3,
+        g_eff: Vector,
         push: &mut dyn FnMut(EventKind),
     ) -> Location {
         let ant = CanalId {
@@ -402,13 +410,13 @@ impl Otoconium {
         };
         let crus = lab.crus(ear);
         let options = [
-            (dot(g_eff, crus.tangent()), None),
+            (g_eff.dot(&crus.tangent()), None),
             (
-                -dot(g_eff, lab.canal(ant).tangent(lab.canal(ant).length_m())),
+                -g_eff.dot(&lab.canal(ant).tangent(lab.canal(ant).length_m())),
                 Some(ant),
             ),
             (
-                -dot(g_eff, lab.canal(post).tangent(lab.canal(post).length_m())),
+                -g_eff.dot(&lab.canal(post).tangent(lab.canal(post).length_m())),
                 Some(post),
             ),
         ];
@@ -493,7 +501,7 @@ mod tests {
         );
         let mut ev = Vec::new();
         // Gravity along +s at the end: it leaves into the utricle.
-        let g = crate::geometry::scale(c.tangent(c.length_m()), 9.8);
+        let g = c.tangent(c.length_m()) * 9.8;
         let env = Surroundings {
             lab: &lab,
             fluid: &Fluid::default(),

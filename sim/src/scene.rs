@@ -36,8 +36,9 @@
 //! ```
 
 use crate::cupula::CupulaParams;
-use crate::geometry::{dot, CanalDimensions, CanalId, Labyrinth, V3};
+use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::IntegratorKind;
+use crate::math::Vector;
 use crate::motion::{HeadMotion, MotionSpec};
 use crate::otoconia::{Fluid, Location, OtoconiumParams};
 use crate::simulation::{OtoconiumSpec, SimulationSetup};
@@ -399,7 +400,7 @@ impl Scene {
     pub fn setup(&self, motion: &dyn HeadMotion) -> SimulationSetup {
         let dims = CanalDimensions::default();
         let lab = Labyrinth::new(dims);
-        let g0 = neg(motion.state(0.0).specific_force_mps2);
+        let g0 = -motion.state(0.0).specific_force_mps2;
         let otoconia = self
             .otoconia
             .iter()
@@ -436,21 +437,17 @@ impl Scene {
     }
 }
 
-fn neg(v: V3) -> V3 {
-    [-v[0], -v[1], -v[2]]
-}
-
 /// Arc length of a canal's lowest point (furthest along gravity `g`), m; without
 /// gravity there is none, and the middle of the canal is used.
-pub fn lowest_point(lab: &Labyrinth, canal: CanalId, g: V3) -> f64 {
+pub fn lowest_point(lab: &Labyrinth, canal: CanalId, g: Vector) -> f64 {
     let c = lab.canal(canal);
-    if dot(g, g) < 1e-12 {
+    if g.dot(&g) < 1e-12 {
         return 0.5 * c.length_m();
     }
     let n = 2000;
     (0..=n)
         .map(|i| c.length_m() * i as f64 / n as f64)
-        .max_by(|a, b| dot(c.position(*a), g).total_cmp(&dot(c.position(*b), g)))
+        .max_by(|a, b| c.position(*a).dot(&g).total_cmp(&c.position(*b).dot(&g)))
         .unwrap_or(0.0)
 }
 

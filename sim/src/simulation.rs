@@ -14,8 +14,9 @@
 //! 4. record the outputs every `output_every_s`.
 
 use crate::cupula::CupulaParams;
-use crate::geometry::{dot, CanalDimensions, CanalId, Labyrinth, V3};
+use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
+use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::{Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings};
 use std::f64::consts::PI;
@@ -74,7 +75,7 @@ pub struct OtoconiumTrace {
     pub attached: bool,
     pub location: Vec<Location>,
     /// Head-frame position relative to its ear's vestibule, m.
-    pub position_m: Vec<V3>,
+    pub position_m: Vec<Vector>,
 }
 
 /// The result of a run.
@@ -141,7 +142,7 @@ impl std::error::Error for SimError {}
 pub(crate) struct CanalModel {
     pub(crate) id: CanalId,
     system: SecondOrderSystem,
-    arc_normal: V3,
+    arc_normal: Vector,
     pub(crate) x: State2,
     /// The same cupula driven by the head alone (no otoconia).
     pub(crate) x_head_only: State2,
@@ -173,8 +174,8 @@ pub(crate) struct StepDrive<'a> {
     pub(crate) start: &'a HeadState,
     pub(crate) mid: &'a HeadState,
     pub(crate) end: &'a HeadState,
-    pub(crate) alpha_in0: V3,
-    pub(crate) alpha_in1: V3,
+    pub(crate) alpha_in0: Vector,
+    pub(crate) alpha_in1: Vector,
 }
 
 impl Stepper {
@@ -226,13 +227,13 @@ impl Stepper {
         let (t0, t1) = (d.t0_s, d.t1_s);
         let h = t1 - t0;
         // Otoconia: effective gravity is minus the specific force.
-        let g_mid = neg(d.mid.specific_force_mps2);
+        let g_mid = -d.mid.specific_force_mps2;
         let p_before = particle_pressures(
             &self.canals,
             &self.otoconia,
             &self.lab,
             &self.fluid,
-            neg(d.start.specific_force_mps2),
+            -d.start.specific_force_mps2,
         );
         if self.has_otoconia {
             let flows: Vec<(CanalId, f64)> = self.canals.iter().map(|c| (c.id, c.x[1])).collect();
@@ -252,7 +253,7 @@ impl Stepper {
             &self.otoconia,
             &self.lab,
             &self.fluid,
-            neg(d.end.specific_force_mps2),
+            -d.end.specific_force_mps2,
         );
         // Cupulae. The head's drive: alpha through the three samples (quadratic), plus
         // a constant that makes its integral over the step equal the change in the
@@ -265,11 +266,11 @@ impl Stepper {
             let (p0, p1) = (p_before[i], p_after[i]);
             let m = c.arc_normal;
             let (a0, am, a1) = (
-                dot(d.alpha_in0, m),
-                dot(d.mid.alpha_rad_s2, m),
-                dot(d.alpha_in1, m),
+                d.alpha_in0.dot(&m),
+                d.mid.alpha_rad_s2.dot(&m),
+                d.alpha_in1.dot(&m),
             );
-            let mean = (dot(d.end.omega_rad_s, m) - dot(d.start.omega_rad_s, m)) / h;
+            let mean = (d.end.omega_rad_s.dot(&m) - d.start.omega_rad_s.dot(&m)) / h;
             let correction = mean - simpson(a0, am, a1);
             let u = |tau: f64| {
                 let x = ((tau - t0) / h).clamp(0.0, 1.0);
@@ -387,16 +388,12 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
     Ok(out)
 }
 
-fn neg(v: V3) -> V3 {
-    [-v[0], -v[1], -v[2]]
-}
-
 fn particle_pressures(
     canals: &[CanalModel],
     otoconia: &[Otoconium],
     lab: &Labyrinth,
     fluid: &Fluid,
-    g_eff: V3,
+    g_eff: Vector,
 ) -> Vec<f64> {
     let mut p = vec![0.0; canals.len()];
     for o in otoconia {
@@ -419,7 +416,7 @@ fn record(
 ) {
     out.t_s.push(head.t_s);
     let w = head.omega_rad_s;
-    out.head_speed_dps.push(dot(w, w).sqrt().to_degrees());
+    out.head_speed_dps.push(w.norm().to_degrees());
     for (trace, c) in out.canals.iter_mut().zip(canals) {
         let v = c.x[0];
         let e = c.id.excitation_sign() * v;

@@ -11,7 +11,7 @@ use vestib_firmware::{
     AccelerometerTilt, Calibration, HeadMotionEstimator, MahonyFusion, MotionEstimate,
 };
 use vestib_sim::live::{LiveCanal, LiveCanals};
-use vestib_sim::motion::kinematics::{self, Quat};
+use vestib_sim::math::{log_map, quat_from_rotation, quat_wxyz, rotation_zyx, UnitQuat, Vector};
 
 /// The calibration flags of `vestib stream` (over the stream's own units).
 #[derive(Clone, Debug, Default)]
@@ -65,7 +65,7 @@ pub struct LiveHead {
     last: Option<MotionEstimate>,
     /// The previous orientation (time, quaternion), for the angular velocity of
     /// tilt-only estimates.
-    prev_q: Option<(f64, Quat)>,
+    prev_q: Option<(f64, UnitQuat)>,
     canals: Option<LiveCanals>,
     /// Why the canals stopped, if they did.
     pub canal_error: Option<String>,
@@ -114,9 +114,9 @@ impl LiveHead {
         let q = orientation(&e);
         let omega = match (imu.gyro_rad_s, e.gyro_bias_rad_s) {
             (Some(w), Some(b)) if w.iter().all(|v| v.is_finite()) => {
-                core::array::from_fn(|k| (w[k] - b[k]) as f64)
+                Vector::from_fn(|k, _| (w[k] - b[k]) as f64)
             }
-            _ => self.finite_difference_omega(e.t_s, q),
+            _ => self.finite_difference_omega(e.t_s, &q),
         };
         self.prev_q = Some((e.t_s, q));
         if let Some(c) = self.canals.as_mut() {
@@ -128,19 +128,16 @@ impl LiveHead {
     }
 
     /// Head-frame angular velocity from the previous orientation to `q`, rad/s.
-    fn finite_difference_omega(&self, t_s: f64, q: Quat) -> [f64; 3] {
+    fn finite_difference_omega(&self, t_s: f64, q: &UnitQuat) -> Vector {
         let Some((t0, q0)) = self.prev_q else {
-            return [0.0; 3];
+            return Vector::zeros();
         };
         let dt = t_s - t0;
         if dt <= 0.0 {
-            return [0.0; 3];
+            return Vector::zeros();
         }
-        let rel = kinematics::mat_t_mul(
-            &kinematics::matrix_from_quat(q0),
-            &kinematics::matrix_from_quat(q),
-        );
-        kinematics::log_map(&rel).map(|c| c / dt)
+        let rel = q0.to_rotation_matrix().inverse() * q.to_rotation_matrix();
+        log_map(&rel) / dt
     }
 
     pub fn head(&self) -> Option<HeadNow> {
@@ -169,9 +166,9 @@ pub fn load_scene(path: &Path) -> Result<LiveCanals, String> {
 
 /// Orientation head -> earth as `[w, x, y, z]`: the estimator's, or for tilt the
 /// rotation that levels the up-vector with no yaw (as `vestib replay` does).
-fn orientation(e: &MotionEstimate) -> Quat {
+fn orientation(e: &MotionEstimate) -> UnitQuat {
     if let Some(q) = e.orientation {
-        return [q.w as f64, q.x as f64, q.y as f64, q.z as f64];
+        return quat_wxyz(q.w as f64, q.x as f64, q.y as f64, q.z as f64);
     }
     let up = e.up.map(|v| v as f64);
     let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2])
@@ -180,7 +177,7 @@ fn orientation(e: &MotionEstimate) -> Quat {
     let u = up.map(|c| c / n);
     let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());
     let roll = u[1].atan2(u[2]);
-    kinematics::quat_from_matrix(&kinematics::rotation_zyx(0.0, pitch, roll))
+    quat_from_rotation(&rotation_zyx(0.0, pitch, roll))
 }
 
 #[cfg(test)]

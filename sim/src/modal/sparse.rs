@@ -1,4 +1,7 @@
 //! Sparse symmetric matrices from element triplets, and the removal of clamped DOFs.
+//! The slice `dot` and `norm` below are n-vector helpers of the Lanczos iteration (plain
+//! loops over `&[f64]`, kept as they are: they are not 3-D kinematics, and faer's
+//! column types would add conversions for two one-line sums).
 
 use super::ModalError;
 use faer::sparse::{SparseColMat, Triplet};

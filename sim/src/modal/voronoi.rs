@@ -21,6 +21,11 @@
 //! share an edge (2D) or face (3D) of positive measure (above `1e-9` of the cell size,
 //! so the zero-length edges of co-circular nodes on a regular grid do not count). The
 //! relation is made symmetric.
+//!
+//! Points are `[f64; D]` arrays like the rest of the modal code (meshes, RPIM supports),
+//! which is generic over the dimension; the three small helpers below (`sub`, `dot`,
+//! `cross`) serve that generic code, not the simulator's 3-D kinematics
+//! ([`crate::math`]).
 
 use super::rpim::NodeGrid;
 use rayon::prelude::*;

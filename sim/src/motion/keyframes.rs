@@ -13,8 +13,9 @@
 //! ([`kinematics::specific_force_at`]). The default offset 0 rotates the head about
 //! the labyrinth itself, so only gravity remains.
 
-use super::kinematics::{self, HeadTrajectory, M3, V3};
+use super::kinematics::{self, HeadTrajectory};
 use super::{HeadMotion, HeadState};
+use crate::math::{exp_map, log_map, orthonormality_error, Rotation, UnitQuat, Vector};
 use std::cmp::Ordering;
 use thiserror::Error;
 
@@ -25,22 +26,24 @@ const HOLD_ANGLE_RAD: f64 = 1e-12;
 const MAX_SLERP_ANGLE_RAD: f64 = core::f64::consts::PI - 1e-6;
 
 /// Largest accepted deviation of a keyframe from a rotation matrix
-/// ([`kinematics::orthonormality_error`]).
+/// ([`orthonormality_error`]).
 const MAX_ORTHONORMALITY_ERROR: f64 = 1e-6;
 
 /// A keyframe: the head's orientation (head -> earth) at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Keyframe {
+    /// Time, s.
     pub t_s: f64,
-    pub rotation: M3,
+    /// Orientation head -> earth (checked to be orthonormal when the motion is built).
+    pub rotation: Rotation,
 }
 
 impl Keyframe {
-    /// A keyframe from a unit quaternion `[w, x, y, z]` (normalised).
-    pub fn from_quat(t_s: f64, q: kinematics::Quat) -> Self {
+    /// A keyframe from a unit quaternion.
+    pub fn from_quat(t_s: f64, q: &UnitQuat) -> Self {
         Self {
             t_s,
-            rotation: kinematics::matrix_from_quat(q),
+            rotation: q.to_rotation_matrix(),
         }
     }
 }
@@ -50,20 +53,25 @@ impl Keyframe {
 pub struct Step {
     /// What the step is (`"Dix-Hallpike position"`, ...); empty if unnamed.
     pub label: String,
+    /// Start time, s.
     pub start_s: f64,
+    /// End time, s.
     pub end_s: f64,
-    /// Orientation at `start_s` and `end_s`.
-    pub start: M3,
-    pub end: M3,
+    /// Orientation at `start_s`.
+    pub start: Rotation,
+    /// Orientation at `end_s`.
+    pub end: Rotation,
     /// Rotation vector of the move in the head frame at `start` (axis * angle, rad);
     /// zero for a hold.
-    pub phi_rad: V3,
+    pub phi_rad: Vector,
 }
 
 impl Step {
+    /// Whether the head stays still during the step.
     pub fn is_hold(&self) -> bool {
-        kinematics::norm(self.phi_rad) < HOLD_ANGLE_RAD
+        self.phi_rad.norm() < HOLD_ANGLE_RAD
     }
+    /// Length of the step, s.
     pub fn duration_s(&self) -> f64 {
         self.end_s - self.start_s
     }
@@ -110,14 +118,14 @@ pub enum KeyframeError {
 pub struct KeyframeMotion {
     name: String,
     steps: Vec<Step>,
-    start: M3,
+    start: Rotation,
     /// Labyrinth position relative to the earth-fixed pivot, head frame, m.
-    pivot_offset_m: V3,
+    pivot_offset_m: Vector,
 }
 
 impl KeyframeMotion {
     /// A builder starting at orientation `start` at t = 0.
-    pub fn starting_at(start: M3) -> KeyframeBuilder {
+    pub fn starting_at(start: Rotation) -> KeyframeBuilder {
         KeyframeBuilder {
             start,
             current: start,
@@ -136,7 +144,7 @@ impl KeyframeMotion {
             return Err(KeyframeError::NegativeTime { t_s: first.t_s });
         }
         for (index, k) in keys.iter().enumerate() {
-            let error = kinematics::orthonormality_error(&k.rotation);
+            let error = orthonormality_error(k.rotation.matrix());
             if error.is_nan() || error > MAX_ORTHONORMALITY_ERROR {
                 return Err(KeyframeError::NotARotation { index, error });
             }
@@ -160,7 +168,7 @@ impl KeyframeMotion {
 
     /// The same motion about a pivot: `offset_m` is the labyrinth (or sensor) position
     /// relative to the earth-fixed pivot, head frame, m.
-    pub fn with_pivot_offset(mut self, offset_m: V3) -> Self {
+    pub fn with_pivot_offset(mut self, offset_m: Vector) -> Self {
         self.pivot_offset_m = offset_m;
         self
     }
@@ -171,14 +179,17 @@ impl KeyframeMotion {
         self
     }
 
-    pub fn pivot_offset_m(&self) -> V3 {
+    /// Labyrinth position relative to the earth-fixed pivot, head frame, m.
+    pub fn pivot_offset_m(&self) -> Vector {
         self.pivot_offset_m
     }
 
+    /// The motion's name (for reports).
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The steps, in order.
     pub fn steps(&self) -> &[Step] {
         &self.steps
     }
@@ -194,35 +205,33 @@ impl KeyframeMotion {
     }
 
     /// Orientation at the end.
-    pub fn end_rotation(&self) -> M3 {
+    pub fn end_rotation(&self) -> Rotation {
         self.steps.last().map_or(self.start, |s| s.end)
     }
 
     /// Orientation, head-frame angular velocity and angular acceleration at `t_s`
     /// (clamped to [0, duration]).
-    pub fn kinematics(&self, t_s: f64) -> (M3, V3, V3) {
+    pub fn kinematics(&self, t_s: f64) -> (Rotation, Vector, Vector) {
+        let still = Vector::zeros();
         let Some(last) = self.steps.last() else {
-            return (self.start, [0.0; 3], [0.0; 3]);
+            return (self.start, still, still);
         };
         if t_s.is_nan() || t_s <= 0.0 {
-            return (self.steps[0].start, [0.0; 3], [0.0; 3]);
+            return (self.steps[0].start, still, still);
         }
         if t_s >= last.end_s {
-            return (last.end, [0.0; 3], [0.0; 3]);
+            return (last.end, still, still);
         }
         let i = self.steps.partition_point(|s| s.end_s <= t_s);
         let s = &self.steps[i];
         if s.is_hold() {
-            return (s.start, [0.0; 3], [0.0; 3]);
+            return (s.start, still, still);
         }
         let dur = s.duration_s();
         let tau = (t_s - s.start_s) / dur;
-        let r = kinematics::mat_mul(
-            &s.start,
-            &kinematics::exp_map(kinematics::scale(s.phi_rad, kinematics::min_jerk(tau))),
-        );
-        let omega = kinematics::scale(s.phi_rad, kinematics::min_jerk_rate(tau) / dur);
-        let alpha = kinematics::scale(s.phi_rad, kinematics::min_jerk_accel(tau) / (dur * dur));
+        let r = s.start * exp_map(&(s.phi_rad * kinematics::min_jerk(tau)));
+        let omega = s.phi_rad * (kinematics::min_jerk_rate(tau) / dur);
+        let alpha = s.phi_rad * (kinematics::min_jerk_accel(tau) / (dur * dur));
         (r, omega, alpha)
     }
 }
@@ -237,9 +246,9 @@ impl HeadMotion for KeyframeMotion {
             alpha_rad_s2: alpha,
             specific_force_mps2: kinematics::specific_force_at(
                 &rotation,
-                omega,
-                alpha,
-                self.pivot_offset_m,
+                &omega,
+                &alpha,
+                &self.pivot_offset_m,
             ),
         }
     }
@@ -263,10 +272,10 @@ impl HeadMotion for KeyframeMotion {
 /// The sensor view of the same motion: [`kinematics::sample`] differentiates it
 /// numerically (used to cross-check the analytic terms).
 impl HeadTrajectory for KeyframeMotion {
-    fn rotation(&self, t_s: f64) -> M3 {
+    fn rotation(&self, t_s: f64) -> Rotation {
         self.kinematics(t_s).0
     }
-    fn sensor_offset_m(&self) -> V3 {
+    fn sensor_offset_m(&self) -> Vector {
         self.pivot_offset_m
     }
 }
@@ -275,8 +284,8 @@ impl HeadTrajectory for KeyframeMotion {
 /// [`KeyframeBuilder::build`].
 #[derive(Clone, Debug)]
 pub struct KeyframeBuilder {
-    start: M3,
-    current: M3,
+    start: Rotation,
+    current: Rotation,
     t_s: f64,
     steps: Vec<Step>,
     error: Option<KeyframeError>,
@@ -288,22 +297,22 @@ impl KeyframeBuilder {
         if duration_s == 0.0 {
             return self;
         }
-        self.push(label, [0.0; 3], duration_s)
+        self.push(label, Vector::zeros(), duration_s)
     }
 
     /// Turn to `target` along the shorter arc in `duration_s`. An equal target is a
     /// hold.
-    pub fn move_to(self, label: &str, target: M3, duration_s: f64) -> Self {
+    pub fn move_to(self, label: &str, target: Rotation, duration_s: f64) -> Self {
         if self.error.is_some() {
             return self;
         }
         let index = self.steps.len();
-        let error = kinematics::orthonormality_error(&target);
+        let error = orthonormality_error(target.matrix());
         if error.is_nan() || error > MAX_ORTHONORMALITY_ERROR {
             return self.fail(KeyframeError::NotARotation { index, error });
         }
-        let phi = kinematics::log_map(&kinematics::mat_t_mul(&self.current, &target));
-        let angle = kinematics::norm(phi);
+        let phi = log_map(&(self.current.inverse() * target));
+        let angle = phi.norm();
         if angle > MAX_SLERP_ANGLE_RAD {
             return self.fail(KeyframeError::AmbiguousHalfTurn {
                 index,
@@ -322,7 +331,7 @@ impl KeyframeBuilder {
 
     /// Turn by the head-frame rotation vector `phi_rad` (axis * angle, any angle,
     /// e.g. a 180-deg swing in one direction) in `duration_s`.
-    pub fn rotate_by(self, label: &str, phi_rad: V3, duration_s: f64) -> Self {
+    pub fn rotate_by(self, label: &str, phi_rad: Vector, duration_s: f64) -> Self {
         self.push(label, phi_rad, duration_s)
     }
 
@@ -332,24 +341,20 @@ impl KeyframeBuilder {
     pub fn rotate_about(
         self,
         label: &str,
-        frame: &M3,
-        axis: V3,
+        frame: &Rotation,
+        axis: &Vector,
         angle_deg: f64,
         duration_s: f64,
     ) -> Self {
         // The axis in the head frame: current^T frame axis.
-        let n = kinematics::norm(axis);
-        let a_earth = kinematics::mat_vec(frame, kinematics::scale(axis, 1.0 / n));
-        let a_head = kinematics::mat_t_vec(&self.current, a_earth);
-        self.push(
-            label,
-            kinematics::scale(a_head, angle_deg.to_radians()),
-            duration_s,
-        )
+        let n = axis.norm();
+        let a_earth = frame * (axis * (1.0 / n));
+        let a_head = self.current.inverse_transform_vector(&a_earth);
+        self.push(label, a_head * angle_deg.to_radians(), duration_s)
     }
 
     /// The orientation reached so far.
-    pub fn current(&self) -> M3 {
+    pub fn current(&self) -> Rotation {
         self.current
     }
 
@@ -358,6 +363,7 @@ impl KeyframeBuilder {
         self.t_s
     }
 
+    /// The motion, or the first error of the steps given.
     pub fn build(self, name: &str) -> Result<KeyframeMotion, KeyframeError> {
         if let Some(e) = self.error {
             return Err(e);
@@ -366,7 +372,7 @@ impl KeyframeBuilder {
             name: name.into(),
             steps: self.steps,
             start: self.start,
-            pivot_offset_m: [0.0; 3],
+            pivot_offset_m: Vector::zeros(),
         })
     }
 
@@ -375,7 +381,7 @@ impl KeyframeBuilder {
         self
     }
 
-    fn push(mut self, label: &str, phi: V3, duration_s: f64) -> Self {
+    fn push(mut self, label: &str, phi: Vector, duration_s: f64) -> Self {
         if self.error.is_some() {
             return self;
         }
@@ -393,13 +399,13 @@ impl KeyframeBuilder {
                 label: label.into(),
             });
         }
-        let end = if kinematics::norm(phi) < HOLD_ANGLE_RAD {
+        let end = if phi.norm() < HOLD_ANGLE_RAD {
             self.current
         } else {
-            kinematics::mat_mul(&self.current, &kinematics::exp_map(phi))
+            self.current * exp_map(&phi)
         };
-        let phi = if kinematics::norm(phi) < HOLD_ANGLE_RAD {
-            [0.0; 3]
+        let phi = if phi.norm() < HOLD_ANGLE_RAD {
+            Vector::zeros()
         } else {
             phi
         };
@@ -421,10 +427,10 @@ impl KeyframeBuilder {
 mod tests {
     use super::*;
     use crate::constants::STANDARD_GRAVITY_MPS2;
-    use kinematics::{rot_y_deg, rot_z_deg, rotation_zyx};
+    use crate::math::{angle_between, rot_y_deg, rot_z_deg, rotation_zyx, Matrix};
 
     fn example() -> KeyframeMotion {
-        KeyframeMotion::starting_at(kinematics::IDENTITY)
+        KeyframeMotion::starting_at(Rotation::identity())
             .hold("still", 0.5)
             .move_to("turn", rotation_zyx(0.8, -0.4, 0.3), 1.2)
             .hold("hold", 0.4)
@@ -435,7 +441,7 @@ mod tests {
 
     #[test]
     fn analytic_terms_match_numerical_differentiation() {
-        let m = example().with_pivot_offset([0.05, -0.02, 0.15]);
+        let m = example().with_pivot_offset(Vector::new(0.05, -0.02, 0.15));
         for &t in &[0.7, 1.1, 1.6, 2.4, 3.3, 3.9] {
             let s = m.state(t);
             let k = kinematics::sample(&m, t);
@@ -461,12 +467,12 @@ mod tests {
     fn holds_are_still_and_at_rest_specific_force_is_gravity() {
         let m = example();
         let s = m.state(1.9);
-        assert_eq!(s.omega_rad_s, [0.0; 3]);
-        let g = kinematics::mat_t_vec(&s.rotation, [0.0, 0.0, STANDARD_GRAVITY_MPS2]);
+        assert_eq!(s.omega_rad_s, Vector::zeros());
+        let g = s.rotation.inverse() * Vector::new(0.0, 0.0, STANDARD_GRAVITY_MPS2);
         assert_eq!(s.specific_force_mps2, g);
         assert_eq!(
             m.state(0.2).specific_force_mps2,
-            [0.0, 0.0, STANDARD_GRAVITY_MPS2]
+            Vector::new(0.0, 0.0, STANDARD_GRAVITY_MPS2)
         );
     }
 
@@ -476,7 +482,7 @@ mod tests {
             t_s: t,
             rotation: r,
         };
-        let i = kinematics::IDENTITY;
+        let i = Rotation::identity();
         assert_eq!(
             KeyframeMotion::from_keyframes("x", &[k(0.0, i), k(0.0, i)]).unwrap_err(),
             KeyframeError::TimeNotIncreasing {
@@ -485,8 +491,9 @@ mod tests {
                 prev_s: 0.0
             }
         );
-        let mut bad = i;
-        bad[0][0] = 2.0;
+        let mut m = Matrix::identity();
+        m[(0, 0)] = 2.0;
+        let bad = Rotation::from_matrix_unchecked(m);
         assert!(matches!(
             KeyframeMotion::from_keyframes("x", &[k(0.0, i), k(1.0, bad)]),
             Err(KeyframeError::NotARotation { index: 1, .. })
@@ -496,10 +503,10 @@ mod tests {
         assert!(e.to_string().contains("rotate_by"), "{e}");
         // The same half turn is fine in one declared direction.
         let m = KeyframeMotion::starting_at(i)
-            .rotate_by("swing", [0.0, 0.0, core::f64::consts::PI], 1.0)
+            .rotate_by("swing", Vector::new(0.0, 0.0, core::f64::consts::PI), 1.0)
             .build("x")
             .unwrap();
-        assert!(kinematics::angle_between(&m.end_rotation(), &half) < 1e-12);
+        assert!(angle_between(&m.end_rotation(), &half) < 1e-12);
         assert!(m.state(0.5).omega_rad_s[2] > 0.0);
     }
 }

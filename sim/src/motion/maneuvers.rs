@@ -31,7 +31,7 @@
 //! units, unknown keys rejected; enum values kebab-case): see [`ManeuverSpec`].
 
 use super::keyframes::{KeyframeError, KeyframeMotion};
-use super::kinematics::{mat_mul, rot_x_deg, rot_y_deg, rot_z_deg, IDENTITY, M3, V3};
+use crate::math::{rot_x_deg, rot_y_deg, rot_z_deg, Rotation, Vector};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -113,28 +113,28 @@ pub enum ManeuverError {
 // Postures.
 
 /// Sitting upright with the head turned `turn_deg` (yaw, + left).
-fn sitting(turn_deg: f64) -> M3 {
+fn sitting(turn_deg: f64) -> Rotation {
     rot_z_deg(turn_deg)
 }
 
 /// The neck: extension (nose up about the body's left-right axis), then a turn about
 /// the head's long axis.
-fn neck(extension_deg: f64, turn_deg: f64) -> M3 {
-    mat_mul(&rot_y_deg(-extension_deg), &rot_z_deg(turn_deg))
+fn neck(extension_deg: f64, turn_deg: f64) -> Rotation {
+    rot_y_deg(-extension_deg) * rot_z_deg(turn_deg)
 }
 
 /// Supine rolled by `roll_deg` about the body's long axis (+ onto the left side).
-fn supine_body(roll_deg: f64) -> M3 {
-    mat_mul(&rot_y_deg(-90.0), &rot_z_deg(roll_deg))
+fn supine_body(roll_deg: f64) -> Rotation {
+    rot_y_deg(-90.0) * rot_z_deg(roll_deg)
 }
 
 /// Lying on `side` after a sideways drop from sitting (Semont, Gufoni).
-fn lateral_body(side: Side) -> M3 {
+fn lateral_body(side: Side) -> Rotation {
     rot_x_deg(-side.toward() * 90.0)
 }
 
-fn head(body: M3, neck: M3) -> M3 {
-    mat_mul(&body, &neck)
+fn head(body: Rotation, neck: Rotation) -> Rotation {
+    body * neck
 }
 
 // ---------------------------------------------------------------------------------
@@ -250,7 +250,7 @@ impl DixHallpikeParams {
         c.hold("settle_s", self.settle_s)?;
         let turn = side.toward() * self.head_turn_deg;
         let t = self.transition_s;
-        let b = KeyframeMotion::starting_at(IDENTITY)
+        let b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("turn head", sitting(turn), t)
             .move_to(
@@ -260,7 +260,7 @@ impl DixHallpikeParams {
             )
             .hold("dix-hallpike", self.hold_s)
             .move_to("sit up", sitting(turn), t)
-            .move_to("face forward", IDENTITY, t)
+            .move_to("face forward", Rotation::identity(), t)
             .hold("end", self.settle_s);
         c.build(b, format!("dix-hallpike {}", side.name()))
     }
@@ -349,7 +349,7 @@ impl EpleyParams {
         let turn2 = turn1 + healthy.toward() * self.healthy_turn_deg;
         let ext = self.neck_extension_deg;
         let t = self.transition_s;
-        let b = KeyframeMotion::starting_at(IDENTITY)
+        let b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("turn head", sitting(turn1), t)
             .move_to("lie back", head(supine_body(0.0), neck(ext, turn1)), t)
@@ -370,7 +370,7 @@ impl EpleyParams {
             )
             .hold("healthy side", holds[2])
             .move_to("sit up", sitting(turn2), t)
-            .move_to("face forward", IDENTITY, t)
+            .move_to("face forward", Rotation::identity(), t)
             .hold("end", self.settle_s);
         c.build(b, format!("epley {}", side.name()))
     }
@@ -441,7 +441,7 @@ impl SemontParams {
         // Swing about the earth's forward axis (+x): from the affected side down,
         // up through sitting, onto the healthy side. Rolling toward the right is +x.
         let swing_deg = -healthy.toward() * 180.0;
-        let b = KeyframeMotion::starting_at(IDENTITY)
+        let b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("turn head", sitting(turn), self.transition_s)
             .move_to(
@@ -452,14 +452,14 @@ impl SemontParams {
             .hold("affected side", holds[0])
             .rotate_about(
                 "swing to healthy side",
-                &IDENTITY,
-                [1.0, 0.0, 0.0],
+                &Rotation::identity(),
+                &Vector::x(),
                 swing_deg,
                 self.swing_s,
             )
             .hold("healthy side", holds[1])
             .move_to("sit up", sitting(turn), self.transition_s)
-            .move_to("face forward", IDENTITY, self.transition_s)
+            .move_to("face forward", Rotation::identity(), self.transition_s)
             .hold("end", self.settle_s);
         c.build(b, format!("semont {}", side.name()))
     }
@@ -535,7 +535,7 @@ impl BbqRollParams {
         c.hold("hold_s", self.hold_s)?;
         c.hold("settle_s", self.settle_s)?;
         let dir = side.opposite().toward();
-        let mut b = KeyframeMotion::starting_at(IDENTITY)
+        let mut b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("lie back", supine_body(0.0), self.transition_s)
             .hold("supine", self.hold_s);
@@ -546,7 +546,7 @@ impl BbqRollParams {
                 .hold(&format!("position {k}"), self.hold_s);
         }
         let b = b
-            .move_to("sit up", IDENTITY, self.transition_s)
+            .move_to("sit up", Rotation::identity(), self.transition_s)
             .hold("end", self.settle_s);
         c.build(b, format!("bbq-roll {}", side.name()))
     }
@@ -626,14 +626,14 @@ impl GufoniParams {
         };
         let turn = down.toward() * self.head_turn_deg * if nose_down { 1.0 } else { -1.0 };
         let body = lateral_body(down);
-        let b = KeyframeMotion::starting_at(IDENTITY)
+        let b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("lie on side", body, self.drop_s)
             .hold("side", holds[0])
             .move_to("turn head", head(body, rot_z_deg(turn)), self.transition_s)
             .hold("head turned", holds[1])
             .move_to("sit up", sitting(turn), self.transition_s)
-            .move_to("face forward", IDENTITY, self.transition_s)
+            .move_to("face forward", Rotation::identity(), self.transition_s)
             .hold("end", self.settle_s);
         let v = match self.variant {
             GufoniVariant::Geotropic => "geotropic",
@@ -708,7 +708,7 @@ impl ShamParams {
         c.hold("settle_s", self.settle_s)?;
         match self.variant {
             ShamVariant::LieBack => {
-                let b = KeyframeMotion::starting_at(IDENTITY)
+                let b = KeyframeMotion::starting_at(Rotation::identity())
                     .hold("start", self.settle_s)
                     .move_to(
                         "lie back",
@@ -716,7 +716,7 @@ impl ShamParams {
                         self.transition_s,
                     )
                     .hold("supine", self.hold_s)
-                    .move_to("sit up", IDENTITY, self.transition_s)
+                    .move_to("sit up", Rotation::identity(), self.transition_s)
                     .hold("end", self.settle_s);
                 c.build(b, format!("sham (lie back) {}", side.name()))
             }
@@ -912,7 +912,7 @@ pub struct ManeuverSpec {
     pub side: Side,
     pub params: ManeuverParams,
     /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
-    pub pivot_offset_m: V3,
+    pub pivot_offset_m: Vector,
 }
 
 #[derive(Deserialize)]
@@ -922,7 +922,7 @@ struct RawManeuverSpec {
     #[serde(default)]
     preset: Option<String>,
     #[serde(default)]
-    pivot_offset_m: Option<V3>,
+    pivot_offset_m: Option<[f64; 3]>,
     #[serde(flatten)]
     params: toml::Table,
 }
@@ -933,7 +933,7 @@ impl TryFrom<RawManeuverSpec> for ManeuverSpec {
         let kind = ManeuverKind::from_name(&raw.name)?;
         let spec = Self::new(kind, raw.side, raw.preset.as_deref(), &raw.params)?;
         Ok(Self {
-            pivot_offset_m: raw.pivot_offset_m.unwrap_or([0.0; 3]),
+            pivot_offset_m: raw.pivot_offset_m.map_or(Vector::zeros(), Vector::from),
             ..spec
         })
     }
@@ -957,7 +957,7 @@ impl ManeuverSpec {
         Ok(Self {
             side,
             params,
-            pivot_offset_m: [0.0; 3],
+            pivot_offset_m: Vector::zeros(),
         })
     }
 
@@ -993,7 +993,6 @@ impl ManeuverSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::kinematics::{mat_vec, norm};
     use crate::motion::HeadMotion;
 
     #[test]
@@ -1002,8 +1001,8 @@ mod tests {
             for side in [Side::Left, Side::Right] {
                 let m = kind.default_params().build(side).unwrap();
                 let end = m.state(m.duration_s() + 1.0);
-                assert_eq!(end.rotation, IDENTITY, "{kind} {side:?}");
-                assert_eq!(m.state(0.0).rotation, IDENTITY);
+                assert_eq!(end.rotation, Rotation::identity(), "{kind} {side:?}");
+                assert_eq!(m.state(0.0).rotation, Rotation::identity());
                 assert!(m.describe().starts_with(kind.name()), "{}", m.describe());
             }
         }
@@ -1066,10 +1065,10 @@ mod tests {
     fn gufoni_geotropic_right_lies_on_the_left_and_turns_the_nose_down() {
         let m = GufoniParams::default().build(Side::Right).unwrap();
         let side = m.step("side").unwrap().start;
-        let left_ear = mat_vec(&side, [0.0, 1.0, 0.0]);
+        let left_ear = side * Vector::y();
         assert!(left_ear[2] < -0.99, "{left_ear:?}");
         let turned = m.step("head turned").unwrap().start;
-        let nose = mat_vec(&turned, [1.0, 0.0, 0.0]);
+        let nose = turned * Vector::x();
         assert!(
             (nose[2] + 45f64.to_radians().sin()).abs() < 1e-12,
             "{nose:?}"
@@ -1081,8 +1080,8 @@ mod tests {
         .build(Side::Right)
         .unwrap();
         let r = apo.step("head turned").unwrap().start;
-        assert!(mat_vec(&r, [0.0, -1.0, 0.0])[2] < -0.7, "right ear down");
-        assert!((mat_vec(&r, [1.0, 0.0, 0.0])[2] - 45f64.to_radians().sin()).abs() < 1e-12);
-        assert!(norm(mat_vec(&r, [1.0, 0.0, 0.0])) > 0.0);
+        assert!((r * -Vector::y())[2] < -0.7, "right ear down");
+        assert!(((r * Vector::x())[2] - 45f64.to_radians().sin()).abs() < 1e-12);
+        assert!((r * Vector::x()).norm() > 0.0);
     }
 }

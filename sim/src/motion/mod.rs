@@ -1,23 +1,22 @@
 //! Head motion sources: anything that says, at time t, how the head is oriented and
 //! moving. Scenes drive the canals from one of these.
 
-pub type V3 = [f64; 3];
-/// Row-major 3x3 rotation matrix.
-pub type M3 = [[f64; 3]; 3];
+use crate::math::{Rotation, Vector};
 
 /// The head at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeadState {
+    /// Time, s.
     pub t_s: f64,
     /// Orientation, head frame -> earth frame (NWU).
-    pub rotation: M3,
+    pub rotation: Rotation,
     /// Angular velocity of the head, head frame, rad/s.
-    pub omega_rad_s: V3,
+    pub omega_rad_s: Vector,
     /// Angular acceleration of the head (d omega / dt, in the head frame), rad/s^2.
-    pub alpha_rad_s2: V3,
+    pub alpha_rad_s2: Vector,
     /// Specific force at the labyrinth (acceleration minus gravity), head frame,
     /// m/s^2: `[0, 0, 9.81]` upright at rest. Loose otoconia feel `-specific_force`.
-    pub specific_force_mps2: V3,
+    pub specific_force_mps2: Vector,
 }
 
 /// A head motion over time.

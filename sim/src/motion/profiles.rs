@@ -25,8 +25,9 @@
 //! and jerk at both ends), with `T = 0.5 s` for w2 and `T = 0.3247 s` for w1, the rise
 //! for which `w1(0.1 s) = 3 w2(0.1 s)` (S(0.1/0.3247) = 3 S(0.2) to 4 digits).
 
-use super::kinematics::{self, M3, V3};
+use super::kinematics;
 use super::{HeadMotion, HeadState};
+use crate::math::{exp_map, Rotation, Vector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use thiserror::Error;
@@ -158,7 +159,10 @@ pub enum ProfileShape {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProfileError {
     #[error("profile axis {axis:?}: expected a finite, non-zero vector (head frame)")]
-    BadAxis { axis: V3 },
+    BadAxis {
+        /// The axis as given, head frame.
+        axis: [f64; 3],
+    },
     #[error("profile `{param}` = {value}: expected {expected}")]
     InvalidParam {
         param: &'static str,
@@ -333,18 +337,18 @@ impl Profile {
 /// A head turning about a fixed head axis with an analytic rate profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProfileMotion {
-    axis: V3,
+    axis: Vector,
     profile: Profile,
     duration_s: f64,
-    pivot_offset_m: V3,
+    pivot_offset_m: Vector,
 }
 
 impl ProfileMotion {
     /// About `axis` (head frame, normalised here) for `duration_s`.
-    pub fn new(axis: V3, profile: Profile, duration_s: f64) -> Result<Self, ProfileError> {
-        let n = kinematics::norm(axis);
+    pub fn new(axis: Vector, profile: Profile, duration_s: f64) -> Result<Self, ProfileError> {
+        let n = axis.norm();
         if !(n.is_finite() && n > 0.0) {
-            return Err(ProfileError::BadAxis { axis });
+            return Err(ProfileError::BadAxis { axis: axis.into() });
         }
         if !(duration_s.is_finite() && duration_s > 0.0) {
             return Err(ProfileError::InvalidParam {
@@ -355,32 +359,33 @@ impl ProfileMotion {
         }
         profile.validate()?;
         Ok(Self {
-            axis: kinematics::scale(axis, 1.0 / n),
+            axis: axis * (1.0 / n),
             profile,
             duration_s,
-            pivot_offset_m: [0.0; 3],
+            pivot_offset_m: Vector::zeros(),
         })
     }
 
     /// Labyrinth position relative to the earth-fixed pivot, head frame, m.
-    pub fn with_pivot_offset(mut self, offset_m: V3) -> Self {
+    pub fn with_pivot_offset(mut self, offset_m: Vector) -> Self {
         self.pivot_offset_m = offset_m;
         self
     }
 
     /// The unit axis, head frame.
-    pub fn axis(&self) -> V3 {
+    pub fn axis(&self) -> Vector {
         self.axis
     }
 
+    /// The rate profile about the axis.
     pub fn profile(&self) -> &Profile {
         &self.profile
     }
 
     /// Orientation at `t_s` (clamped to the span): `exp(theta(t) n)`.
-    pub fn rotation(&self, t_s: f64) -> M3 {
+    pub fn rotation(&self, t_s: f64) -> Rotation {
         let t = t_s.clamp(0.0, self.duration_s);
-        kinematics::exp_map(kinematics::scale(self.axis, self.profile.angle_rad(t)))
+        exp_map(&(self.axis * self.profile.angle_rad(t)))
     }
 }
 
@@ -388,9 +393,9 @@ impl HeadMotion for ProfileMotion {
     fn state(&self, t_s: f64) -> HeadState {
         let t = t_s.clamp(0.0, self.duration_s);
         let (w, a, theta) = self.profile.eval(t);
-        let rotation = kinematics::exp_map(kinematics::scale(self.axis, theta));
-        let omega = kinematics::scale(self.axis, w);
-        let alpha = kinematics::scale(self.axis, a);
+        let rotation = exp_map(&(self.axis * theta));
+        let omega = self.axis * w;
+        let alpha = self.axis * a;
         HeadState {
             t_s,
             rotation,
@@ -398,9 +403,9 @@ impl HeadMotion for ProfileMotion {
             alpha_rad_s2: alpha,
             specific_force_mps2: kinematics::specific_force_at(
                 &rotation,
-                omega,
-                alpha,
-                self.pivot_offset_m,
+                &omega,
+                &alpha,
+                &self.pivot_offset_m,
             ),
         }
     }

@@ -15,9 +15,10 @@
 //! The CSV: a header `t_s,wx,wy,wz` (required), one sample per line, times in seconds
 //! and increasing, rates in deg/s or rad/s ([`AngularUnit`]); `#` lines are comments.
 
-use super::kinematics::{self, M3, V3};
+use super::kinematics;
 use super::{HeadMotion, HeadState};
 use crate::constants::STANDARD_GRAVITY_MPS2;
+use crate::math::{exp_map, log_map, orthonormality_error, Rotation, UnitQuat, Vector};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::path::Path;
@@ -98,26 +99,27 @@ pub enum SampledError {
 /// One sample of a head motion.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionSample {
+    /// Time, s.
     pub t_s: f64,
     /// Orientation, head -> earth.
-    pub rotation: M3,
+    pub rotation: Rotation,
     /// Head-frame angular velocity, rad/s.
-    pub omega_rad_s: V3,
+    pub omega_rad_s: Vector,
     /// Specific force at the labyrinth, head frame, m/s^2.
-    pub specific_force_mps2: V3,
+    pub specific_force_mps2: Vector,
 }
 
 impl MotionSample {
-    /// A sample with the orientation as a quaternion `[w, x, y, z]` (normalised).
+    /// A sample with the orientation as a unit quaternion.
     pub fn from_quat(
         t_s: f64,
-        q: kinematics::Quat,
-        omega_rad_s: V3,
-        specific_force_mps2: V3,
+        q: &UnitQuat,
+        omega_rad_s: Vector,
+        specific_force_mps2: Vector,
     ) -> Self {
         Self {
             t_s,
-            rotation: kinematics::matrix_from_quat(q),
+            rotation: q.to_rotation_matrix(),
             omega_rad_s,
             specific_force_mps2,
         }
@@ -135,7 +137,7 @@ pub struct SampledMotion {
     /// Samples with times relative to the first.
     samples: Vec<MotionSample>,
     /// Rotation vector from sample i to i + 1, head frame at i.
-    phi: Vec<V3>,
+    phi: Vec<Vector>,
 }
 
 impl SampledMotion {
@@ -147,7 +149,7 @@ impl SampledMotion {
         let t0 = first.t_s;
         for (index, s) in samples.iter().enumerate() {
             let finite = s.t_s.is_finite()
-                && s.rotation.iter().flatten().all(|c| c.is_finite())
+                && s.rotation.matrix().iter().all(|c| c.is_finite())
                 && s.omega_rad_s
                     .iter()
                     .chain(&s.specific_force_mps2)
@@ -158,7 +160,7 @@ impl SampledMotion {
                     index,
                 });
             }
-            let error = kinematics::orthonormality_error(&s.rotation);
+            let error = orthonormality_error(s.rotation.matrix());
             if error > MAX_ORTHONORMALITY_ERROR {
                 return Err(SampledError::NotARotation {
                     name: name.into(),
@@ -184,7 +186,7 @@ impl SampledMotion {
             .collect();
         let phi = samples
             .windows(2)
-            .map(|w| kinematics::log_map(&kinematics::mat_t_mul(&w[0].rotation, &w[1].rotation)))
+            .map(|w| log_map(&(w[0].rotation.inverse() * w[1].rotation)))
             .collect();
         Ok(Self {
             name: name.into(),
@@ -198,7 +200,11 @@ impl SampledMotion {
     /// from upright with the exponential map of each interval's mean angular velocity
     /// ([`kinematics::integrate_omega`]; exact for a fixed axis with a piecewise-linear
     /// rate), specific force = gravity in the head frame.
-    pub fn from_omega(name: &str, t_s: &[f64], omega_rad_s: &[V3]) -> Result<Self, SampledError> {
+    pub fn from_omega(
+        name: &str,
+        t_s: &[f64],
+        omega_rad_s: &[Vector],
+    ) -> Result<Self, SampledError> {
         if t_s.len() != omega_rad_s.len() {
             return Err(SampledError::LengthMismatch {
                 name: name.into(),
@@ -206,16 +212,17 @@ impl SampledMotion {
                 omega: omega_rad_s.len(),
             });
         }
-        let rot = kinematics::integrate_omega(&kinematics::IDENTITY, t_s, omega_rad_s);
+        let rot = kinematics::integrate_omega(&Rotation::identity(), t_s, omega_rad_s);
         let samples = (0..t_s.len())
             .map(|i| MotionSample {
                 t_s: t_s[i],
                 rotation: rot[i],
                 omega_rad_s: omega_rad_s[i],
-                specific_force_mps2: kinematics::mat_t_vec(
-                    &rot[i],
-                    [0.0, 0.0, STANDARD_GRAVITY_MPS2],
-                ),
+                specific_force_mps2: rot[i].inverse_transform_vector(&Vector::new(
+                    0.0,
+                    0.0,
+                    STANDARD_GRAVITY_MPS2,
+                )),
             })
             .collect();
         Self::new(name, samples)
@@ -326,11 +333,11 @@ impl SampledMotion {
                 }
             }
             t.push(v[0]);
-            w.push([
+            w.push(Vector::new(
                 unit.to_rad_s(v[1]),
                 unit.to_rad_s(v[2]),
                 unit.to_rad_s(v[3]),
-            ]);
+            ));
         }
         if t.is_empty() {
             return Err(SampledError::Empty { name: file.into() });
@@ -357,7 +364,7 @@ impl HeadMotion for SampledMotion {
                 t_s,
                 rotation: s[0].rotation,
                 omega_rad_s: s[0].omega_rad_s,
-                alpha_rad_s2: [0.0; 3],
+                alpha_rad_s2: Vector::zeros(),
                 specific_force_mps2: s[0].specific_force_mps2,
             };
         }
@@ -366,16 +373,13 @@ impl HeadMotion for SampledMotion {
         let (a, b) = (&s[i], &s[i + 1]);
         let dt = b.t_s - a.t_s;
         let tau = (t - a.t_s) / dt;
-        let lerp = |x: V3, y: V3| -> V3 { core::array::from_fn(|k| x[k] + tau * (y[k] - x[k])) };
+        let lerp = |x: &Vector, y: &Vector| x + (y - x) * tau;
         HeadState {
             t_s,
-            rotation: kinematics::mat_mul(
-                &a.rotation,
-                &kinematics::exp_map(kinematics::scale(self.phi[i], tau)),
-            ),
-            omega_rad_s: lerp(a.omega_rad_s, b.omega_rad_s),
-            alpha_rad_s2: core::array::from_fn(|k| (b.omega_rad_s[k] - a.omega_rad_s[k]) / dt),
-            specific_force_mps2: lerp(a.specific_force_mps2, b.specific_force_mps2),
+            rotation: a.rotation * exp_map(&(self.phi[i] * tau)),
+            omega_rad_s: lerp(&a.omega_rad_s, &b.omega_rad_s),
+            alpha_rad_s2: (b.omega_rad_s - a.omega_rad_s) / dt,
+            specific_force_mps2: lerp(&a.specific_force_mps2, &b.specific_force_mps2),
         }
     }
 
@@ -396,6 +400,7 @@ impl HeadMotion for SampledMotion {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::{angle_between, rot_z_deg};
 
     fn read(text: &str) -> Result<SampledMotion, SampledError> {
         SampledMotion::from_omega_reader(text.as_bytes(), "omega.csv", AngularUnit::DegPerS)
@@ -407,10 +412,10 @@ mod tests {
         assert_eq!(m.start_time_s(), 1.0);
         assert_eq!(m.duration_s(), 1.0);
         let r = m.state(1.0).rotation;
-        assert!(kinematics::angle_between(&r, &kinematics::rot_z_deg(90.0)) < 1e-12);
+        assert!(angle_between(&r, &rot_z_deg(90.0)) < 1e-12);
         let mid = m.state(0.25).rotation;
-        assert!(kinematics::angle_between(&mid, &kinematics::rot_z_deg(22.5)) < 1e-12);
-        assert_eq!(m.state(0.3).alpha_rad_s2, [0.0; 3]);
+        assert!(angle_between(&mid, &rot_z_deg(22.5)) < 1e-12);
+        assert_eq!(m.state(0.3).alpha_rad_s2, Vector::zeros());
     }
 
     #[test]

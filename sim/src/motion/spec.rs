@@ -30,11 +30,11 @@
 //! force is gravity only. Unknown keys are errors that name them.
 
 use super::keyframes::{Keyframe, KeyframeError, KeyframeMotion};
-use super::kinematics::{self, V3};
 use super::maneuvers::{ManeuverError, ManeuverSpec};
 use super::profiles::{Profile, ProfileError, ProfileMotion, ProfileShape};
 use super::sampled::{AngularUnit, SampledError, SampledMotion};
 use super::HeadMotion;
+use crate::math::{quat_wxyz, rotation_zyx, Vector};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -83,19 +83,19 @@ impl MotionSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(try_from = "RawProfileSpec")]
 pub struct ProfileSpec {
-    pub axis: V3,
+    pub axis: Vector,
     pub profile: Profile,
     pub duration_s: f64,
-    pub pivot_offset_m: V3,
+    pub pivot_offset_m: Vector,
 }
 
 #[derive(Deserialize)]
 struct RawProfileSpec {
     shape: ProfileShape,
-    axis: V3,
+    axis: [f64; 3],
     duration_s: f64,
     #[serde(default)]
-    pivot_offset_m: Option<V3>,
+    pivot_offset_m: Option<[f64; 3]>,
     #[serde(flatten)]
     params: toml::Table,
 }
@@ -104,10 +104,10 @@ impl TryFrom<RawProfileSpec> for ProfileSpec {
     type Error = ProfileError;
     fn try_from(raw: RawProfileSpec) -> Result<Self, ProfileError> {
         let spec = Self {
-            axis: raw.axis,
+            axis: Vector::from(raw.axis),
             profile: Profile::from_table(raw.shape, &raw.params)?,
             duration_s: raw.duration_s,
-            pivot_offset_m: raw.pivot_offset_m.unwrap_or([0.0; 3]),
+            pivot_offset_m: raw.pivot_offset_m.map_or(Vector::zeros(), Vector::from),
         };
         spec.build()?;
         Ok(spec)
@@ -132,8 +132,8 @@ pub struct KeyframesSpec {
     pub keys: Vec<KeyframeEntry>,
     #[serde(default)]
     pub name: Option<String>,
-    #[serde(default)]
-    pub pivot_offset_m: Option<V3>,
+    #[serde(default, deserialize_with = "crate::math::toml_array::option_vector")]
+    pub pivot_offset_m: Option<Vector>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
@@ -170,9 +170,9 @@ impl KeyframesSpec {
                             message: format!("quat {q:?} is not a unit quaternion [w, x, y, z]"),
                         });
                     }
-                    kinematics::matrix_from_quat(q)
+                    quat_wxyz(q[0], q[1], q[2], q[3]).to_rotation_matrix()
                 }
-                (None, _) => kinematics::rotation_zyx(
+                (None, _) => rotation_zyx(
                     k.yaw_deg.unwrap_or(0.0).to_radians(),
                     k.pitch_deg.unwrap_or(0.0).to_radians(),
                     k.roll_deg.unwrap_or(0.0).to_radians(),
@@ -185,7 +185,7 @@ impl KeyframesSpec {
         }
         let name = self.name.as_deref().unwrap_or("keyframes");
         Ok(KeyframeMotion::from_keyframes(name, &keys)?
-            .with_pivot_offset(self.pivot_offset_m.unwrap_or([0.0; 3])))
+            .with_pivot_offset(self.pivot_offset_m.unwrap_or_else(Vector::zeros)))
     }
 }
 

@@ -22,6 +22,13 @@
 //! bit-identical), and translates with the fluid's kick-drift-kick step. Without one,
 //! every result is bit-identical to the solver without this feature.
 
+//! Vectors here are `[f64; D]` arrays, not the 3-D [`crate::math`] vocabulary: the
+//! solver is generic over the dimension (the 2D channel and the 3D canal share it),
+//! its particle storage is shared with the cell lists, the kernel and the VTK writers,
+//! and its hot loop's bit-for-bit serial = rayon results are tested; moving it to
+//! `nalgebra::SVector<f64, D>` was not attempted in the nalgebra change (issue 14, see
+//! BENCHMARKS.md) because that is a rewrite of the hot loop for no change in result.
+
 // Index loops over small fixed-size arrays read more clearly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
