@@ -30,10 +30,15 @@
 //! is non-conforming; with a linear (or quadratic) polynomial basis the shape functions
 //! reproduce linear fields exactly and pass the patch test; with the constant basis only
 //! constants are reproduced exactly (linear fields to within the RBF interpolation error).
+//!
+//! The moment matrix is factored by faer's partial-pivoting LU; the 1-norm condition
+//! estimate (Hager/Higham, LAPACK's `dlacon` strategy) runs on its solves.
 
 // Index loops over small fixed-size arrays read more clearly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
+use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::{MatMut, MatRef};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -373,102 +378,53 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
 }
 
 // ---------------------------------------------------------------------------------------
-// Dense LU with partial pivoting and a 1-norm condition estimate
+// Dense LU with partial pivoting (faer) and a 1-norm condition estimate
 // ---------------------------------------------------------------------------------------
 
+/// The moment matrix's LU: faer's partial-pivoting LU of the row-major `n x n` matrix
+/// put in `a`, with the Hager/Higham 1-norm condition estimate on top of its solves.
 #[derive(Clone, Debug, Default)]
 pub(super) struct DenseLu {
     pub(super) n: usize,
-    pub(super) a: Vec<f64>, // row-major, L (unit, below diagonal) and U
-    piv: Vec<usize>,
+    /// The row-major `n x n` matrix to factor.
+    pub(super) a: Vec<f64>,
+    lu: Option<PartialPivLu<f64>>,
 }
 
 impl DenseLu {
     /// Factors the row-major `n x n` matrix held in `self.a`; `false` on a zero or
-    /// non-finite pivot.
+    /// non-finite pivot (a diagonal entry of U).
     pub(super) fn factor(&mut self) -> bool {
         let n = self.n;
-        self.piv.clear();
-        let a = &mut self.a;
-        for k in 0..n {
-            let mut p = k;
-            let mut best = a[k * n + k].abs();
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            self.piv.push(p);
-            if best == 0.0 || !best.is_finite() {
-                return false;
-            }
-            if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
-            }
-            let d = a[k * n + k];
-            for i in k + 1..n {
-                let l = a[i * n + k] / d;
-                a[i * n + k] = l;
-                if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
-                    }
-                }
-            }
-        }
-        true
+        let lu = PartialPivLu::new(MatRef::from_row_major_slice(&self.a[..n * n], n, n));
+        let pivots = lu.U().diagonal().column_vector();
+        let ok = pivots.iter().all(|d| *d != 0.0 && d.is_finite());
+        self.lu = Some(lu);
+        ok
+    }
+
+    fn factors(&self) -> &PartialPivLu<f64> {
+        self.lu.as_ref().expect("DenseLu::factor before a solve")
     }
 
     /// Solves `A x = b` in place.
     pub(super) fn solve(&self, b: &mut [f64]) {
+        self.solve_columns(b, 1);
+    }
+
+    /// Solves `A X = B` in place for the `k` right-hand sides stored one after the
+    /// other (column-major `n x k`) in `b`.
+    pub(super) fn solve_columns(&self, b: &mut [f64], k: usize) {
         let n = self.n;
-        let a = &self.a;
-        for k in 0..n {
-            b.swap(k, self.piv[k]);
-        }
-        for i in 0..n {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= a[i * n + j] * b[j];
-            }
-            b[i] = s;
-        }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for j in i + 1..n {
-                s -= a[i * n + j] * b[j];
-            }
-            b[i] = s / a[i * n + i];
-        }
+        self.factors()
+            .solve_in_place(MatMut::from_column_major_slice_mut(&mut b[..n * k], n, k));
     }
 
     /// Solves `A^T x = b` in place.
     fn solve_transpose(&self, b: &mut [f64]) {
         let n = self.n;
-        let a = &self.a;
-        // U^T w = b (forward)
-        for i in 0..n {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= a[j * n + i] * b[j];
-            }
-            b[i] = s / a[i * n + i];
-        }
-        // L^T v = w (backward, unit diagonal)
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for j in i + 1..n {
-                s -= a[j * n + i] * b[j];
-            }
-            b[i] = s;
-        }
-        for k in (0..n).rev() {
-            b.swap(k, self.piv[k]);
-        }
+        self.factors()
+            .solve_transpose_in_place(MatMut::from_column_major_slice_mut(&mut b[..n], n, 1));
     }
 
     /// Hager/Higham estimate of `||A^-1||_1` (LAPACK `dlacon` strategy), using `x`, `y`
@@ -740,9 +696,7 @@ impl<'a, const D: usize> ShapeEvaluator<'a, D> {
                 self.rhs[(k + 1) * nm + n + 1 + k] = 1.0;
             }
         }
-        for col in 0..=D {
-            self.lu.solve(&mut self.rhs[col * nm..(col + 1) * nm]);
-        }
+        self.lu.solve_columns(&mut self.rhs, D + 1);
         out.phi.clear();
         out.grad.clear();
         for a in 0..n {
@@ -1242,7 +1196,7 @@ mod tests {
         let mut lu = DenseLu {
             n: 3,
             a: a.to_vec(),
-            piv: Vec::new(),
+            lu: None,
         };
         assert!(lu.factor());
         let mut b = vec![1.0, 2.0, 3.0];
@@ -1274,7 +1228,7 @@ mod tests {
         let mut sing = DenseLu {
             n: 2,
             a: vec![1.0, 2.0, 2.0, 4.0],
-            piv: Vec::new(),
+            lu: None,
         };
         assert!(!sing.factor());
     }
