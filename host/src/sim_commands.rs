@@ -10,14 +10,13 @@ use crate::sim_output;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use vestib_firmware::motion::{MahonyParams, PendulumParams, TiltParams};
+use vestib_firmware::ImuSample;
 use vestib_sim::cupula::exact;
 use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::integrate::IntegratorKind;
-use vestib_sim::math::{
-    log_map, quat_from_rotation, quat_wxyz, rotation_zyx, Rotation, UnitQuat, Vector,
-};
+use vestib_sim::motion::estimated::{self, RateSource};
 use vestib_sim::motion::profiles::Profile;
-use vestib_sim::motion::{HeadMotion, MotionSample, MotionSpec, SampledMotion};
+use vestib_sim::motion::{HeadMotion, MotionSpec, SampledMotion};
 use vestib_sim::scene::{Scene, SceneMotion};
 use vestib_sim::simulation::{simulate as run_sim, SimOutput, SimulationSetup};
 use vestib_sim::summary::{summarize, Summary};
@@ -100,9 +99,10 @@ pub fn simulate(a: &SimulateArgs) -> CmdResult {
     report(&out, &summary, &scene.name, &dir, a.json)
 }
 
-/// The head motion of a recording, through the firmware pipeline: orientation from the
-/// estimator, angular velocity from the gyroscope (bias-corrected) or, without one,
-/// from the change of orientation, specific force from the calibrated accelerometer.
+/// The head motion of a recording, through the firmware pipeline: calibration, the
+/// head-motion estimator, then [`estimated::sampled_motion`] (orientation from the
+/// estimator, angular velocity from the bias-corrected gyroscope for fusion or else
+/// from the change of orientation, specific force from the calibrated accelerometer).
 pub fn recording_motion(
     rec: &Recording,
     method: Method,
@@ -123,75 +123,24 @@ pub fn recording_motion(
         mahony: MahonyParams::default(),
     };
     let run = head::run_motion(rec, &cfg).map_err(|e| e.to_string())?;
-    let n = run.estimates.len();
-    let mut quats: Vec<UnitQuat> = Vec::with_capacity(n);
-    for e in &run.estimates {
-        let q = match e.orientation {
-            Some(q) => quat_wxyz(q.w as f64, q.x as f64, q.y as f64, q.z as f64),
-            None => {
-                // Tilt-only methods: the rotation that levels the up-vector, yaw 0.
-                let up = e.up.map(|v| v as f64);
-                let r = leveling_rotation(up);
-                quat_from_rotation(&r)
-            }
-        };
-        quats.push(q);
-    }
-    let mut samples = Vec::with_capacity(n);
-    // A non-finite sample (flagged by the firmware) holds the last finite specific
-    // force and takes its rate from the orientation, rather than inventing data.
-    let mut last_f = Vector::new(0.0, 0.0, vestib_sim::constants::STANDARD_GRAVITY_MPS2);
-    for (i, e) in run.estimates.iter().enumerate() {
-        let s = cfg.calibration.apply(
-            rec.t_s[i],
-            rec.acc[i].map(|v| v as f32),
-            rec.gyro.as_ref().map(|g| g[i].map(|v| v as f32)),
-        );
-        let gyro = s.gyro_rad_s.filter(|w| w.iter().all(|v| v.is_finite()));
-        let omega = match (gyro, e.gyro_bias_rad_s) {
-            (Some(w), Some(b)) if run.method == Method::Fusion => {
-                Vector::from_fn(|k, _| (w[k] - b[k]) as f64)
-            }
-            _ => finite_difference_omega(&quats, &run, i),
-        };
-        let f = Vector::from(s.acc_mps2.map(|v| v as f64));
-        if f.iter().all(|v| v.is_finite()) {
-            last_f = f;
-        }
-        samples.push(MotionSample::from_quat(e.t_s, &quats[i], omega, last_f));
-    }
+    let samples: Vec<ImuSample> = (0..run.estimates.len())
+        .map(|i| {
+            cfg.calibration.apply(
+                rec.t_s[i],
+                rec.acc[i].map(|v| v as f32),
+                rec.gyro.as_ref().map(|g| g[i].map(|v| v as f32)),
+            )
+        })
+        .collect();
+    let rates = if run.method == Method::Fusion {
+        RateSource::GyroMinusBias
+    } else {
+        RateSource::OrientationChange
+    };
     let name = format!("{} ({})", rec.source.display(), run.method.name());
-    let motion = SampledMotion::new(&name, samples).map_err(|e| e.to_string())?;
+    let motion = estimated::sampled_motion(&name, &run.estimates, &samples, rates)
+        .map_err(|e| e.to_string())?;
     Ok((motion, run))
-}
-
-fn leveling_rotation(up: [f64; 3]) -> Rotation {
-    // Rotation R (head -> earth) with R^T e_z = up and no yaw: pitch and roll of the
-    // firmware's convention.
-    let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2])
-        .sqrt()
-        .max(1e-12);
-    let u = up.map(|c| c / n);
-    let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());
-    let roll = u[1].atan2(u[2]);
-    rotation_zyx(0.0, pitch, roll)
-}
-
-/// Head-frame angular velocity from neighbouring orientations, rad/s.
-fn finite_difference_omega(q: &[UnitQuat], run: &MotionRun, i: usize) -> Vector {
-    let n = q.len();
-    if n < 2 {
-        return Vector::zeros();
-    }
-    let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
-    let dt = run.estimates[b].t_s - run.estimates[a].t_s;
-    if dt <= 0.0 {
-        return Vector::zeros();
-    }
-    let ra = q[a].to_rotation_matrix();
-    let rb = q[b].to_rotation_matrix();
-    let phi = log_map(&(ra.inverse() * rb));
-    phi / dt
 }
 
 pub fn replay(a: &ReplayArgs) -> CmdResult {

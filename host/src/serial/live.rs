@@ -11,7 +11,8 @@ use vestib_firmware::{
     AccelerometerTilt, Calibration, HeadMotionEstimator, MahonyFusion, MotionEstimate,
 };
 use vestib_sim::live::{LiveCanal, LiveCanals};
-use vestib_sim::math::{log_map, quat_from_rotation, quat_wxyz, rotation_zyx, UnitQuat, Vector};
+use vestib_sim::math::{UnitQuat, Vector};
+use vestib_sim::motion::estimated;
 
 /// The calibration flags of `vestib stream` (over the stream's own units).
 #[derive(Clone, Debug, Default)]
@@ -111,13 +112,11 @@ impl LiveHead {
         if self.canals.is_none() {
             return;
         }
-        let q = orientation(&e);
-        let omega = match (imu.gyro_rad_s, e.gyro_bias_rad_s) {
-            (Some(w), Some(b)) if w.iter().all(|v| v.is_finite()) => {
-                Vector::from_fn(|k, _| (w[k] - b[k]) as f64)
-            }
-            _ => self.finite_difference_omega(e.t_s, &q),
-        };
+        let q = estimated::orientation(&e);
+        let omega = estimated::gyro_minus_bias(&imu, &e).unwrap_or_else(|| match self.prev_q {
+            Some((t0, q0)) => estimated::angular_velocity(&q0, &q, e.t_s - t0),
+            None => Vector::zeros(),
+        });
         self.prev_q = Some((e.t_s, q));
         if let Some(c) = self.canals.as_mut() {
             if let Err(err) = c.step(e.t_s, q, omega) {
@@ -125,19 +124,6 @@ impl LiveHead {
                 self.canals = None;
             }
         }
-    }
-
-    /// Head-frame angular velocity from the previous orientation to `q`, rad/s.
-    fn finite_difference_omega(&self, t_s: f64, q: &UnitQuat) -> Vector {
-        let Some((t0, q0)) = self.prev_q else {
-            return Vector::zeros();
-        };
-        let dt = t_s - t0;
-        if dt <= 0.0 {
-            return Vector::zeros();
-        }
-        let rel = q0.to_rotation_matrix().inverse() * q.to_rotation_matrix();
-        log_map(&rel) / dt
     }
 
     pub fn head(&self) -> Option<HeadNow> {
@@ -162,22 +148,6 @@ impl LiveHead {
 /// The scene's canals for `--scene`.
 pub fn load_scene(path: &Path) -> Result<LiveCanals, String> {
     LiveCanals::from_scene_file(path).map_err(|e| format!("--scene {}: {e}", path.display()))
-}
-
-/// Orientation head -> earth as `[w, x, y, z]`: the estimator's, or for tilt the
-/// rotation that levels the up-vector with no yaw (as `vestib replay` does).
-fn orientation(e: &MotionEstimate) -> UnitQuat {
-    if let Some(q) = e.orientation {
-        return quat_wxyz(q.w as f64, q.x as f64, q.y as f64, q.z as f64);
-    }
-    let up = e.up.map(|v| v as f64);
-    let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2])
-        .sqrt()
-        .max(1e-12);
-    let u = up.map(|c| c / n);
-    let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());
-    let roll = u[1].atan2(u[2]);
-    quat_from_rotation(&rotation_zyx(0.0, pitch, roll))
 }
 
 #[cfg(test)]

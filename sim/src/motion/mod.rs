@@ -29,6 +29,7 @@ pub trait HeadMotion: Send + Sync {
     fn describe(&self) -> String;
 }
 
+pub mod estimated;
 pub mod keyframes;
 pub mod kinematics;
 pub mod maneuvers;

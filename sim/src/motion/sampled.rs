@@ -94,6 +94,15 @@ pub enum SampledError {
         t: usize,
         omega: usize,
     },
+    #[error(
+        "{name}: {estimates} head-motion estimates but {samples} calibrated samples: give \
+         one estimate per sample"
+    )]
+    EstimateCountMismatch {
+        name: String,
+        estimates: usize,
+        samples: usize,
+    },
 }
 
 /// One sample of a head motion.
