@@ -11,7 +11,8 @@ use vestib_firmware::{
     AccelerometerTilt, Calibration, HeadMotionEstimator, MahonyFusion, MotionEstimate,
 };
 use vestib_sim::live::{LiveCanal, LiveCanals};
-use vestib_sim::motion::kinematics::{self, Quat};
+use vestib_sim::math::{UnitQuat, Vector};
+use vestib_sim::motion::estimated;
 
 /// The calibration flags of `vestib stream` (over the stream's own units).
 #[derive(Clone, Debug, Default)]
@@ -65,7 +66,7 @@ pub struct LiveHead {
     last: Option<MotionEstimate>,
     /// The previous orientation (time, quaternion), for the angular velocity of
     /// tilt-only estimates.
-    prev_q: Option<(f64, Quat)>,
+    prev_q: Option<(f64, UnitQuat)>,
     canals: Option<LiveCanals>,
     /// Why the canals stopped, if they did.
     pub canal_error: Option<String>,
@@ -111,13 +112,11 @@ impl LiveHead {
         if self.canals.is_none() {
             return;
         }
-        let q = orientation(&e);
-        let omega = match (imu.gyro_rad_s, e.gyro_bias_rad_s) {
-            (Some(w), Some(b)) if w.iter().all(|v| v.is_finite()) => {
-                core::array::from_fn(|k| (w[k] - b[k]) as f64)
-            }
-            _ => self.finite_difference_omega(e.t_s, q),
-        };
+        let q = estimated::orientation(&e);
+        let omega = estimated::gyro_minus_bias(&imu, &e).unwrap_or_else(|| match self.prev_q {
+            Some((t0, q0)) => estimated::angular_velocity(&q0, &q, e.t_s - t0),
+            None => Vector::zeros(),
+        });
         self.prev_q = Some((e.t_s, q));
         if let Some(c) = self.canals.as_mut() {
             if let Err(err) = c.step(e.t_s, q, omega) {
@@ -125,22 +124,6 @@ impl LiveHead {
                 self.canals = None;
             }
         }
-    }
-
-    /// Head-frame angular velocity from the previous orientation to `q`, rad/s.
-    fn finite_difference_omega(&self, t_s: f64, q: Quat) -> [f64; 3] {
-        let Some((t0, q0)) = self.prev_q else {
-            return [0.0; 3];
-        };
-        let dt = t_s - t0;
-        if dt <= 0.0 {
-            return [0.0; 3];
-        }
-        let rel = kinematics::mat_t_mul(
-            &kinematics::matrix_from_quat(q0),
-            &kinematics::matrix_from_quat(q),
-        );
-        kinematics::log_map(&rel).map(|c| c / dt)
     }
 
     pub fn head(&self) -> Option<HeadNow> {
@@ -165,22 +148,6 @@ impl LiveHead {
 /// The scene's canals for `--scene`.
 pub fn load_scene(path: &Path) -> Result<LiveCanals, String> {
     LiveCanals::from_scene_file(path).map_err(|e| format!("--scene {}: {e}", path.display()))
-}
-
-/// Orientation head -> earth as `[w, x, y, z]`: the estimator's, or for tilt the
-/// rotation that levels the up-vector with no yaw (as `vestib replay` does).
-fn orientation(e: &MotionEstimate) -> Quat {
-    if let Some(q) = e.orientation {
-        return [q.w as f64, q.x as f64, q.y as f64, q.z as f64];
-    }
-    let up = e.up.map(|v| v as f64);
-    let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2])
-        .sqrt()
-        .max(1e-12);
-    let u = up.map(|c| c / n);
-    let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());
-    let roll = u[1].atan2(u[2]);
-    kinematics::quat_from_matrix(&kinematics::rotation_zyx(0.0, pitch, roll))
 }
 
 #[cfg(test)]
