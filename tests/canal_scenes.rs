@@ -7,6 +7,7 @@
 //! wall correction; bounded, finite results on stiff and extreme inputs with the
 //! L-stable integrator and a reported instability with the explicit one.
 
+use crate::util::workspace_root;
 use std::path::{Path, PathBuf};
 use vestib_sim::geometry::{CanalId, Labyrinth};
 use vestib_sim::math::{quat_wxyz, rot_y_deg, rot_z_deg, Rotation, Vector};
@@ -15,7 +16,6 @@ use vestib_sim::otoconia::{wall_factor, Location};
 use vestib_sim::scene::Scene;
 use vestib_sim::simulation::{simulate, SimError, SimOutput};
 use vestib_sim::summary::{summarize, Summary};
-use vestib_tests::workspace_root;
 
 fn scene_path(name: &str) -> PathBuf {
     workspace_root()

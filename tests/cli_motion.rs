@@ -1,8 +1,8 @@
 //! The real `vestib` binary end to end: `motion` on the bundled recordings (every
 //! method), `synth` and `calibrate`, and the errors a user sees on bad input.
 
+use crate::util::{recording, run_vestib};
 use std::path::Path;
-use vestib_tests::{recording, run_vestib};
 
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -291,7 +291,7 @@ fn missing_file_and_bad_flags() {
 
 #[test]
 fn real_ngimu_file_as_it_is_with_auto_detection() {
-    let Some(f) = vestib_tests::shared_data("imu/ngimu/sensors.csv", "real_ngimu_file_as_it_is")
+    let Some(f) = crate::util::shared_data("imu/ngimu/sensors.csv", "real_ngimu_file_as_it_is")
     else {
         return;
     };
@@ -459,7 +459,7 @@ fn bundled_recordings_reproduce_and_replay_against_truth() {
         .map(|l| l.split(',').nth(6).unwrap().parse().unwrap())
         .collect();
     assert_eq!(angles.len(), truth.len());
-    let err = vestib_tests::rms(
+    let err = crate::util::rms(
         angles
             .iter()
             .zip(&truth)

@@ -1,6 +1,6 @@
 //! `vestib simulate`, `vestib replay` and `vestib convergence` end to end.
 
-use vestib_tests::{recording, run_vestib, workspace_root};
+use crate::util::{recording, run_vestib, workspace_root};
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

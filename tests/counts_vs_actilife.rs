@@ -2,10 +2,10 @@
 //! same recording (the AGD file it exported), every epoch and axis; and the `vestib
 //! counts` command writes them.
 
+use crate::util::{run_vestib, shared_data};
 use vestib::recording::ReadOptions;
 use vestib::study::counts::{counts, read_raw};
 use vestib::study::devices::read_agd;
-use vestib_tests::{run_vestib, shared_data};
 
 #[test]
 fn gt3x_counts_equal_actilife_agd_exactly() {

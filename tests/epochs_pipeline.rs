@@ -2,8 +2,8 @@
 //! raw signal, at every rate; and `vestib epochs` end to end on ActiLife's AGD file and
 //! on `vestib counts` output.
 
+use crate::util::{run_vestib, shared_data, workspace_root};
 use vestib_firmware::epochs::{Epoch, EpochAggregator};
-use vestib_tests::{run_vestib, shared_data, workspace_root};
 
 #[test]
 fn five_second_epochs_aggregate_to_agcounts_sixty_second_counts() {

@@ -8,11 +8,11 @@
 //! earth-to-sensor quaternions (checked here from the gyroscope, not assumed), so they
 //! are conjugated before use; the x-IMU3 file stores sensor-to-earth.
 
+use crate::util::{angle_deg, rms, shared_data, workspace_root};
 use std::path::Path;
 use vestib::motion::{self, CalibrationOverrides, Method, MotionConfig, MotionRun};
 use vestib::recording::{read_recording, ReadOptions, Recording};
 use vestib_firmware::motion::{MahonyParams, PendulumParams, TiltParams};
-use vestib_tests::{angle_deg, rms, shared_data, workspace_root};
 
 struct DeviceQuat {
     t_s: Vec<f64>,

@@ -6,6 +6,7 @@
 //! simulator. The up-vector is checked against the truth over the last 10 minutes;
 //! yaw, which gravity cannot correct, is reported.
 
+use crate::util::angle_deg;
 use rand::{Rng, SeedableRng};
 use vestib::motion::{CalibrationOverrides, Method};
 use vestib::recording::{Recording, RecordingMeta};
@@ -16,7 +17,6 @@ use vestib_sim::motion::kinematics::up_in_head;
 use vestib_sim::motion::profiles::{Profile, SinusoidParams};
 use vestib_sim::motion::{HeadMotion, ProfileMotion};
 use vestib_sim::simulation::{simulate, SimulationSetup};
-use vestib_tests::angle_deg;
 
 #[test]
 fn two_hour_replay_is_finite_and_tilt_does_not_drift() {

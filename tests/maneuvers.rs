@@ -8,6 +8,7 @@
 //! at (which ear points down, where the nose points, the plane of the treated canal),
 //! and a synthetic IMU recording of a maneuver must replay through `vestib motion`.
 
+use crate::util::{angle_deg, recording, rms, run_vestib};
 use std::path::Path;
 use vestib_sim::constants::STANDARD_GRAVITY_MPS2;
 use vestib_sim::math::{angle_between, exp_map, quat_wxyz, rot_z_deg, Rotation, Vector};
@@ -20,7 +21,6 @@ use vestib_sim::motion::{
     AngularUnit, HeadMotion, KeyframeMotion, ManeuverKind, Profile, ProfileMotion, SampledMotion,
     Side,
 };
-use vestib_tests::{angle_deg, recording, rms, run_vestib};
 
 const NOSE: [f64; 3] = [1.0, 0.0, 0.0];
 const LEFT_EAR: [f64; 3] = [0.0, 1.0, 0.0];

@@ -3,8 +3,8 @@
 //! and the methods' agreement on the same mesh; the FEM matrices themselves are checked
 //! against scikit-fem in `vestib-sim`'s modal tests.
 
+use crate::util::{run_vestib, workspace_root};
 use serde_json::Value;
-use vestib_tests::{run_vestib, workspace_root};
 
 fn simulate_json(scene: &str, out: &std::path::Path) -> Value {
     let path = workspace_root().join("sim/scenes").join(scene);

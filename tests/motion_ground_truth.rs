@@ -7,12 +7,12 @@
 //! reversals near 1.2 s and 3.2 s) checks the planar pendulum; a slow posture sequence
 //! checks tilt. Errors are RMS over every sample unless stated.
 
+use crate::util::{angle_deg, rms};
 use vestib::motion::{self, CalibrationOverrides, Method, MotionConfig};
 use vestib::synth::{synthesize, Maneuver, SensorModel, Synthetic};
 use vestib_firmware::calibrate::{SixPositionCalibrator, SixPositionParams};
 use vestib_firmware::motion::{MahonyParams, PendulumParams, TiltParams};
 use vestib_firmware::Calibration;
-use vestib_tests::{angle_deg, rms};
 
 fn config(method: Method, calibration: Calibration) -> MotionConfig {
     MotionConfig {

@@ -8,12 +8,12 @@
 //! the emulator sent; the counters account for the rest. The tests share the machine's
 //! pseudo-terminals and run one at a time.
 
+use crate::util::{recording, run_vestib, vestib_bin, workspace_root};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
-use vestib_tests::{recording, run_vestib, vestib_bin, workspace_root};
 
 /// One test at a time: they create and close pseudo-terminals and time their runs.
 fn serial() -> MutexGuard<'static, ()> {

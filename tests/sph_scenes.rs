@@ -2,8 +2,8 @@
 //! Poiseuille start-up series, the thin-torus spin-up Bessel series, the lumped model of
 //! the canal with its cupula, and wall-corrected Stokes settling.
 
+use crate::util::{run_vestib, workspace_root};
 use serde_json::Value;
-use vestib_tests::{run_vestib, workspace_root};
 
 fn simulate(dir: &std::path::Path, scene: &std::path::Path, extra: &[&str]) -> Value {
     let mut args = vec![

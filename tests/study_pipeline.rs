@@ -7,10 +7,10 @@
 //! statsmodels 0.15.0 / SciPy 1.17.1 output on the Spector & Mazzeo data
 //! (`tests/fixtures/stats/spector.json`, made by `tests/peer/stats_fixtures.py`).
 
+use crate::util::{recording, run_vestib, workspace_root};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use vestib::table::Table;
-use vestib_tests::{recording, run_vestib, workspace_root};
 
 fn ok(dir: &Path, args: &[&str]) -> String {
     let out = run_vestib(dir, args);

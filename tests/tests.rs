@@ -1,0 +1,19 @@
+//! vestib's cross-crate and end-to-end tests, one binary: a module per area (each
+//! opens with what it checks), and the helpers they share in [`util`].
+
+mod util;
+
+mod canal_scenes;
+mod cli_motion;
+mod cli_sim;
+mod counts_vs_actilife;
+mod counts_vs_agcounts;
+mod epochs_pipeline;
+mod fusion_vs_imufusion;
+mod long_replay;
+mod maneuvers;
+mod modal_scenes;
+mod motion_ground_truth;
+mod serial_stream;
+mod sph_scenes;
+mod study_pipeline;
