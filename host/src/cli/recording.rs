@@ -180,14 +180,9 @@ pub struct CalibrateArgs {
     pub json: bool,
 }
 
-/// Three column names or numbers, `X,Y,Z`.
+/// Three column names or numbers for `--{flag}`.
 fn columns3(flag: &str, s: &str) -> Result<[crate::recording::ColumnSpec; 3], String> {
-    let parts: Vec<crate::recording::ColumnSpec> = s
-        .split(',')
-        .map(|p| crate::recording::ColumnSpec::parse(p.trim()))
-        .collect();
-    <[crate::recording::ColumnSpec; 3]>::try_from(parts)
-        .map_err(|_| format!("--{flag} `{s}`: expected three columns separated by commas"))
+    crate::recording::ColumnSpec::parse_three(s).map_err(|e| format!("--{flag}: {e}"))
 }
 
 /// The reading options of the input flags.

@@ -49,16 +49,11 @@ pub(super) fn parse_delimiter(s: &str) -> Result<u8, String> {
     crate::table::Delimiter::parse_option(s)
 }
 
-/// Three numbers separated by commas, `X,Y,Z`.
+/// Three numbers separated by commas, `X,Y,Z` (`crate::table::cells::numbers`).
 pub(super) fn parse_triple(s: &str) -> Result<[f64; 3], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
-        })?;
-    <[f64; 3]>::try_from(v).map_err(|_| format!("`{s}`: expected exactly three numbers"))
+    crate::table::cells::numbers::<3>(s).ok_or_else(|| {
+        format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
+    })
 }
 
 /// A number of seconds >= 0, for `flag`.

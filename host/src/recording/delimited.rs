@@ -23,7 +23,7 @@
 use super::{
     check_timing, median_step_s, ReadError, Recording, RecordingMeta, SkippedRecord, TimeUnit,
 };
-use crate::table::cells::{parse_sample_value, unquote};
+use crate::table::cells::{parse_sample_value, unquote, LIST_SEPARATOR};
 use crate::table::delimiter::{Delimiter, DelimiterError, RECORDING_DELIMITERS};
 use std::convert::Infallible;
 use std::fmt;
@@ -55,7 +55,7 @@ impl ColumnSpec {
 
     /// Parses the `COL,COL,COL` of `--acc` and `--gyro` (x, y, z in that order).
     pub fn parse_three(s: &str) -> Result<[Self; 3], String> {
-        let parts: Vec<&str> = s.split(',').collect();
+        let parts: Vec<&str> = s.split(LIST_SEPARATOR).collect();
         if parts.len() != 3 || parts.iter().any(|p| p.trim().is_empty()) {
             return Err(format!(
                 "expected three columns (x,y,z) separated by commas, such as `2,3,4` or \

@@ -30,7 +30,8 @@ use super::delimited::{
     check_rate_option, excerpt, is_skippable, number_error, strip_bom, Line, Lines,
 };
 use super::{check_timing, DelimitedOptions, ReadError, Recording, RecordingMeta, SkippedRecord};
-use crate::table::cells::parse_sample_value;
+use crate::table::cells::{numbers as numbers_or_inf, parse_sample_value};
+use crate::table::Delimiter;
 use std::io::{self, Write};
 use std::path::Path;
 use vestib_firmware::{AccUnit, AxisRemap, GyroUnit};
@@ -115,7 +116,8 @@ fn read_head<'a>(
 
 /// The column names of the header line: [`COLUMNS_ACC`] or [`COLUMNS_GYRO`].
 fn columns_of(path: &Path, header: &Line) -> Result<&'static [&'static str], ReadError> {
-    let names: Vec<&str> = header.text.split(',').map(str::trim).collect();
+    let mut names: Vec<&str> = Vec::new();
+    Delimiter::Byte(b',').split(header.text, &mut names);
     if names == COLUMNS_ACC {
         Ok(&COLUMNS_ACC)
     } else if names == COLUMNS_GYRO {
@@ -149,8 +151,7 @@ fn read_rows(
         if is_skippable(line.text) {
             continue;
         }
-        fields.clear();
-        fields.extend(line.text.split(',').map(str::trim_ascii));
+        Delimiter::Byte(b',').split(line.text, &mut fields);
         if fields.len() != names.len() {
             if !line.terminated && fields.len() < names.len() {
                 rec.skipped.push(SkippedRecord {
@@ -370,21 +371,6 @@ fn apply_meta(meta: &mut RecordingMeta, key: &str, value: &str) -> Result<(), (S
 /// Exactly `N` finite comma-separated numbers.
 fn numbers<const N: usize>(value: &str) -> Option<[f64; N]> {
     numbers_or_inf::<N>(value).filter(|v| v.iter().all(|x| x.is_finite()))
-}
-
-/// Exactly `N` comma-separated numbers, infinities allowed, NaN not.
-fn numbers_or_inf<const N: usize>(value: &str) -> Option<[f64; N]> {
-    let mut out = [0.0; N];
-    let mut parts = value.split(',');
-    for slot in out.iter_mut() {
-        *slot = parts
-            .next()?
-            .trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| !v.is_nan())?;
-    }
-    parts.next().is_none().then_some(out)
 }
 
 /// The known metadata of `meta` as `(key, value)` text, in [`KNOWN_KEYS`] order.

@@ -43,6 +43,26 @@ pub fn parse_sample_value(field: &str) -> Option<f64> {
     }
 }
 
+/// The separator of a list inside one value or flag (`1.5,1.5,1.5`, `2,3,4`,
+/// `none:0-0,light:1-15`): a comma, whatever the file's own delimiter.
+pub const LIST_SEPARATOR: char = ',';
+
+/// Exactly `N` comma-separated numbers (each trimmed; infinities allowed, NaN not),
+/// as metadata values and flags write a vector: `1.5,1.5,1.5`.
+pub fn numbers<const N: usize>(text: &str) -> Option<[f64; N]> {
+    let mut out = [0.0; N];
+    let mut parts = text.split(LIST_SEPARATOR);
+    for slot in out.iter_mut() {
+        *slot = parts
+            .next()?
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| !v.is_nan())?;
+    }
+    parts.next().is_none().then_some(out)
+}
+
 /// A field without one pair of surrounding double quotes.
 pub fn unquote(field: &str) -> &str {
     if field.len() >= 2 && field.starts_with('"') && field.ends_with('"') {
@@ -75,5 +95,12 @@ mod tests {
         assert!(parse_sample_value("N/A").is_some_and(f64::is_nan));
         assert!(parse_sample_value("").is_some_and(f64::is_nan));
         assert_eq!(parse_sample_value("abc"), None);
+        assert_eq!(
+            numbers::<3>(" 1.5, 2,-inf"),
+            Some([1.5, 2.0, f64::NEG_INFINITY])
+        );
+        assert_eq!(numbers::<3>("1,2"), None);
+        assert_eq!(numbers::<3>("1,2,3,4"), None);
+        assert_eq!(numbers::<2>("1,nan"), None);
     }
 }

@@ -2,6 +2,7 @@
 
 use super::items::MAX_TOTAL;
 use super::DhiError;
+use crate::table::cells::LIST_SEPARATOR;
 use serde::Serialize;
 use std::fmt;
 use std::str::FromStr;
@@ -152,7 +153,11 @@ impl FromStr for SeverityBands {
             _ => {}
         }
         let mut bands = Vec::new();
-        for piece in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        for piece in s
+            .split(LIST_SEPARATOR)
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+        {
             let Some((label, range)) = piece.rsplit_once(':') else {
                 return Err(err(format!(
                     "band `{piece}` has no `:`; expected LABEL:MIN-MAX such as `mild:16-34`"
