@@ -9,7 +9,7 @@
 use chrono::{DateTime, NaiveDate, NaiveDateTime};
 
 /// The text form of a device-clock time, `YYYY-MM-DD HH:MM:SS`.
-pub const CLOCK_FORMAT: &str = "%Y-%m-%d %H:%M:%S";
+const CLOCK_FORMAT: &str = "%Y-%m-%d %H:%M:%S";
 
 /// `YYYY-MM-DD HH:MM:SS` of device-clock seconds since 1970 (the whole second at or
 /// before `t_s`). Times chrono cannot represent (beyond +-262 000 years, or NaN) are
@@ -43,13 +43,6 @@ pub fn days_since_1970(year: i64, month: i64, day: i64) -> Option<i64> {
     Some((date - epoch).num_days())
 }
 
-/// The calendar date of device-clock seconds since 1970.
-pub fn date_of(t_s: f64) -> NaiveDate {
-    DateTime::from_timestamp(t_s.floor() as i64, 0)
-        .map(|d| d.date_naive())
-        .unwrap_or_default()
-}
-
 /// The wall time of device-clock seconds since 1970, as a zone-less date and time.
 pub fn naive_of(t_s: f64) -> NaiveDateTime {
     DateTime::from_timestamp(t_s.floor() as i64, 0)
@@ -80,6 +73,6 @@ mod tests {
         assert_eq!(days_since_1970(1969, 12, 31), Some(-1));
         assert_eq!(days_since_1970(2023, 2, 30), None);
         assert_eq!(days_since_1970(2023, 13, 1), None);
-        assert_eq!(date_of(1_686_645_240.0).to_string(), "2023-06-13");
+        assert_eq!(naive_of(1_686_645_240.0).date().to_string(), "2023-06-13");
     }
 }

@@ -14,7 +14,7 @@ pub fn write_counts_csv(path: &Path, run: &CountsRun) -> Result<(), OutputError>
 }
 
 /// [`write_counts_csv`] to any writer.
-pub fn write_counts<W: Write>(mut w: W, run: &CountsRun) -> std::io::Result<()> {
+fn write_counts<W: Write>(mut w: W, run: &CountsRun) -> std::io::Result<()> {
     writeln!(w, "timestamp,axis1,axis2,axis3,vm,filled_samples")?;
     for (i, c) in run.epochs.iter().enumerate() {
         let vm = vestib_firmware::activity::vector_magnitude(*c);

@@ -12,7 +12,7 @@ pub fn write_scores_csv(path: &Path, scores: &[DhiScore]) -> Result<(), OutputEr
 }
 
 /// [`write_scores_csv`] to any writer.
-pub fn write_scores<W: Write>(writer: W, scores: &[DhiScore]) -> std::io::Result<()> {
+fn write_scores<W: Write>(writer: W, scores: &[DhiScore]) -> std::io::Result<()> {
     let mut w = csv::Writer::from_writer(writer);
     w.write_record(SCORE_COLUMNS)?;
     let opt = |v: Option<u32>| v.map(|v| v.to_string()).unwrap_or_default();

@@ -16,7 +16,7 @@ pub fn write_motion_csv(path: &Path, run: &MotionRun) -> Result<(), OutputError>
 /// Writes the estimates as CSV: `t_s, pitch_deg, roll_deg, up_x, up_y, up_z`, then
 /// `q_w, q_x, q_y, q_z` for fusion, `angle_rad, angvel_rad_s, angacc_rad_s2, disp_y_m,
 /// disp_z_m` for the pendulum, and `flags` (names joined by `|`).
-pub fn write_motion<W: Write>(w: W, run: &MotionRun) -> std::io::Result<()> {
+fn write_motion<W: Write>(w: W, run: &MotionRun) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(w);
     let quat = run.method == Method::Fusion;
     let pend = run.method == Method::Pendulum;

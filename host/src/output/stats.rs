@@ -181,7 +181,7 @@ pub fn spearman_json(y: &str, results: &[SpearmanPair]) -> Value {
 }
 
 /// The logit's coefficient table in SPSS's "Variables in the Equation" layout.
-pub fn logit_table(fit: &stats::Logit) -> TextTable {
+fn logit_table(fit: &stats::Logit) -> TextTable {
     let mut tt = TextTable::new(
         "Variables in the Equation",
         &[
@@ -235,7 +235,7 @@ pub fn logit_table(fit: &stats::Logit) -> TextTable {
 }
 
 /// "Model Summary", "Omnibus Tests" and "Hosmer and Lemeshow Test" as one block.
-pub fn logit_summary_tables(fit: &stats::Logit, hl: Option<&stats::HosmerLemeshow>) -> String {
+fn logit_summary_tables(fit: &stats::Logit, hl: Option<&stats::HosmerLemeshow>) -> String {
     let mut om = TextTable::new(
         "Omnibus Tests of Model Coefficients",
         &["", "Chi-square", "df", "Sig."],

@@ -107,7 +107,7 @@ impl fmt::Display for TimingIssue {
 }
 
 /// How many timing issues [`Recording::warnings`] lists before counting the rest.
-pub const TIMING_ISSUES_SHOWN: usize = 5;
+const TIMING_ISSUES_SHOWN: usize = 5;
 
 impl Recording {
     /// What a reader got past, one line each, for the user: every skipped record,

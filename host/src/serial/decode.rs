@@ -10,7 +10,7 @@ use vestib_firmware::{AccUnit, GyroUnit};
 
 /// Longest CSV line kept, bytes (longer ones are counted as too long): room for seven
 /// full-precision `f64` fields.
-pub const CSV_LINE_CAP: usize = 256;
+pub(crate) const CSV_LINE_CAP: usize = 256;
 
 /// What the decoders have seen, summed over reconnects.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]

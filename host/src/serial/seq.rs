@@ -12,10 +12,10 @@ use vestib_firmware::wire::frame::seq_gap;
 
 /// How far behind the last kept frame a frame still counts as repeated or reordered
 /// rather than a restart of the device's counter: 1024 frames (5 s at 200 Hz).
-pub const REORDER_WINDOW: u32 = 1024;
+pub(crate) const REORDER_WINDOW: u32 = 1024;
 
 /// A forward jump this large is a restart too, not loss: 2^24 frames (23 h at 200 Hz).
-pub const MAX_GAP: u32 = 1 << 24;
+pub(crate) const MAX_GAP: u32 = 1 << 24;
 
 /// What to do with a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

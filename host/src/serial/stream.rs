@@ -59,9 +59,9 @@ pub struct StreamOutcome {
 }
 
 /// Time a read waits for bytes before the loop looks at its clocks.
-pub const READ_TIMEOUT: Duration = Duration::from_millis(100);
+const READ_TIMEOUT: Duration = Duration::from_millis(100);
 /// Time between two attempts to reopen a port that went away.
-pub const REOPEN_EVERY: Duration = Duration::from_millis(500);
+const REOPEN_EVERY: Duration = Duration::from_millis(500);
 
 /// Why a stream ended.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

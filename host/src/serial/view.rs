@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 use vestib_sim::live::LiveCanal;
 
 /// Shortest time between two redraws of the terminal view (5 per second).
-pub const REDRAW_EVERY: Duration = Duration::from_millis(200);
+pub(crate) const REDRAW_EVERY: Duration = Duration::from_millis(200);
 /// Time between two status lines when stdout is not a terminal.
-pub const STATUS_EVERY: Duration = Duration::from_secs(5);
+pub(crate) const STATUS_EVERY: Duration = Duration::from_secs(5);
 /// Window over which the sample rate is measured.
 const RATE_WINDOW: Duration = Duration::from_secs(1);
 /// Half-width of a cupula bar, characters.

@@ -182,7 +182,7 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
 }
 
 /// The sample rate stated on line 1 of an ActiLife RAW CSV export (`... at 30 Hz ...`).
-pub fn actilife_raw_rate(path: &Path) -> Option<f64> {
+fn actilife_raw_rate(path: &Path) -> Option<f64> {
     use std::io::BufRead;
     let f = std::fs::File::open(path).ok()?;
     let mut line = String::new();

@@ -372,7 +372,7 @@ fn join_row(
 
 /// The DHI total a participant enters the correlations with: the score, 0 for no
 /// dizziness (with [`NoDizzinessScore::Zero`]), else missing.
-pub fn dhi_value(r: &StudyRow, no_dizziness: NoDizzinessScore) -> Option<f64> {
+fn dhi_value(r: &StudyRow, no_dizziness: NoDizzinessScore) -> Option<f64> {
     match (&r.dhi, r.dizziness) {
         (Some(s), _) => s.total.map(f64::from),
         (None, false) if no_dizziness == NoDizzinessScore::Zero => Some(0.0),

@@ -15,7 +15,7 @@ pub enum Delimiter {
 }
 
 /// The one-byte delimiters of tables, in order of preference on a tie.
-pub const TABLE_DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
+const TABLE_DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
 
 /// The delimiters a recording's layout is tried with, in order of preference on a tie.
 pub const RECORDING_DELIMITERS: [Delimiter; 4] = [

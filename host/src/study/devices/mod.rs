@@ -131,7 +131,7 @@ fn read_gzip(path: &Path) -> Result<Vec<u8>, DeviceFileError> {
 pub const DOTNET_EPOCH_TO_UNIX_S: i64 = 62_135_596_800;
 
 /// .NET ticks per second (a tick is 100 ns).
-pub const DOTNET_TICKS_PER_S: i64 = 10_000_000;
+const DOTNET_TICKS_PER_S: i64 = 10_000_000;
 
 /// .NET ticks (100 ns since 0001-01-01, local time in ActiGraph files) to local Unix
 /// seconds: `ticks / 1e7 - 62135596800`.
