@@ -20,7 +20,18 @@ pub fn vestib_bin() -> &'static Path {
         let release = profile_dir.file_name().is_some_and(|n| n == "release");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "-q", "-p", "vestib", "--bin", "vestib"]);
+        // The same features as the tests' own build of the library, so only the binary
+        // itself is compiled here.
+        cmd.args([
+            "build",
+            "-q",
+            "-p",
+            "vestib",
+            "--bin",
+            "vestib",
+            "--features",
+            "testdata",
+        ]);
         if release {
             cmd.arg("--release");
         }
