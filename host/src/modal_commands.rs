@@ -5,102 +5,22 @@
 //! frequency table (thesis Tables 1-2 layout), error against run time over the meshes,
 //! `modes.json` (for `vestib tone`), and the finest mesh's mode shapes as `.vtu`.
 //!
-//! Scene format:
-//!
-//! ```toml
-//! [scene]
-//! name = "cupula-2d"
-//! description = "..."
-//!
-//! [modal]
-//! geometry = "cupula-2d"   # cupula-2d | cupula-3d | cantilever-2d
-//! methods = ["fem"]        # fem, fem-sri (selective reduced integration), fem-anp
-//!                          # (Q4 SRI in 2D, average nodal pressure Tet4 in 3D: both
-//!                          # free of volumetric locking), rpim, rpim-linear,
-//!                          # rpim-quadratic (RPIM 1, 2, 3 of the thesis), nnrpim-v1,
-//!                          # nnrpim-v2 (first / second-degree natural neighbour
-//!                          # influence cells)
-//! levels = [1, 2, 3, 4]    # M1..M4
-//! modes = 6
-//! target_mode = 1          # the mode `vestib tone` plays by default
-//! endolymph = false        # 2D: the cupula in an endolymph-filled chamber (the notes
-//!                          # give each mode's share of kinetic energy in the cupula)
-//! otoconia = 0             # attached otoconia on the cupula (2D)
-//! otoconium_size_um = 50
-//! ```
+//! The scene format is `vestib_sim::scene::modal`.
 
 use crate::commands::CmdResult;
 use crate::modal_output::{
-    cross_compare, cross_table, frequency_table, write_modes_json, write_modes_vtu, ModalRow,
+    cross_table, frequency_table, write_modes_json, write_modes_vtu, ModalRow,
 };
 use crate::vtk::CellKind;
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use vestib_sim::modal::compare::cross_compare;
 use vestib_sim::modal::eigen::EigenOptions;
 use vestib_sim::modal::fem::{Discretization, Fem, QuadIntegration, TetFormulation};
 use vestib_sim::modal::geometry::{self, CupulaGeometry};
 use vestib_sim::modal::material::Material;
 use vestib_sim::modal::mesh::{self, Mesh2, Mesh3};
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SceneHead {
-    name: String,
-    #[serde(default)]
-    description: String,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ModalSpec {
-    geometry: String,
-    #[serde(default = "default_methods")]
-    methods: Vec<String>,
-    #[serde(default = "default_levels")]
-    levels: Vec<usize>,
-    #[serde(default = "default_modes")]
-    modes: usize,
-    #[serde(default = "one")]
-    target_mode: usize,
-    #[serde(default)]
-    endolymph: bool,
-    #[serde(default)]
-    otoconia: usize,
-    #[serde(default = "default_otoconium_um")]
-    otoconium_size_um: f64,
-}
-
-fn default_methods() -> Vec<String> {
-    vec!["fem".into()]
-}
-fn default_levels() -> Vec<usize> {
-    vec![1, 2, 3, 4]
-}
-fn default_modes() -> usize {
-    6
-}
-fn one() -> usize {
-    1
-}
-fn default_otoconium_um() -> f64 {
-    50.0
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ModalScene {
-    scene: SceneHead,
-    modal: ModalSpec,
-}
-
-/// Whether a scene file is a free-vibration scene (has a `[modal]` table).
-pub fn is_modal_scene(path: &Path) -> bool {
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .is_some_and(|t| t.contains_key("modal"))
-}
+use vestib_sim::scene::{ModalScene, ModalSpec};
 
 /// A mesh of either dimension.
 enum AnyMesh {
@@ -360,21 +280,11 @@ fn vtu_of(path: &Path, s: &Solved, scale_m: f64) -> Result<(), String> {
 }
 
 /// Runs a modal scene; writes into `out_dir`.
-pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
-    let text = std::fs::read_to_string(scene_path)
-        .map_err(|e| format!("{}: cannot read: {e}", scene_path.display()))?;
-    let scene: ModalScene =
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", scene_path.display()))?;
-    let spec = &scene.modal;
-    if spec.modes == 0 || spec.target_mode == 0 || spec.target_mode > spec.modes {
-        return Err(format!(
-            "{}: [modal] needs modes >= 1 and 1 <= target_mode <= modes",
-            scene_path.display()
-        ));
-    }
+pub fn run(scene: &ModalScene, out: Option<&Path>, json: bool) -> CmdResult {
+    let spec = &scene.spec;
     let out_dir: PathBuf = out
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.scene.name)));
+        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.head.name)));
     std::fs::create_dir_all(&out_dir)
         .map_err(|e| format!("{}: cannot create: {e}", out_dir.display()))?;
     let mut solved: Vec<Solved> = Vec::new();
@@ -392,7 +302,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
         }
     }
     let rows: Vec<ModalRow> = solved.iter().map(|s| s.row.clone()).collect();
-    let title = format!("{}: natural frequencies (Hz)", scene.scene.name);
+    let title = format!("{}: natural frequencies (Hz)", scene.head.name);
     let table = frequency_table(&title, &rows);
     table.write_csv(&out_dir.join("frequencies.csv"))?;
 
@@ -482,7 +392,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
 
     write_modes_json(
         &out_dir.join("modes.json"),
-        &scene.scene.name,
+        &scene.head.name,
         &rows,
         reference,
         spec.target_mode,
@@ -622,7 +532,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
     }
     if json {
         let v = serde_json::json!({
-            "scene": scene.scene.name,
+            "scene": scene.head.name,
             "runs": rows,
             "target_mode": spec.target_mode,
             "reference": {"method": rows[reference].method, "mesh": rows[reference].mesh, "frequency_hz": f_ref},
@@ -636,7 +546,7 @@ pub fn run(scene_path: &Path, out: Option<&Path>, json: bool) -> CmdResult {
             serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
         );
     } else {
-        println!("{}", scene.scene.description);
+        println!("{}", scene.head.description);
         print!("{}", table.render());
         println!();
         print!("{}", conv.render());

@@ -17,7 +17,7 @@ use vestib_sim::integrate::IntegratorKind;
 use vestib_sim::motion::estimated::{self, RateSource};
 use vestib_sim::motion::profiles::Profile;
 use vestib_sim::motion::{HeadMotion, MotionSpec, SampledMotion};
-use vestib_sim::scene::{Scene, SceneMotion};
+use vestib_sim::scene::{Scene, SceneFile, SceneMotion};
 use vestib_sim::simulation::{simulate as run_sim, SimOutput, SimulationSetup};
 use vestib_sim::summary::{summarize, Summary};
 
@@ -49,13 +49,13 @@ fn report(out: &SimOutput, summary: &Summary, title: &str, dir: &Path, json: boo
 }
 
 pub fn simulate(a: &SimulateArgs) -> CmdResult {
-    if crate::sph_commands::is_sph_scene(&a.scene) {
-        return crate::sph_commands::run(&a.scene, a.out.as_deref(), a.json, a.vtk_every);
-    }
-    if crate::modal_commands::is_modal_scene(&a.scene) {
-        return crate::modal_commands::run(&a.scene, a.out.as_deref(), a.json);
-    }
-    let mut scene = Scene::from_file(&a.scene).map_err(|e| e.to_string())?;
+    let mut scene = match SceneFile::from_file(&a.scene).map_err(|e| e.to_string())? {
+        SceneFile::Sph(s) => {
+            return crate::sph_commands::run(&s, a.out.as_deref(), a.json, a.vtk_every)
+        }
+        SceneFile::Modal(m) => return crate::modal_commands::run(&m, a.out.as_deref(), a.json),
+        SceneFile::Canal(scene) => scene,
+    };
     if let Some(dt) = a.dt_s {
         scene.dt_s = dt;
     }
@@ -202,21 +202,19 @@ pub fn replay(a: &ReplayArgs) -> CmdResult {
 }
 
 pub fn convergence(a: &ConvergenceArgs) -> CmdResult {
-    if crate::sph_commands::is_sph_scene(&a.scene) {
+    let scene = match SceneFile::from_file(&a.scene).map_err(|e| e.to_string())? {
         // An SPH scene: error against run time over its particle resolutions.
-        return crate::sph_commands::convergence(&a.scene, a.out.as_deref());
-    }
-    if crate::modal_commands::is_modal_scene(&a.scene) {
+        SceneFile::Sph(s) => return crate::sph_commands::convergence(&s, a.out.as_deref()),
         // A free-vibration scene: error against run time over its meshes, per method.
-        return crate::modal_commands::run(&a.scene, a.out.as_deref(), false);
-    }
+        SceneFile::Modal(m) => return crate::modal_commands::run(&m, a.out.as_deref(), false),
+        SceneFile::Canal(scene) => scene,
+    };
     if a.vary != "dt" {
         return Err(format!(
             "--vary {}: only `dt` can be varied for lumped scenes",
             a.vary
         ));
     }
-    let scene = Scene::from_file(&a.scene).map_err(|e| e.to_string())?;
     let motion = scene.build_motion().map_err(|e| e.to_string())?;
     let base = scene.setup(motion.as_ref());
     let integrators: Vec<IntegratorKind> = match &a.integrator {

@@ -4,323 +4,21 @@
 //! expect: CSV and PNG of the measured quantity against the analytic one, the velocity
 //! profile, particle fields as VTK (`--vtk-every N`), run statistics and `--json`.
 //!
-//! Scene format:
-//!
-//! ```toml
-//! [scene]
-//! name = "sph-poiseuille-2d"
-//! description = "..."
-//!
-//! [sph]
-//! case = "poiseuille-2d"     # poiseuille-2d | spinup-torus | profile-torus |
-//!                            # profile-canal | otoconium-settling
-//! nu_m2_s = 0.85e-6          # kinematic viscosity (endolymph)
-//! particles_across = 40      # channel width / dx, or tube diameter / dx
-//! levels = [10, 20, 40]      # resolutions of `vestib convergence` (profile-canal:
-//!                            # fluid particle counts)
-//! t_end_over_tau = 0.2       # end time in units of d^2/nu (channel) or
-//!                            # a^2/(5.783 nu) (torus)
-//! mach_factor = 10           # c0 = mach_factor x the largest flow speed
-//! samples = 20               # rows of the time series
-//! # poiseuille-2d:
-//! width_mm = 0.32
-//! length_mm = 0.32           # periodic length (default: the width)
-//! u_max_mm_s = 1.0           # steady centreline speed; sets the body force
-//! # spinup-torus:
-//! major_radius_mm = 3.2
-//! tube_radius_mm = 0.16
-//! omega_rad_s = 1.0          # angular velocity step at t = 0
-//! frame = "rotating"         # or "inertial": turning walls, fluid at rest (comparison)
-//! # profile-torus (the torus geometry keys above, and):
-//! profile = "w1"             # the thesis' w1 or w2 (pi/2 rad/s), compared with the
-//!                            # reduced axisymmetric model
-//! t_end_s = 0.1              # end time in s (instead of t_end_over_tau)
-//! # profile-canal: the canal ring with its ampulla, sealed by the cupula (profile,
-//! # major_radius_mm, tube_radius_mm (the duct), t_end_s as above, and):
-//! fluid_particles = 13637    # resolution as a fluid particle count (instead of
-//!                            # particles_across; the thesis used 1790, 7410, 13637)
-//! ampulla_radius_mm = 0.6    # default: vestib_sim::geometry::CanalDimensions
-//! ampulla_length_mm = 1.2    # taper from the ampulla to the duct
-//! long_time_constant_s = 5   # the cupula's T_l; K = R_duct / T_l (CupulaParams)
-//! # otoconium-settling: a rigid sphere settling on the axis of a sealed tube
-//! # (vestib_sim::sph::settling), particles_across = across the sphere's diameter:
-//! sphere_radius_um = 15      # default 15 (the largest otoconia)
-//! tube_radius_um = 50        # default 50 (k = 0.3)
-//! cupula_force = "duct"      # "duct": the Euler force's and the cupula's circulations
-//!                            # act along the duct; "slab": where they act, the
-//!                            # cupula as a membrane slab (vestib_sim::sph::canal::Gauge)
-//! ```
+//! The scene format and the cases are `vestib_sim::scene::sph` and
+//! `vestib_sim::sph::cases`.
 
 use crate::commands::CmdResult;
 use crate::plot::{plot_panels, plot_scatter, Panel, ScatterPanel, Series, BLUE_, ORANGE_};
 use crate::table::TextTable;
 use crate::vtk::{CellKind, Grid};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use vestib_sim::cupula::CupulaParams;
-use vestib_sim::geometry::CanalDimensions;
-use vestib_sim::motion::profiles::{Profile, ThesisStepParams};
-use vestib_sim::sph::canal::{lumped_response, section_discharge, Canal, Gauge, SealingCupula};
-use vestib_sim::sph::poiseuille::Channel;
-use vestib_sim::sph::settling::Settling;
+use vestib_sim::scene::{SphScene, SphSpec};
+use vestib_sim::sph::canal::{lumped_response, section_discharge, SealingCupula};
+use vestib_sim::sph::cases::Case;
 use vestib_sim::sph::torus::{reduced_discharge, rotating_frame, Torus};
 use vestib_sim::sph::Sph;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SceneHead {
-    name: String,
-    #[serde(default)]
-    description: String,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SphSpec {
-    case: String,
-    #[serde(default = "default_nu")]
-    nu_m2_s: f64,
-    #[serde(default)]
-    particles_across: usize,
-    fluid_particles: Option<usize>,
-    #[serde(default)]
-    levels: Vec<usize>,
-    #[serde(default)]
-    t_end_over_tau: f64,
-    #[serde(default = "default_mach")]
-    mach_factor: f64,
-    #[serde(default = "default_samples")]
-    samples: usize,
-    width_mm: Option<f64>,
-    length_mm: Option<f64>,
-    u_max_mm_s: Option<f64>,
-    major_radius_mm: Option<f64>,
-    tube_radius_mm: Option<f64>,
-    omega_rad_s: Option<f64>,
-    profile: Option<String>,
-    t_end_s: Option<f64>,
-    ampulla_radius_mm: Option<f64>,
-    ampulla_length_mm: Option<f64>,
-    long_time_constant_s: Option<f64>,
-    cupula_force: Option<String>,
-    frame: Option<String>,
-    sphere_radius_um: Option<f64>,
-    tube_radius_um: Option<f64>,
-}
-
-fn default_nu() -> f64 {
-    vestib_sim::constants::ENDOLYMPH_VISCOSITY_PA_S / vestib_sim::constants::ENDOLYMPH_DENSITY_KG_M3
-}
-fn default_mach() -> f64 {
-    10.0
-}
-fn default_samples() -> usize {
-    20
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SphScene {
-    scene: SceneHead,
-    sph: SphSpec,
-}
-
-/// Whether a scene file is an SPH scene (has an `[sph]` table).
-pub fn is_sph_scene(path: &Path) -> bool {
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .is_some_and(|t| t.contains_key("sph"))
-}
-
-/// The two validation cases.
-enum Case {
-    Channel(Channel),
-    Torus {
-        torus: Torus,
-        omega_rad_s: f64,
-        inertial: bool,
-    },
-    Profile {
-        torus: Torus,
-        profile: Profile,
-    },
-    Canal {
-        canal: Canal,
-        profile: Profile,
-        cupula: CupulaParams,
-        gauge: Gauge,
-    },
-    Settling(Settling),
-}
-
-/// The thesis' profile named by `profile = "w1" | "w2"`.
-fn thesis_profile(s: &SphSpec) -> Result<Profile, String> {
-    let p = ThesisStepParams::default();
-    match s.profile.as_deref() {
-        Some("w1") => Ok(Profile::W1(p)),
-        Some("w2") => Ok(Profile::W2(p)),
-        other => Err(format!(
-            "[sph] case = \"{}\": profile = {other:?}; use \"w1\" or \"w2\"",
-            s.case
-        )),
-    }
-}
-
-fn need(v: Option<f64>, key: &str, case: &str) -> Result<f64, String> {
-    match v {
-        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Some(x) => Err(format!("[sph] {key} = {x}: must be positive")),
-        None => Err(format!("[sph] case = \"{case}\" needs {key}")),
-    }
-}
-
-impl Case {
-    fn from_spec(s: &SphSpec) -> Result<Case, String> {
-        match s.case.as_str() {
-            "poiseuille-2d" => {
-                let d = need(s.width_mm, "width_mm", &s.case)? * 1e-3;
-                let u = need(s.u_max_mm_s, "u_max_mm_s", &s.case)? * 1e-3;
-                let length = match s.length_mm {
-                    None => d,
-                    v => need(v, "length_mm", &s.case)? * 1e-3,
-                };
-                Ok(Case::Channel(Channel {
-                    width_m: d,
-                    length_m: length,
-                    force_mps2: 8.0 * s.nu_m2_s * u / (d * d),
-                    nu_m2_s: s.nu_m2_s,
-                }))
-            }
-            "spinup-torus" => Ok(Case::Torus {
-                torus: Torus {
-                    major_radius_m: need(s.major_radius_mm, "major_radius_mm", &s.case)? * 1e-3,
-                    tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
-                },
-                omega_rad_s: need(s.omega_rad_s, "omega_rad_s", &s.case)?,
-                inertial: match s.frame.as_deref() {
-                    None | Some("rotating") => false,
-                    Some("inertial") => true,
-                    Some(other) => {
-                        return Err(format!(
-                            "[sph] frame = \"{other}\": use \"rotating\" (the default) or \
-                             \"inertial\""
-                        ))
-                    }
-                },
-            }),
-            "profile-torus" => {
-                let torus = Torus {
-                    major_radius_m: need(s.major_radius_mm, "major_radius_mm", &s.case)? * 1e-3,
-                    tube_radius_m: need(s.tube_radius_mm, "tube_radius_mm", &s.case)? * 1e-3,
-                };
-                let profile = thesis_profile(s)?;
-                Ok(Case::Profile { torus, profile })
-            }
-            "profile-canal" => {
-                let d = CanalDimensions::default();
-                let mm = |v: Option<f64>, key: &str, default_m: f64| match v {
-                    None => Ok(default_m),
-                    v => need(v, key, &s.case).map(|x| x * 1e-3),
-                };
-                let dims = CanalDimensions {
-                    major_radius_m: mm(s.major_radius_mm, "major_radius_mm", d.major_radius_m)?,
-                    duct_radius_m: mm(s.tube_radius_mm, "tube_radius_mm", d.duct_radius_m)?,
-                    ampulla_radius_m: mm(
-                        s.ampulla_radius_mm,
-                        "ampulla_radius_mm",
-                        d.ampulla_radius_m,
-                    )?,
-                    ampulla_length_m: mm(
-                        s.ampulla_length_mm,
-                        "ampulla_length_mm",
-                        d.ampulla_length_m,
-                    )?,
-                    arc_deg: 360.0,
-                };
-                let cupula = CupulaParams {
-                    long_time_constant_s: match s.long_time_constant_s {
-                        None => CupulaParams::default().long_time_constant_s,
-                        v => need(v, "long_time_constant_s", &s.case)?,
-                    },
-                    ..CupulaParams::default()
-                };
-                cupula.validate().map_err(|e| format!("[sph] {e}"))?;
-                let canal = Canal { dims };
-                let gauge = match s.cupula_force.as_deref() {
-                    None | Some("duct") => canal.duct_gauge(),
-                    Some("slab") => Gauge::Slab,
-                    Some(other) => {
-                        return Err(format!(
-                            "[sph] cupula_force = \"{other}\": use \"duct\" (the default) or \
-                             \"slab\""
-                        ))
-                    }
-                };
-                Ok(Case::Canal {
-                    canal,
-                    profile: thesis_profile(s)?,
-                    cupula,
-                    gauge,
-                })
-            }
-            "otoconium-settling" => {
-                let d = Settling::default();
-                let um = |v: Option<f64>, key: &str, default_m: f64| match v {
-                    None => Ok(default_m),
-                    v => need(v, key, &s.case).map(|x| x * 1e-6),
-                };
-                let nu_default = default_nu();
-                Ok(Case::Settling(Settling {
-                    sphere_radius_m: um(s.sphere_radius_um, "sphere_radius_um", d.sphere_radius_m)?,
-                    tube_radius_m: um(s.tube_radius_um, "tube_radius_um", d.tube_radius_m)?,
-                    fluid: vestib_sim::otoconia::Fluid {
-                        viscosity_pa_s: d.fluid.viscosity_pa_s * s.nu_m2_s / nu_default,
-                        ..d.fluid
-                    },
-                    ..d
-                }))
-            }
-            other => Err(format!(
-                "[sph] case = \"{other}\": use poiseuille-2d, spinup-torus, profile-torus, \
-                 profile-canal or otoconium-settling"
-            )),
-        }
-    }
-
-    /// Time scale of the case, s.
-    fn tau_s(&self, nu: f64) -> f64 {
-        match self {
-            Case::Channel(c) => c.width_m * c.width_m / nu,
-            Case::Torus { torus, .. } | Case::Profile { torus, .. } => {
-                torus.tube_radius_m.powi(2) / (5.783 * nu)
-            }
-            Case::Canal { canal, .. } => canal.dims.duct_radius_m.powi(2) / (5.783 * nu),
-            Case::Settling(s) => s.tube_radius_m.powi(2) / nu,
-        }
-    }
-
-    /// End time of a run, s.
-    fn t_end_s(&self, s: &SphSpec) -> Result<f64, String> {
-        if let Case::Settling(st) = self {
-            // Its own default run length (Settling::duration_viscous_times).
-            return Ok(s
-                .t_end_s
-                .unwrap_or(st.duration_viscous_times * self.tau_s(s.nu_m2_s)));
-        }
-        let t = match s.t_end_s {
-            Some(t) => t,
-            None => s.t_end_over_tau * self.tau_s(s.nu_m2_s),
-        };
-        if t.is_finite() && t > 0.0 {
-            Ok(t)
-        } else {
-            Err("[sph] give t_end_over_tau > 0 or t_end_s > 0".into())
-        }
-    }
-}
 
 /// One run's results.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -525,7 +223,7 @@ fn run_case(
     vtk: Option<(usize, &Path)>,
     quiet: bool,
 ) -> Result<RunResult, String> {
-    let t_end = case.t_end_s(spec)?;
+    let t_end = case.t_end_s(spec);
     let samples = spec.samples.max(1);
     let pb = bar(1000, quiet);
     let mut series = Vec::new();
@@ -742,7 +440,7 @@ fn run_case(
         }
         Case::Settling(st) => {
             let mut profile = Vec::new();
-            let t_run = case.t_end_s(spec)?;
+            let t_run = case.t_end_s(spec);
             let run = st
                 .run(n, Some(t_run), |sph, state| {
                     writer.maybe(sph);
@@ -1080,51 +778,26 @@ fn write_outputs(
 }
 
 /// The resolution a scene asks for: fluid particles (profile-canal) or particles across.
-fn resolution(s: &SphSpec) -> usize {
-    s.fluid_particles.unwrap_or(s.particles_across)
-}
-
-fn load(path: &Path) -> Result<(SphScene, Case), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let scene: SphScene = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let s = &scene.sph;
-    let positive = |x: f64| x.is_finite() && x > 0.0;
-    if s.case == "profile-canal" {
-        if s.fluid_particles.is_none_or(|n| n < 100) || !positive(s.nu_m2_s) {
-            return Err(format!(
-                "{}: [sph] case = \"profile-canal\" needs fluid_particles >= 100 (the thesis \
-                 used 1790, 7410 and 13637) and nu_m2_s > 0",
-                path.display()
-            ));
-        }
-    } else if s.particles_across < 4 || !positive(s.nu_m2_s) {
-        return Err(format!(
-            "{}: [sph] needs particles_across >= 4 and nu_m2_s > 0",
-            path.display()
-        ));
-    }
-    let case = Case::from_spec(s).map_err(|e| format!("{}: {e}", path.display()))?;
-    case.t_end_s(s)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok((scene, case))
-}
-
 /// `vestib simulate` of an SPH scene.
-pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>) -> CmdResult {
-    let (scene, case) = load(path)?;
+pub fn run(
+    scene: &SphScene,
+    out: Option<&Path>,
+    json: bool,
+    vtk_every: Option<usize>,
+) -> CmdResult {
+    let case = &scene.case;
     let dir: PathBuf = out
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.scene.name)));
+        .unwrap_or_else(|| PathBuf::from(format!("{}-out", scene.head.name)));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
     let r = run_case(
-        &scene.sph,
-        &case,
-        resolution(&scene.sph),
+        &scene.spec,
+        case,
+        scene.spec.resolution(),
         vtk_every.map(|n| (n, dir.as_path())),
         json,
     )?;
-    let files = write_outputs(&dir, &scene.scene.description, &case, &r)?;
+    let files = write_outputs(&dir, &scene.head.description, case, &r)?;
     let metric = match case {
         Case::Channel(_) => "relative L2 velocity error at the end",
         Case::Torus { .. } => "largest discharge error / |Q(0)|",
@@ -1137,8 +810,8 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
         }
     };
     let summary = serde_json::json!({
-        "scene": scene.scene.name,
-        "case": scene.sph.case,
+        "scene": scene.head.name,
+        "case": scene.spec.case,
         "run": r,
         "error_metric": metric,
         "files": files,
@@ -1154,7 +827,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
             serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?
         );
     } else {
-        println!("{}", scene.scene.description);
+        println!("{}", scene.head.description);
         println!(
             "{} fluid + {} wall particles, {} steps in {:.2} s ({:.3e} particle-updates/s)",
             r.fluid_particles, r.wall_particles, r.steps, r.wall_s, r.particle_updates_per_s
@@ -1209,15 +882,15 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool, vtk_every: Option<usize>
 }
 
 /// `vestib convergence` of an SPH scene: error against run time over its resolutions.
-pub fn convergence(path: &Path, out: Option<&Path>) -> CmdResult {
-    let (scene, case) = load(path)?;
-    let levels = if scene.sph.levels.is_empty() {
-        vec![resolution(&scene.sph)]
+pub fn convergence(scene: &SphScene, out: Option<&Path>) -> CmdResult {
+    let case = &scene.case;
+    let levels = if scene.spec.levels.is_empty() {
+        vec![scene.spec.resolution()]
     } else {
-        scene.sph.levels.clone()
+        scene.spec.levels.clone()
     };
     let mut t = TextTable::new(
-        &format!("{}: error against run time", scene.scene.description),
+        &format!("{}: error against run time", scene.head.description),
         &[
             if matches!(case, Case::Canal { .. }) {
                 "Fluid particles (target)"
@@ -1236,7 +909,7 @@ pub fn convergence(path: &Path, out: Option<&Path>) -> CmdResult {
     );
     let mut prev: Option<(usize, f64)> = None;
     for &n in &levels {
-        let r = run_case(&scene.sph, &case, n, None, false)?;
+        let r = run_case(&scene.spec, case, n, None, false)?;
         // Canal levels are particle counts: the spacing goes as N^(-1/3).
         let per_spacing = if matches!(case, Case::Canal { .. }) {
             1.0 / 3.0

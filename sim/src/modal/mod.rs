@@ -11,6 +11,7 @@
 //! sparse matrices ([`sparse`]) -> [`eigen::lowest_modes`] -> [`FreeDofs::expand`] puts
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
 
+pub mod compare;
 pub mod eigen;
 pub mod fem;
 pub mod geometry;

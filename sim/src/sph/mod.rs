@@ -4,6 +4,7 @@
 //! flows with analytic solutions ([`poiseuille`]).
 
 pub mod canal;
+pub mod cases;
 pub mod cells;
 pub mod kernel;
 pub mod poiseuille;

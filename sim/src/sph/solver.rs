@@ -317,6 +317,16 @@ fn cross<const D: usize>(r: &[f64; D], f: &[f64; D]) -> [f64; 3] {
     [r1 * f2 - r2 * f1, r2 * f0 - r0 * f2, r0 * f1 - r1 * f0]
 }
 
+/// The linear equation of state `p = c0^2 (rho - rho0) + p_b`, Pa.
+#[inline]
+fn eos(p: &SphParams, rho: f64) -> f64 {
+    p.c0_m_s * p.c0_m_s * (rho - p.rho0_kg_m3) + p.background_pressure_pa
+}
+
+/// What one fluid particle's neighbour sums give: `dv/dt`, `drho/dt`, and the force and
+/// torque it exerts on the rigid body.
+type FluidRates<const D: usize> = ([f64; D], f64, [f64; D], [f64; 3]);
+
 #[inline]
 fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
     (0..D).map(|k| a[k] * b[k]).sum()
@@ -437,8 +447,7 @@ impl<const D: usize> Sph<D> {
 
     #[inline]
     fn eos(&self, rho: f64) -> f64 {
-        let p = &self.params;
-        p.c0_m_s * p.c0_m_s * (rho - p.rho0_kg_m3) + p.background_pressure_pa
+        eos(&self.params, rho)
     }
 
     /// Minimum-image difference `a - b` (periodic axes).
@@ -452,20 +461,32 @@ impl<const D: usize> Sph<D> {
     /// in neighbour order) and then over the fluid particles in index order, so it is the
     /// same in the parallel and serial modes.
     pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
-        let nf = self.x.len();
+        self.bin_particles();
+        self.extrapolate_walls(body);
+        let per_fluid = self.fluid_interactions(body);
+        let load = self.store_rates(per_fluid);
+        self.rates_fresh = true;
+        Ok(load)
+    }
+
+    /// Bins fluid and wall particles (and the fluid alone) into the cell lists.
+    fn bin_particles(&mut self) {
         self.all_x.clear();
         self.all_x.extend_from_slice(&self.x);
         self.all_x.extend_from_slice(&self.wall_x);
         self.cells.build(&self.all_x);
         self.fluid_cells.build(&self.x);
+    }
+
+    /// The walls' pressure, density and ghost velocity from the fluid around them.
+    fn extrapolate_walls(&mut self, body: &BodyForce<'_, D>) {
         let t = self.t_s;
         let support = self.kernel.support();
-        let (kernel, cells, all_x) = (&self.kernel, &self.cells, &self.all_x);
+        let kernel = &self.kernel;
         let (x, v, rho) = (&self.x, &self.v, &self.rho);
         let params = self.params;
         let c2 = params.c0_m_s * params.c0_m_s;
-        let eos = |r: f64| c2 * (r - params.rho0_kg_m3) + params.background_pressure_pa;
-
+        let eos = |r: f64| eos(&params, r);
         // Walls (Adami 2012, eqs. 22-28): Shepard-weighted fluid pressure plus the
         // hydrostatic term of the body force minus the wall's acceleration (zero for the
         // fixed walls; the rigid body's from the last evaluation); no-slip ghost velocity
@@ -473,9 +494,9 @@ impl<const D: usize> Sph<D> {
         let wall_x = &self.wall_x;
         let wall_v = &self.wall_v;
         let fluid_cells = &self.fluid_cells;
-        let (rigid_walls, rigid_a, rigid_c) = match &self.rigid {
-            Some(b) => (b.walls.clone(), b.a_mps2, b.centre_m),
-            None => (0..0, [0.0; D], [0.0; D]),
+        let (rigid_walls, rigid_a) = match &self.rigid {
+            Some(b) => (b.walls.clone(), b.a_mps2),
+            None => (0..0, [0.0; D]),
         };
         let wall = |w: usize| -> (f64, f64, [f64; D]) {
             let xw = &wall_x[w];
@@ -519,7 +540,25 @@ impl<const D: usize> Sph<D> {
             self.wall_rho[w] = r;
             self.wall_ghost_v[w] = gv;
         }
+    }
 
+    /// Per fluid particle: `dv/dt`, `drho/dt`, and the force and torque it exerts on the
+    /// rigid body, from its neighbours (fluid and walls) in the cell list's order.
+    fn fluid_interactions(&self, body: &BodyForce<'_, D>) -> Vec<FluidRates<D>> {
+        let nf = self.x.len();
+        let t = self.t_s;
+        let support = self.kernel.support();
+        let (kernel, cells) = (&self.kernel, &self.cells);
+        let (x, v, rho) = (&self.x, &self.v, &self.rho);
+        let params = self.params;
+        let c2 = params.c0_m_s * params.c0_m_s;
+        let eos = |r: f64| eos(&params, r);
+        let all_x = &self.all_x;
+        let (wall_x, wall_v) = (&self.wall_x, &self.wall_v);
+        let (rigid_walls, rigid_c) = match &self.rigid {
+            Some(b) => (b.walls.clone(), b.centre_m),
+            None => (0..0, [0.0; D]),
+        };
         let (wall_p, wall_rho, wall_ghost_v) = (&self.wall_p, &self.wall_rho, &self.wall_ghost_v);
         let m = self.mass;
         let h = kernel.h();
@@ -613,17 +652,21 @@ impl<const D: usize> Sph<D> {
             });
             (a, dr, on_body, torque)
         };
-        type Out<const D: usize> = ([f64; D], f64, [f64; D], [f64; 3]);
-        let out: Vec<Out<D>> = if params.parallel {
+        if params.parallel {
             (0..nf).into_par_iter().map(fluid).collect()
         } else {
             (0..nf).map(fluid).collect()
-        };
+        }
+    }
+
+    /// Stores the rates and sums the load on the rigid body (in fluid index order),
+    /// setting the body's load and acceleration.
+    fn store_rates(&mut self, per_fluid: Vec<FluidRates<D>>) -> BodyLoad<D> {
         let mut load = BodyLoad {
             force_n: [0.0; D],
             torque_nm: [0.0; 3],
         };
-        for (i, (a, d, f, tq)) in out.into_iter().enumerate() {
+        for (i, (a, d, f, tq)) in per_fluid.into_iter().enumerate() {
             self.a[i] = a;
             self.drho[i] = d;
             for k in 0..D {
@@ -639,8 +682,7 @@ impl<const D: usize> Sph<D> {
                 b.a_mps2[k] = (b.external_force_n[k] + load.force_n[k]) / b.mass_kg;
             }
         }
-        self.rates_fresh = true;
-        Ok(load)
+        load
     }
 
     /// The adaptive time step for the current state and rates, s.

@@ -1,0 +1,449 @@
+//! Canal scenes (a `[labyrinth]` table): the lumped canals, otoconia and head motion a
+//! file declares, and only those. Every table rejects unknown keys, naming them.
+//!
+//! ```toml
+//! [scene]
+//! name = "epley-right-posterior"
+//! description = "Epley maneuver for right posterior-canal canalithiasis"
+//! duration_s = 60            # default: the motion's duration
+//! dt_s = 0.001               # integrator step, s (default 0.001)
+//! output_every_s = 0.01      # default 0.01
+//! integrator = "exponential" # exponential (default, L-stable) | tr-bdf2 | rk4
+//! threshold_pl = 30          # response threshold for latency/duration, pL (default 30)
+//!
+//! [labyrinth]
+//! canals = ["right-posterior", "right-horizontal", "right-anterior"]  # or "right", "left", "both"
+//!
+//! [cupula]                   # optional; the lumped volume model
+//! long_time_constant_s = 5
+//! short_time_constant_s = 0.00376   # default: rho a^2 / (8 mu) of the duct
+//!
+//! [endolymph]                # optional
+//! density_kg_m3 = 1000
+//! viscosity_pa_s = 0.00085
+//!
+//! [[otoconia]]               # zero or more
+//! canal = "right-posterior"
+//! radius_um = 7.5
+//! at = "lowest"              # lowest | cupula | middle | end, or s_mm = 2.0
+//! count = 1                  # identical otoconia at the same place
+//! attached = false           # true: stuck to the cupula (cupulolithiasis)
+//!
+//! [motion]                   # see `motion::spec` (maneuver, profile, keyframes,
+//! kind = "maneuver"          # omega-csv) or kind = "recording" (vestib replay)
+//! name = "epley"
+//! side = "right"
+//! ```
+
+use crate::cupula::CupulaParams;
+use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
+use crate::integrate::IntegratorKind;
+use crate::math::Vector;
+use crate::motion::{HeadMotion, MotionSpec};
+use crate::otoconia::{Fluid, Location, OtoconiumParams};
+use crate::simulation::{OtoconiumSpec, SimulationSetup};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+use super::{RawCanalScene, SceneError, SceneFile};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLabyrinth {
+    canals: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCupula {
+    #[serde(default)]
+    model: Option<String>,
+    long_time_constant_s: Option<f64>,
+    short_time_constant_s: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawEndolymph {
+    density_kg_m3: Option<f64>,
+    viscosity_pa_s: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawOtoconium {
+    canal: String,
+    radius_um: f64,
+    density_kg_m3: Option<f64>,
+    at: Option<String>,
+    s_mm: Option<f64>,
+    count: Option<usize>,
+    #[serde(default)]
+    attached: bool,
+}
+
+/// A recording named by a scene's `[motion] kind = "recording"`, replayed by the host.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingRef {
+    pub kind: String,
+    /// Path relative to the scene file.
+    pub path: PathBuf,
+    /// Head-motion method (`auto`, `tilt`, `fusion`, `pendulum`). Default auto.
+    #[serde(default)]
+    pub method: Option<String>,
+    /// Sensor axes onto the head frame, `+x,-z,+y` style.
+    #[serde(default)]
+    pub placement: Option<String>,
+}
+
+/// What drives the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneMotion {
+    Spec(MotionSpec),
+    Recording(RecordingRef),
+}
+
+/// Where an otoconium starts, before the head's initial posture is known.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StartAt {
+    /// The canal's lowest point in the head's initial posture.
+    Lowest,
+    Cupula,
+    Middle,
+    End,
+    ArcLength(f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OtoconiumDecl {
+    pub canal: CanalId,
+    pub params: OtoconiumParams,
+    pub at: StartAt,
+    pub attached: bool,
+}
+
+/// A parsed scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub description: String,
+    pub source: PathBuf,
+    pub canals: Vec<CanalId>,
+    pub cupula: CupulaParams,
+    pub fluid: Fluid,
+    pub otoconia: Vec<OtoconiumDecl>,
+    pub integrator: IntegratorKind,
+    pub dt_s: f64,
+    pub output_every_s: f64,
+    pub duration_s: Option<f64>,
+    pub threshold_pl: f64,
+    pub motion: SceneMotion,
+}
+
+const CANAL_CHOICES: &str = "left-anterior, left-horizontal, left-posterior, right-anterior, \
+     right-horizontal, right-posterior, or left, right, both";
+
+impl Scene {
+    /// Reads a canal scene file (an error names the file, and says so if the file is
+    /// another kind of scene).
+    pub fn from_file(path: &Path) -> Result<Self, SceneError> {
+        SceneFile::from_file(path)?.into_canal()
+    }
+
+    /// Parses canal-scene text; `path` names it in errors and anchors relative paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, SceneError> {
+        SceneFile::from_toml(text, path)?.into_canal()
+    }
+
+    /// The scene from its parsed tables, in the order a reader checks them: the canals,
+    /// the cupula and endolymph, the otoconia, the time stepping, the motion.
+    pub(super) fn from_raw(raw: RawCanalScene, path: &Path) -> Result<Self, SceneError> {
+        let err = |message: String| SceneError {
+            path: path.to_path_buf(),
+            message,
+        };
+        let canals = declared_canals(&raw.labyrinth).map_err(err)?;
+        let (cupula, fluid) =
+            cupula_and_fluid(raw.cupula.as_ref(), raw.endolymph.as_ref()).map_err(err)?;
+        let otoconia = otoconia(&raw.otoconia, &canals, &fluid).map_err(err)?;
+        let meta = &raw.meta;
+        let dt_s = meta.dt_s.unwrap_or(1e-3);
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
+            return Err(err(format!(
+                "[scene] dt_s = {dt_s}: use a step in (0, 1] s"
+            )));
+        }
+        let output_every_s = meta.output_every_s.unwrap_or(0.01).max(dt_s);
+        if let Some(d) = meta.duration_s {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(err(format!(
+                    "[scene] duration_s = {d}: use a positive number of seconds"
+                )));
+            }
+        }
+        let motion = scene_motion(raw.motion, path).map_err(err)?;
+        Ok(Scene {
+            name: raw.head.name,
+            description: raw.head.description,
+            source: path.to_path_buf(),
+            canals,
+            cupula,
+            fluid,
+            otoconia,
+            integrator: meta.integrator.unwrap_or_default(),
+            dt_s,
+            output_every_s,
+            duration_s: meta.duration_s,
+            // Squires et al. 2004: ~30 pL of cupula volume displacement, ~2 deg/s of
+            // nystagmus, is about the perception threshold.
+            threshold_pl: meta.threshold_pl.unwrap_or(30.0),
+            motion,
+        })
+    }
+
+    /// The motion of a scene that names one (not a recording).
+    pub fn build_motion(&self) -> Result<Box<dyn HeadMotion>, SceneError> {
+        let err = |message: String| SceneError {
+            path: self.source.clone(),
+            message,
+        };
+        match &self.motion {
+            SceneMotion::Spec(s) => s
+                .build(self.source.parent().unwrap_or(Path::new(".")))
+                .map_err(|e| err(format!("[motion]: {e}"))),
+            SceneMotion::Recording(r) => Err(err(format!(
+                "[motion] is the recording {}: run it with `vestib replay` or `vestib simulate` (the host reads recordings)",
+                r.path.display()
+            ))),
+        }
+    }
+
+    /// The simulation setup for a given motion: otoconia placed in the head's initial
+    /// posture.
+    pub fn setup(&self, motion: &dyn HeadMotion) -> SimulationSetup {
+        let dims = CanalDimensions::default();
+        let lab = Labyrinth::new(dims);
+        let g0 = -motion.state(0.0).specific_force_mps2;
+        let otoconia = self
+            .otoconia
+            .iter()
+            .map(|o| {
+                let c = lab.canal(o.canal);
+                let s_m = match o.at {
+                    StartAt::Lowest => lowest_point(&lab, o.canal, g0),
+                    StartAt::Cupula => 0.0,
+                    StartAt::Middle => 0.5 * c.length_m(),
+                    StartAt::End => c.length_m() * 0.999,
+                    StartAt::ArcLength(s) => s,
+                };
+                OtoconiumSpec {
+                    params: o.params,
+                    start: Location::Canal {
+                        canal: o.canal,
+                        s_m,
+                    },
+                    attached: o.attached,
+                }
+            })
+            .collect();
+        SimulationSetup {
+            canals: self.canals.clone(),
+            cupula: self.cupula,
+            dims,
+            fluid: self.fluid,
+            otoconia,
+            integrator: self.integrator,
+            dt_s: self.dt_s,
+            duration_s: self.duration_s.unwrap_or_else(|| motion.duration_s()),
+            output_every_s: self.output_every_s,
+        }
+    }
+}
+
+/// Arc length of a canal's lowest point (furthest along gravity `g`), m; without
+/// gravity there is none, and the middle of the canal is used.
+pub fn lowest_point(lab: &Labyrinth, canal: CanalId, g: Vector) -> f64 {
+    let c = lab.canal(canal);
+    if g.dot(&g) < 1e-12 {
+        return 0.5 * c.length_m();
+    }
+    let n = 2000;
+    (0..=n)
+        .map(|i| c.length_m() * i as f64 / n as f64)
+        .max_by(|a, b| c.position(*a).dot(&g).total_cmp(&c.position(*b).dot(&g)))
+        .unwrap_or(0.0)
+}
+
+/// The canals `[labyrinth] canals` declares, each once, in the order given.
+fn declared_canals(lab: &RawLabyrinth) -> Result<Vec<CanalId>, String> {
+    let err = |m: String| m;
+    let mut canals = Vec::new();
+    for c in &lab.canals {
+        let add: Vec<CanalId> = match c.as_str() {
+            "both" => CanalId::ALL.to_vec(),
+            "left" => CanalId::ALL[..3].to_vec(),
+            "right" => CanalId::ALL[3..].to_vec(),
+            name => vec![CanalId::parse(name).ok_or_else(|| {
+                err(format!(
+                    "[labyrinth] canals: `{name}` is not a canal; use {CANAL_CHOICES}"
+                ))
+            })?],
+        };
+        for id in add {
+            if !canals.contains(&id) {
+                canals.push(id);
+            }
+        }
+    }
+    if canals.is_empty() {
+        return Err(err(format!(
+            "[labyrinth] canals is empty: declare at least one of {CANAL_CHOICES}"
+        )));
+    }
+    Ok(canals)
+}
+
+/// The cupula and endolymph of `[cupula]` and `[endolymph]` (defaults where absent).
+fn cupula_and_fluid(
+    cup: Option<&RawCupula>,
+    endolymph: Option<&RawEndolymph>,
+) -> Result<(CupulaParams, Fluid), String> {
+    let err = |m: String| m;
+    let mut cupula = CupulaParams::default();
+    if let Some(c) = cup {
+        if let Some(m) = &c.model {
+            if m != "lumped" {
+                return Err(err(format!("[cupula] model = \"{m}\": the only model is \"lumped\" (volume form of the torsion pendulum)")));
+            }
+        }
+        if let Some(t) = c.long_time_constant_s {
+            cupula.long_time_constant_s = t;
+        }
+        if let Some(t) = c.short_time_constant_s {
+            cupula.short_time_constant_override_s = Some(t);
+        }
+    }
+    let mut fluid = Fluid::default();
+    if let Some(e) = endolymph {
+        if let Some(d) = e.density_kg_m3 {
+            fluid.density_kg_m3 = d;
+            cupula.density_kg_m3 = d;
+        }
+        if let Some(v) = e.viscosity_pa_s {
+            fluid.viscosity_pa_s = v;
+            cupula.viscosity_pa_s = v;
+        }
+    }
+    cupula
+        .validate()
+        .map_err(|e| err(format!("[cupula]/[endolymph]: {e}")))?;
+    Ok((cupula, fluid))
+}
+
+/// The otoconia of the `[[otoconia]]` tables (each `count` times), in declared canals.
+fn otoconia(
+    raw: &[RawOtoconium],
+    canals: &[CanalId],
+    fluid: &Fluid,
+) -> Result<Vec<OtoconiumDecl>, String> {
+    let err = |m: String| m;
+    let dims = CanalDimensions::default();
+    let mut otoconia = Vec::new();
+    for (i, o) in raw.iter().enumerate() {
+        let here = format!("[[otoconia]] #{}", i + 1);
+        let canal = CanalId::parse(&o.canal).ok_or_else(|| {
+            err(format!(
+                "{here}: canal = \"{}\" is not a canal; use one of {CANAL_CHOICES}",
+                o.canal
+            ))
+        })?;
+        if !canals.contains(&canal) {
+            return Err(err(format!(
+                "{here} is in the {canal} canal, which [labyrinth] canals does not declare; add \"{canal}\" there"
+            )));
+        }
+        if !(o.radius_um.is_finite() && o.radius_um > 0.0) {
+            return Err(err(format!(
+                "{here}: radius_um = {} must be a positive number of micrometres",
+                o.radius_um
+            )));
+        }
+        let at = match (o.at.as_deref(), o.s_mm) {
+            (Some(_), Some(_)) => {
+                return Err(err(format!("{here}: give either `at` or `s_mm`, not both")))
+            }
+            (None, Some(s)) if s >= 0.0 && s * 1e-3 <= dims.length_m() => {
+                StartAt::ArcLength(s * 1e-3)
+            }
+            (None, Some(s)) => {
+                return Err(err(format!(
+                    "{here}: s_mm = {s} is outside the canal (0 to {:.2} mm from the cupula)",
+                    dims.length_m() * 1e3
+                )))
+            }
+            (None | Some("lowest"), None) => StartAt::Lowest,
+            (Some("cupula"), None) => StartAt::Cupula,
+            (Some("middle"), None) => StartAt::Middle,
+            (Some("end"), None) => StartAt::End,
+            (Some(other), None) => {
+                return Err(err(format!(
+                    "{here}: at = \"{other}\": use lowest, cupula, middle or end (or s_mm)"
+                )))
+            }
+        };
+        if o.attached && !matches!(at, StartAt::Cupula) && o.at.is_some() {
+            return Err(err(format!("{here}: an attached otoconium sits on the cupula; drop `at` or use at = \"cupula\"")));
+        }
+        let params = OtoconiumParams {
+            radius_m: o.radius_um * 1e-6,
+            density_kg_m3: o
+                .density_kg_m3
+                .unwrap_or(crate::constants::OTOCONIA_DENSITY_KG_M3),
+        };
+        if params.density_kg_m3 <= fluid.density_kg_m3 {
+            return Err(err(format!("{here}: density_kg_m3 = {} must exceed the endolymph's {} for the otoconium to sink", params.density_kg_m3, fluid.density_kg_m3)));
+        }
+        let at = if o.attached { StartAt::Cupula } else { at };
+        let count = o.count.unwrap_or(1);
+        if count == 0 || count > 1000 {
+            return Err(err(format!("{here}: count = {count}: use 1 to 1000")));
+        }
+        for _ in 0..count {
+            otoconia.push(OtoconiumDecl {
+                canal,
+                params,
+                at,
+                attached: o.attached,
+            });
+        }
+    }
+    Ok(otoconia)
+}
+
+/// The `[motion]` table: a recording for the host, or a motion spec.
+fn scene_motion(table: toml::Table, path: &Path) -> Result<SceneMotion, String> {
+    let err = |m: String| m;
+    let kind = table.get("kind").and_then(|k| k.as_str()).unwrap_or("");
+    let motion = if kind == "recording" {
+        let r: RecordingRef = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| err(format!("[motion]: {}", e.message())))?;
+        SceneMotion::Recording(RecordingRef {
+            path: path.parent().unwrap_or(Path::new(".")).join(&r.path),
+            ..r
+        })
+    } else {
+        let spec: MotionSpec =
+            toml::Value::Table(table.clone())
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    err(format!(
+                "[motion]: {} (kind is one of maneuver, profile, keyframes, omega-csv, recording)",
+                e.message()
+            ))
+                })?;
+        SceneMotion::Spec(spec)
+    };
+    Ok(motion)
+}

@@ -1,0 +1,271 @@
+//! Scene files: one TOML file declares one scene of one of three kinds, read once into
+//! a [`SceneFile`]:
+//!
+//! | kind | its table | what runs |
+//! |---|---|---|
+//! | canal ([`canal`]) | `[labyrinth]` (with `[motion]`) | the lumped canals and otoconia under a head motion |
+//! | free vibration ([`modal`]) | `[modal]` | the cupula's natural frequencies and modes |
+//! | SPH ([`sph`]) | `[sph]` | endolymph flow by SPH on a case with a reference |
+//!
+//! Every kind shares the `[scene]` head ([`SceneHead`]: `name`, `description`); a canal
+//! scene's `[scene]` also sets its time stepping. The kind is the one of those three
+//! tables that is present; a file with none or several is an error that names the file
+//! and the kinds.
+
+pub mod canal;
+pub mod modal;
+pub mod sph;
+
+pub use canal::{lowest_point, OtoconiumDecl, RecordingRef, Scene, SceneMotion, StartAt};
+pub use modal::{ModalScene, ModalSpec};
+pub use sph::{SphScene, SphSpec};
+
+use crate::integrate::IntegratorKind;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The `[scene]` keys every kind of scene has.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneHead {
+    /// Short name; default output folders are `<name>-out`.
+    pub name: String,
+    /// One line for reports (may be empty).
+    pub description: String,
+}
+
+/// A scene file of any kind.
+#[derive(Clone, Debug)]
+pub enum SceneFile {
+    /// Lumped canals under a head motion (`[labyrinth]`).
+    Canal(Scene),
+    /// Cupula free vibration (`[modal]`).
+    Modal(ModalScene),
+    /// SPH endolymph flow (`[sph]`); boxed, its case is the largest of the three.
+    Sph(Box<SphScene>),
+}
+
+/// A scene that cannot be used: the file, where in it and what to do.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[error("{}: {message}", path.display())]
+pub struct SceneError {
+    /// The scene file.
+    pub path: PathBuf,
+    /// What is wrong (with the line or table) and the fix.
+    pub message: String,
+}
+
+/// The `[scene]` table: the shared head and a canal scene's time stepping.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMeta {
+    name: String,
+    #[serde(default)]
+    description: String,
+    duration_s: Option<f64>,
+    dt_s: Option<f64>,
+    output_every_s: Option<f64>,
+    integrator: Option<IntegratorKind>,
+    threshold_pl: Option<f64>,
+}
+
+impl RawMeta {
+    /// The head and the canal-only keys.
+    fn split(self) -> (SceneHead, RawCanalMeta) {
+        (
+            SceneHead {
+                name: self.name,
+                description: self.description,
+            },
+            RawCanalMeta {
+                duration_s: self.duration_s,
+                dt_s: self.dt_s,
+                output_every_s: self.output_every_s,
+                integrator: self.integrator,
+                threshold_pl: self.threshold_pl,
+            },
+        )
+    }
+}
+
+/// The `[scene]` keys only a canal scene reads.
+struct RawCanalMeta {
+    duration_s: Option<f64>,
+    dt_s: Option<f64>,
+    output_every_s: Option<f64>,
+    integrator: Option<IntegratorKind>,
+    threshold_pl: Option<f64>,
+}
+
+impl RawCanalMeta {
+    /// The keys that are set, as written in the file.
+    fn keys(&self) -> Vec<&'static str> {
+        let set = [
+            ("duration_s", self.duration_s.is_some()),
+            ("dt_s", self.dt_s.is_some()),
+            ("output_every_s", self.output_every_s.is_some()),
+            ("integrator", self.integrator.is_some()),
+            ("threshold_pl", self.threshold_pl.is_some()),
+        ];
+        set.iter().filter(|(_, s)| *s).map(|(k, _)| *k).collect()
+    }
+}
+
+/// Every table any kind of scene may have, read in one pass (so that errors keep
+/// their line numbers).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    scene: RawMeta,
+    labyrinth: Option<canal::RawLabyrinth>,
+    cupula: Option<canal::RawCupula>,
+    endolymph: Option<canal::RawEndolymph>,
+    #[serde(default)]
+    otoconia: Vec<canal::RawOtoconium>,
+    motion: Option<toml::Table>,
+    modal: Option<ModalSpec>,
+    sph: Option<SphSpec>,
+}
+
+/// A canal scene's tables.
+struct RawCanalScene {
+    head: SceneHead,
+    meta: RawCanalMeta,
+    labyrinth: canal::RawLabyrinth,
+    cupula: Option<canal::RawCupula>,
+    endolymph: Option<canal::RawEndolymph>,
+    otoconia: Vec<canal::RawOtoconium>,
+    motion: toml::Table,
+}
+
+const KINDS: &str = "a scene declares exactly one of [labyrinth] (canals under a head \
+     motion, with [motion]), [modal] (cupula free vibration) or [sph] (SPH flow)";
+
+impl SceneFile {
+    /// Reads and parses a scene file.
+    pub fn from_file(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            path: path.to_path_buf(),
+            message: format!("cannot read the scene: {e}"),
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses scene text once and builds the scene of the kind it declares; `path` names
+    /// it in errors and anchors relative paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, SceneError> {
+        let err = |message: String| SceneError {
+            path: path.to_path_buf(),
+            message,
+        };
+        let raw: RawFile = toml::from_str(text).map_err(|e| err(toml_message(text, &e)))?;
+        let (head, meta) = raw.scene.split();
+        match (raw.labyrinth, raw.modal, raw.sph) {
+            (Some(labyrinth), None, None) => {
+                let motion = raw.motion.ok_or_else(|| {
+                    err("[motion] is missing: a canal scene needs a head motion \
+                         (see `motion::spec`)"
+                        .into())
+                })?;
+                let canal = RawCanalScene {
+                    head,
+                    meta,
+                    labyrinth,
+                    cupula: raw.cupula,
+                    endolymph: raw.endolymph,
+                    otoconia: raw.otoconia,
+                    motion,
+                };
+                Scene::from_raw(canal, path).map(SceneFile::Canal)
+            }
+            (None, modal, sph) if modal.is_some() != sph.is_some() => {
+                let (kind, table) = if modal.is_some() {
+                    ("free-vibration", "[modal]")
+                } else {
+                    ("SPH", "[sph]")
+                };
+                let mut foreign: Vec<String> =
+                    meta.keys().iter().map(|k| format!("[scene] {k}")).collect();
+                for (name, present) in [
+                    ("[cupula]", raw.cupula.is_some()),
+                    ("[endolymph]", raw.endolymph.is_some()),
+                    ("[[otoconia]]", !raw.otoconia.is_empty()),
+                    ("[motion]", raw.motion.is_some()),
+                ] {
+                    if present {
+                        foreign.push(name.into());
+                    }
+                }
+                if !foreign.is_empty() {
+                    return Err(err(format!(
+                        "{} belong(s) to canal scenes: a {kind} scene reads [scene] name and \
+                         description and {table}; remove them",
+                        foreign.join(", ")
+                    )));
+                }
+                match (modal, sph) {
+                    (Some(m), _) => ModalScene::new(head, m, path).map(SceneFile::Modal),
+                    (_, Some(s)) => {
+                        SphScene::new(head, s, path).map(|s| SceneFile::Sph(Box::new(s)))
+                    }
+                    _ => unreachable!("exactly one of the two is present"),
+                }
+            }
+            (l, m, s) => {
+                let present: Vec<&str> = [
+                    ("[labyrinth]", l.is_some()),
+                    ("[modal]", m.is_some()),
+                    ("[sph]", s.is_some()),
+                ]
+                .iter()
+                .filter(|(_, p)| *p)
+                .map(|(t, _)| *t)
+                .collect();
+                Err(err(if present.is_empty() {
+                    format!("{KINDS}; this file has none of them")
+                } else {
+                    format!("{KINDS}; this file has {}", present.join(" and "))
+                }))
+            }
+        }
+    }
+
+    /// The shared head (name and description).
+    pub fn head(&self) -> SceneHead {
+        match self {
+            SceneFile::Canal(s) => SceneHead {
+                name: s.name.clone(),
+                description: s.description.clone(),
+            },
+            SceneFile::Modal(m) => m.head.clone(),
+            SceneFile::Sph(s) => s.head.clone(),
+        }
+    }
+
+    /// The canal scene, or an error saying which kind the file is instead.
+    pub fn into_canal(self) -> Result<Scene, SceneError> {
+        let (path, kind) = match self {
+            SceneFile::Canal(s) => return Ok(s),
+            SceneFile::Modal(m) => (m.source, "a free-vibration ([modal])"),
+            SceneFile::Sph(s) => (s.source, "an SPH ([sph])"),
+        };
+        Err(SceneError {
+            path,
+            message: format!(
+                "this is {kind} scene, not a canal scene ([labyrinth]): run it with \
+                 `vestib simulate`"
+            ),
+        })
+    }
+}
+
+/// toml's message with the line it points at.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {}", e.message())
+        }
+        None => e.message().to_string(),
+    }
+}
