@@ -17,7 +17,7 @@ use crate::math::{nlerp, UnitQuat, Vector};
 use crate::motion::kinematics::up_in_head;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::Event;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneError};
 use crate::simulation::{SimError, StepDrive, Stepper};
 use std::path::Path;
 
@@ -75,8 +75,8 @@ fn head_state(t_s: f64, q: &UnitQuat, omega: Vector, alpha: Vector) -> HeadState
 impl LiveCanals {
     /// The canals, cupula, fluid, otoconia and integrator of a scene file (its motion,
     /// if any, is not used).
-    pub fn from_scene_file(path: &Path) -> Result<Self, String> {
-        let scene = Scene::from_file(path).map_err(|e| e.to_string())?;
+    pub fn from_scene_file(path: &Path) -> Result<Self, SceneError> {
+        let scene = Scene::from_file(path)?;
         Ok(Self::from_scene(scene))
     }
 

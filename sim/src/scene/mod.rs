@@ -269,3 +269,60 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
         None => e.message().to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<SceneFile, SceneError> {
+        SceneFile::from_toml(text, Path::new("kind.toml"))
+    }
+
+    #[test]
+    fn the_kind_is_the_one_table_present_and_errors_name_the_file_and_the_kinds() {
+        let sph = "[scene]\nname = \"s\"\n[sph]\ncase = \"poiseuille-2d\"\nparticles_across = 8\n\
+                   width_mm = 0.32\nu_max_mm_s = 1\nt_end_over_tau = 0.1\n";
+        assert!(matches!(parse(sph), Ok(SceneFile::Sph(_))));
+        let modal =
+            "[scene]\nname = \"m\"\ndescription = \"d\"\n[modal]\ngeometry = \"cupula-2d\"\n";
+        let m = parse(modal).unwrap();
+        assert_eq!(m.head().description, "d");
+        let e = m.into_canal().unwrap_err().to_string();
+        assert!(e.starts_with("kind.toml: this is a free-vibration"), "{e}");
+        let canal = "[scene]\nname = \"c\"\n[labyrinth]\ncanals = [\"both\"]\n[motion]\n\
+                     kind = \"keyframes\"\nkeys = [ { t_s = 0 }, { t_s = 1 } ]\n";
+        assert!(matches!(parse(canal), Ok(SceneFile::Canal(_))));
+
+        let none = parse("[scene]\nname = \"x\"\n").unwrap_err().to_string();
+        assert!(
+            none.starts_with("kind.toml: a scene declares exactly one of [labyrinth]")
+                && none.ends_with("this file has none of them"),
+            "{none}"
+        );
+        let both = parse(&format!("{modal}[sph]\ncase = \"poiseuille-2d\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(both.ends_with("this file has [modal] and [sph]"), "{both}");
+        // Canal-only tables and [scene] keys in another kind are named.
+        let e = parse(&modal.replace("description = \"d\"", "dt_s = 0.1"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[scene] dt_s belong(s) to canal scenes"), "{e}");
+        let e = parse(&format!("{sph}[motion]\nkind = \"keyframes\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[motion] belong(s) to canal scenes"), "{e}");
+        let e = parse("[scene]\nname = \"c\"\n[labyrinth]\ncanals = [\"both\"]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[motion] is missing"), "{e}");
+        // One parse keeps toml's line numbers.
+        let e = parse("[scene]\nname = \"x\"\n\n[sph]\ncase = \"poiseuille-2d\"\nspeed = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 6") && e.contains("unknown field `speed`"),
+            "{e}"
+        );
+    }
+}
