@@ -24,17 +24,27 @@
 //!   ([`sph::cases`]; thesis Contributions I-III);
 //! - [`constants`]: physical constants with their sources.
 
+#![warn(missing_docs)]
+
 pub mod constants;
+// Documented module by module (issue 14): the modules marked `allow(missing_docs)`
+// (here and in `motion`, `modal`, `sph`) still have undocumented public items.
+#[allow(missing_docs)]
 pub mod cupula;
+#[allow(missing_docs)]
 pub mod geometry;
+#[allow(missing_docs)]
 pub mod integrate;
 pub mod live;
 pub mod math;
 /// Cupula free vibration: FEM modal analysis (thesis Contributions IV-V).
 pub mod modal;
 pub mod motion;
+#[allow(missing_docs)]
 pub mod otoconia;
 pub mod scene;
+#[allow(missing_docs)]
 pub mod simulation;
 pub mod sph;
+#[allow(missing_docs)]
 pub mod summary;

@@ -80,6 +80,7 @@ impl LiveCanals {
         Ok(Self::from_scene(scene))
     }
 
+    /// The canals of a parsed scene (its motion, if any, is not used).
     pub fn from_scene(scene: Scene) -> Self {
         Self {
             scene,

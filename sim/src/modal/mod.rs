@@ -12,14 +12,19 @@
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
 
 pub mod compare;
+// Documented module by module (issue 14); these still have undocumented items.
+#[allow(missing_docs)]
 pub mod eigen;
 pub mod fem;
 pub mod geometry;
 pub mod material;
 pub mod mesh;
+#[allow(missing_docs)]
 pub mod nnrpim;
+#[allow(missing_docs)]
 pub mod rpim;
 pub mod sparse;
+#[allow(missing_docs)]
 pub mod voronoi;
 
 #[cfg(test)]
@@ -36,21 +41,47 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq)]
 pub enum ModalError {
     /// An element has (near) zero or negative area/volume.
-    DegenerateElement { element: usize, measure: f64 },
+    DegenerateElement {
+        /// The element's index.
+        element: usize,
+        /// Its area (2D, m^2) or volume (3D, m^3).
+        measure: f64,
+    },
     /// An element's region has no material.
     MissingMaterial {
+        /// The element's index.
         element: usize,
+        /// Its region (material index).
         region: usize,
+        /// How many materials were given.
         n_materials: usize,
     },
     /// A material is unphysical.
-    InvalidMaterial { region: usize },
+    InvalidMaterial {
+        /// The material's index.
+        region: usize,
+    },
     /// Mesh arrays disagree in length or reference missing nodes.
-    MeshInconsistent { what: &'static str },
+    MeshInconsistent {
+        /// Which arrays disagree.
+        what: &'static str,
+    },
     /// A triplet lies outside the matrix.
-    IndexOutOfRange { row: usize, col: usize, n: usize },
+    IndexOutOfRange {
+        /// The triplet's row.
+        row: usize,
+        /// The triplet's column.
+        col: usize,
+        /// The matrix size.
+        n: usize,
+    },
     /// A triplet value is NaN or infinite.
-    NonFinite { row: usize, col: usize },
+    NonFinite {
+        /// The triplet's row.
+        row: usize,
+        /// The triplet's column.
+        col: usize,
+    },
     /// Every DOF is clamped.
     NoFreeDofs,
     /// The sparse matrix could not be allocated.

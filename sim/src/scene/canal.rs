@@ -86,6 +86,7 @@ pub(super) struct RawOtoconium {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordingRef {
+    /// Always `recording` (the `[motion]` tag).
     pub kind: String,
     /// Path relative to the scene file.
     pub path: PathBuf,
@@ -100,7 +101,9 @@ pub struct RecordingRef {
 /// What drives the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SceneMotion {
+    /// A motion the simulator builds (maneuver, profile, keyframes, omega CSV).
     Spec(MotionSpec),
+    /// A recording the host reads and turns into head motion.
     Recording(RecordingRef),
 }
 
@@ -109,35 +112,57 @@ pub enum SceneMotion {
 pub enum StartAt {
     /// The canal's lowest point in the head's initial posture.
     Lowest,
+    /// On the cupula (s = 0).
     Cupula,
+    /// Half way along the canal.
     Middle,
+    /// Just before the non-ampullary end.
     End,
+    /// At this arc length from the cupula, m.
     ArcLength(f64),
 }
 
+/// One otoconium as a scene declares it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OtoconiumDecl {
+    /// The canal it starts in.
     pub canal: CanalId,
+    /// Radius and density.
     pub params: OtoconiumParams,
+    /// Where in the canal it starts.
     pub at: StartAt,
+    /// Stuck to the cupula (cupulolithiasis).
     pub attached: bool,
 }
 
-/// A parsed scene.
+/// A parsed canal scene.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// `[scene] name`.
     pub name: String,
+    /// `[scene] description` (may be empty).
     pub description: String,
+    /// The file it was read from (anchors relative paths).
     pub source: PathBuf,
+    /// The canals simulated, each once.
     pub canals: Vec<CanalId>,
+    /// The lumped cupula model.
     pub cupula: CupulaParams,
+    /// The endolymph.
     pub fluid: Fluid,
+    /// The declared otoconia (`count` copies each).
     pub otoconia: Vec<OtoconiumDecl>,
+    /// The integrator of the cupula-endolymph system.
     pub integrator: IntegratorKind,
+    /// Time step, s.
     pub dt_s: f64,
+    /// Output interval, s (at least one step).
     pub output_every_s: f64,
+    /// End time, s (default: the motion's duration).
     pub duration_s: Option<f64>,
+    /// Response threshold for latency and duration, pL.
     pub threshold_pl: f64,
+    /// What drives the scene.
     pub motion: SceneMotion,
 }
 

@@ -94,7 +94,7 @@ pub struct SphSpec {
     pub profile: Option<String>,
     /// End time, s (instead of `t_end_over_tau`).
     pub t_end_s: Option<f64>,
-    /// `profile-canal`: ampulla radius, mm (default: [`CanalDimensions`]).
+    /// `profile-canal`: ampulla radius, mm (default: [`crate::geometry::CanalDimensions`]).
     pub ampulla_radius_mm: Option<f64>,
     /// `profile-canal`: taper length from the ampulla to the duct, mm.
     pub ampulla_length_mm: Option<f64>,

@@ -15,22 +15,38 @@ use crate::sph::torus::Torus;
 /// The SPH validation cases, each with its analytic or reduced reference.
 #[derive(Clone, Debug)]
 pub enum Case {
+    /// `poiseuille-2d`: start-up of the plane Poiseuille flow (series solution).
     Channel(Channel),
+    /// `spinup-torus`: the torus after an angular velocity step (Bessel series).
     Torus {
+        /// The canal torus.
         torus: Torus,
+        /// The step, rad/s.
         omega_rad_s: f64,
+        /// Turning walls and fluid at rest instead of the rotating frame.
         inertial: bool,
     },
+    /// `profile-torus`: the torus under the thesis' profile (reduced axisymmetric model).
     Profile {
+        /// The canal torus.
         torus: Torus,
+        /// The head's angular velocity profile.
         profile: Profile,
     },
+    /// `profile-canal`: the canal ring with its ampulla sealed by the cupula (lumped
+    /// model on the same ring).
     Canal {
+        /// The ring and its ampulla.
         canal: Canal,
+        /// The head's angular velocity profile.
         profile: Profile,
+        /// The cupula's lumped parameters (its stiffness seals the ampulla).
         cupula: CupulaParams,
+        /// Where the cupula's force acts.
         gauge: Gauge,
     },
+    /// `otoconium-settling`: a sphere settling on a sealed tube's axis (wall-corrected
+    /// Stokes).
     Settling(Settling),
 }
 
