@@ -52,7 +52,7 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
             .unwrap()
             .push(w.map(|w| w.to_degrees() + 0.5 + rng.gen_range(-0.35..0.35)));
     }
-    let (motion, run) = vestib::sim_commands::recording_motion(
+    let (motion, run) = vestib::motion::sampled_motion(
         &rec,
         Method::Fusion,
         &CalibrationOverrides::default(),

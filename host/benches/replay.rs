@@ -53,9 +53,8 @@ fn main() {
     let (mut fusion_only, mut full) = (Vec::new(), Vec::new());
     for _ in 0..7 {
         let t = Instant::now();
-        let (motion, _) = black_box(
-            vestib::sim_commands::recording_motion(&rec, Method::Fusion, &o, None).unwrap(),
-        );
+        let (motion, _) =
+            black_box(vestib::motion::sampled_motion(&rec, Method::Fusion, &o, None).unwrap());
         fusion_only.push(t.elapsed().as_secs_f64());
         let setup = SimulationSetup {
             canals: CanalId::ALL.to_vec(),

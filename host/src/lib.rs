@@ -23,23 +23,13 @@ pub mod choice;
 pub mod cli;
 pub mod clock;
 pub mod commands;
-pub mod modal_commands;
-pub mod modal_output;
-pub mod modal_plot;
 pub mod motion;
 pub mod output;
 pub mod recording;
+pub mod replay;
 pub mod serial;
-pub mod sim_commands;
-pub mod sim_output;
-pub mod sph_commands;
 pub mod study;
 pub mod synth;
 pub mod table;
 #[cfg(any(test, feature = "testdata"))]
 pub mod testdata;
-pub mod tone;
-pub mod vtk;
-
-// Until the simulation outputs move into `output/`: their old paths.
-pub use output::plot;

@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 pub mod constants;
+pub mod convergence;
 // Documented module by module (issue 14): the modules marked `allow(missing_docs)`
 // (here and in `motion`, `modal`, `sph`) still have undocumented public items.
 #[allow(missing_docs)]

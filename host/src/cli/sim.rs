@@ -1,6 +1,6 @@
 //! The flags of the simulation commands (`simulate`, `replay`, `convergence`, `tone`).
 
-use super::recording::InputArgs;
+use super::recording::{read_options, CalibrationArgs, InputArgs};
 use super::values::*;
 use crate::motion::Method;
 use clap::Args;
@@ -41,15 +41,8 @@ pub struct ReplayArgs {
     /// fusion.
     #[arg(long, default_value = "auto", value_parser = parse_from_str::<Method>)]
     pub method: Method,
-    /// Per-axis raw reading at 0 g, overriding the file's metadata.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_offset: Option<[f64; 3]>,
-    /// Per-axis raw change per g, overriding the file's metadata.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple)]
-    pub acc_sensitivity: Option<[f64; 3]>,
-    /// Sensor axes onto the head frame, e.g. `+x,-z,+y`.
-    #[arg(long, value_name = "REMAP", allow_hyphen_values = true)]
-    pub placement: Option<String>,
+    #[command(flatten)]
+    pub calibration: CalibrationArgs,
     /// Output folder. Default: <recording stem>-replay in the current directory.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
@@ -99,4 +92,102 @@ pub struct ToneArgs {
     /// Output WAV file.
     #[arg(long, default_value = "tone.wav")]
     pub out: PathBuf,
+}
+
+impl ToneArgs {
+    /// The validated settings of `vestib tone`.
+    pub fn settings(&self) -> Result<crate::commands::tone::Tone, String> {
+        use crate::commands::tone::ToneFrequency;
+        let frequency = match (&self.from, self.frequency_hz) {
+            (Some(p), None) => ToneFrequency::Mode {
+                from: p.clone(),
+                mode: self.mode,
+            },
+            (None, Some(f)) => ToneFrequency::Hz(f),
+            (Some(_), Some(_)) => {
+                return Err("give either --from RESULT.json or --frequency-hz, not both".into())
+            }
+            (None, None) => {
+                return Err(
+                    "give --from RESULT.json (a cupula scene's modes.json) or --frequency-hz"
+                        .into(),
+                )
+            }
+        };
+        if !(self.seconds.is_finite() && self.seconds > 0.0 && self.seconds <= 3600.0) {
+            return Err(format!(
+                "--seconds {}: give a duration between 0 and 3600 s",
+                self.seconds
+            ));
+        }
+        if !(self.amplitude > 0.0 && self.amplitude <= 1.0) {
+            return Err(format!(
+                "--amplitude {}: give a fraction of full scale in (0, 1]",
+                self.amplitude
+            ));
+        }
+        Ok(crate::commands::tone::Tone {
+            frequency,
+            seconds: self.seconds,
+            amplitude: self.amplitude,
+            out: self.out.clone(),
+        })
+    }
+}
+
+impl SimulateArgs {
+    /// The validated settings of `vestib simulate`.
+    pub fn settings(&self) -> Result<crate::commands::simulate::Simulate, String> {
+        if let Some(dt) = self.dt_s {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(format!("--dt-s {dt}: give a time step > 0 s"));
+            }
+        }
+        Ok(crate::commands::simulate::Simulate {
+            scene: self.scene.clone(),
+            out: self.out.clone(),
+            dt_s: self.dt_s,
+            integrator: self.integrator,
+            json: self.json,
+            vtk_every: self.vtk_every,
+        })
+    }
+}
+
+impl ReplayArgs {
+    /// The validated settings of `vestib replay`.
+    pub fn settings(&self) -> Result<crate::commands::replay::ReplayCmd, String> {
+        Ok(crate::commands::replay::ReplayCmd {
+            file: self.file.clone(),
+            read: read_options(&self.input)?,
+            settings: crate::replay::ReplaySettings {
+                method: self.method,
+                calibration: self.calibration.overrides(&self.input),
+                scene: self.scene.clone(),
+            },
+            out: self.out.clone(),
+            json: self.json,
+        })
+    }
+}
+
+impl ConvergenceArgs {
+    /// The validated settings of `vestib convergence`.
+    pub fn settings(&self) -> Result<crate::commands::convergence::Convergence, String> {
+        if let Some(dt) = self.dt_max_s {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(format!("--dt-max-s {dt}: give a time step > 0 s"));
+            }
+        }
+        Ok(crate::commands::convergence::Convergence {
+            scene: self.scene.clone(),
+            vary: self.vary.clone(),
+            ladder: vestib_sim::convergence::Ladder {
+                integrators: self.integrator.into_iter().collect(),
+                levels: self.levels,
+                dt_max_s: self.dt_max_s,
+            },
+            out: self.out.clone(),
+        })
+    }
 }

@@ -3,18 +3,21 @@
 //! stdout; a failure is a message for the user.
 
 pub mod calibrate;
+pub mod convergence;
 pub mod counts;
 pub mod dhi;
 pub mod emulate;
 pub mod epochs;
 pub mod motion;
 pub mod ports;
+pub mod replay;
+pub mod simulate;
 pub mod stats;
 pub mod stream;
 pub mod study;
 pub mod synth;
+pub mod tone;
 
-use crate::cli::InputArgs;
 use crate::recording::{self, ReadOptions, Recording};
 use std::path::{Path, PathBuf};
 
@@ -53,27 +56,4 @@ pub fn sibling(input: &Path, suffix: &str) -> PathBuf {
         .and_then(|s| s.to_str())
         .unwrap_or("recording");
     input.with_file_name(format!("{stem}{suffix}"))
-}
-
-/// Interim, until the simulation commands take settings: [`read_recording`] with
-/// command-line input flags.
-pub fn read(path: &Path, a: &InputArgs) -> Result<Recording, String> {
-    read_recording(path, &crate::cli::read_options(a)?)
-}
-
-/// Interim, until the simulation commands take settings: the calibration flags of
-/// `replay` over the file's metadata.
-pub fn overrides(
-    input: &InputArgs,
-    acc_offset: Option<[f64; 3]>,
-    acc_sensitivity: Option<[f64; 3]>,
-    placement: &Option<String>,
-) -> crate::motion::CalibrationOverrides {
-    crate::motion::CalibrationOverrides {
-        acc_unit: input.acc_unit,
-        gyro_unit: input.gyro_unit,
-        acc_offset,
-        acc_sensitivity,
-        placement: placement.clone(),
-    }
 }

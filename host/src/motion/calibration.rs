@@ -117,6 +117,9 @@ pub enum MotionError {
         /// Its unit.
         unit: AccUnit,
     },
+    /// The estimates do not make a head motion (no samples, times that go back).
+    #[error(transparent)]
+    Sampled(#[from] vestib_sim::motion::SampledError),
     /// The six postures were not all found.
     #[error("{}: {message}", source_path.display())]
     SixPosition {

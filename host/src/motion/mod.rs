@@ -3,9 +3,11 @@
 //! [`summary`]; `crate::output::motion` writes them as CSV and plots.
 
 pub mod calibration;
+pub mod sampled;
 pub mod summary;
 
 pub use calibration::{calibration_for, CalibrationOverrides, MotionError};
+pub use sampled::sampled_motion;
 pub use summary::{summarize, MotionSummary};
 
 use crate::recording::Recording;

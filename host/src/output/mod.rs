@@ -3,14 +3,21 @@
 //! compute; these modules only format and write.
 
 pub mod cohort;
+pub mod convergence;
 pub mod counts;
 pub mod dhi;
 pub mod epochs;
+pub mod modal;
+pub mod modal_plot;
 pub mod motion;
 pub mod plot;
+pub mod sim;
+pub mod sph;
 pub mod stats;
 pub mod study;
 pub mod text_table;
+pub mod tone;
+pub mod vtk;
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +36,15 @@ pub enum OutputError {
         /// The I/O error.
         #[source]
         source: std::io::Error,
+    },
+    /// What vestib was about to write does not hold together (a bug: say how it came
+    /// about).
+    #[error("{}: {message}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is inconsistent.
+        message: String,
     },
     /// Drawing a figure failed, or its file name asks for a format vestib cannot draw.
     #[error("{}: {message}", path.display())]

@@ -24,6 +24,7 @@ pub mod nnrpim;
 #[allow(missing_docs)]
 pub mod rpim;
 pub mod sparse;
+pub mod study;
 #[allow(missing_docs)]
 pub mod voronoi;
 

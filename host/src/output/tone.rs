@@ -1,4 +1,4 @@
-//! `vestib tone`: a WAV file at a computed cupula resonance, for research on the
+//! A WAV tone at a computed cupula resonance (`vestib tone`), for research on the
 //! thesis' hypothesis (Santos 2019, Contributions IV-V) that sound at the cupula's
 //! target mode might help dislodge otoconia attached to it (cupulolithiasis). A research
 //! tool for laboratory and model experiments, not a treatment: it has not been tested on
@@ -10,32 +10,79 @@
 //! amplitude `--amplitude` of full scale, with 20 ms raised-cosine fades so it starts
 //! and ends without clicks.
 
-use crate::cli::ToneArgs;
-use crate::commands::CmdResult;
+use super::OutputError;
 use std::f64::consts::PI;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Sample rate of the written tone, Hz.
 pub const TONE_RATE_HZ: u32 = 48_000;
 /// Fade-in and fade-out length, s.
 pub const FADE_S: f64 = 0.02;
 
-/// The frequency of mode `mode` (1-based), or of the result's target mode.
-pub fn frequency_from_result(path: &Path, mode: Option<usize>) -> Result<(f64, usize), String> {
+/// Why the frequency could not be taken from a modes file.
+#[derive(Debug, thiserror::Error)]
+pub enum ModesFileError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not JSON.
+    #[error("{}: not JSON ({message}); pass a modes.json from `vestib simulate`", path.display())]
+    NotJson {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// No `modes` list.
+    #[error("{}: no \"modes\" list; pass the modes.json a cupula scene writes", path.display())]
+    NoModes {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The mode asked for is not in the file.
+    #[error("{}: no mode {mode}; the file has modes 1-{count}", path.display())]
+    NoMode {
+        /// The file.
+        path: PathBuf,
+        /// The mode asked for.
+        mode: usize,
+        /// Modes in the file.
+        count: usize,
+    },
+    /// The mode has no frequency.
+    #[error("{}: mode {mode} has no frequency_hz", path.display())]
+    NoFrequency {
+        /// The file.
+        path: PathBuf,
+        /// The mode.
+        mode: usize,
+    },
+}
+
+/// The frequency of mode `mode` (1-based), or of the file's target mode, in a
+/// `modes.json` that `vestib simulate` of a cupula scene wrote
+/// ([`super::modal::write_modes_json`]): `(Hz, mode)`.
+pub fn frequency_from_result(
+    path: &Path,
+    mode: Option<usize>,
+) -> Result<(f64, usize), ModesFileError> {
+    let p = || path.to_path_buf();
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "{}: not JSON ({e}); pass a modes.json from `vestib simulate`",
-            path.display()
-        )
-    })?;
-    let modes = v["modes"].as_array().ok_or_else(|| {
-        format!(
-            "{}: no \"modes\" list; pass the modes.json a cupula scene writes",
-            path.display()
-        )
-    })?;
+        .map_err(|source| ModesFileError::Read { path: p(), source })?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| ModesFileError::NotJson {
+            path: p(),
+            message: e.to_string(),
+        })?;
+    let modes = v["modes"]
+        .as_array()
+        .ok_or_else(|| ModesFileError::NoModes { path: p() })?;
     let k = match mode {
         Some(k) => k,
         None => v["target_mode"].as_u64().map(|k| k as usize).unwrap_or(1),
@@ -43,16 +90,14 @@ pub fn frequency_from_result(path: &Path, mode: Option<usize>) -> Result<(f64, u
     let entry = modes
         .iter()
         .find(|m| m["mode"].as_u64() == Some(k as u64))
-        .ok_or_else(|| {
-            format!(
-                "{}: no mode {k}; the file has modes 1-{}",
-                path.display(),
-                modes.len()
-            )
+        .ok_or_else(|| ModesFileError::NoMode {
+            path: p(),
+            mode: k,
+            count: modes.len(),
         })?;
     let f = entry["frequency_hz"]
         .as_f64()
-        .ok_or_else(|| format!("{}: mode {k} has no frequency_hz", path.display()))?;
+        .ok_or_else(|| ModesFileError::NoFrequency { path: p(), mode: k })?;
     Ok((f, k))
 }
 
@@ -75,59 +120,32 @@ pub fn tone_samples(f_hz: f64, seconds: f64, amplitude: f64) -> Vec<i16> {
         .collect()
 }
 
-pub fn run(a: &ToneArgs) -> CmdResult {
-    let (f, label) = match (&a.from, a.frequency_hz) {
-        (Some(p), None) => {
-            let (f, k) = frequency_from_result(p, a.mode)?;
-            (f, format!("mode {k} of {}", p.display()))
-        }
-        (None, Some(f)) => (f, "--frequency-hz".to_string()),
-        (Some(_), Some(_)) => {
-            return Err("give either --from RESULT.json or --frequency-hz, not both".into())
-        }
-        (None, None) => {
-            return Err(
-                "give --from RESULT.json (a cupula scene's modes.json) or --frequency-hz".into(),
-            )
-        }
-    };
-    if !(20.0..=20_000.0).contains(&f) {
-        return Err(format!(
-            "{f:.3} Hz is outside the audible range 20 Hz - 20 kHz; a WAV tone is not meaningful there"
-        ));
-    }
-    if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
-        return Err(format!(
-            "--seconds {}: give a duration between 0 and 3600 s",
-            a.seconds
-        ));
-    }
-    if !(a.amplitude > 0.0 && a.amplitude <= 1.0) {
-        return Err(format!(
-            "--amplitude {}: give a fraction of full scale in (0, 1]",
-            a.amplitude
-        ));
-    }
+/// Writes the tone of [`tone_samples`] to `path`: 16-bit PCM mono at
+/// [`TONE_RATE_HZ`].
+pub fn write_tone_wav(
+    path: &Path,
+    f_hz: f64,
+    seconds: f64,
+    amplitude: f64,
+) -> Result<(), OutputError> {
     let spec = hound::WavSpec {
         channels: 1,
         sample_rate: TONE_RATE_HZ,
         bits_per_sample: 16,
         sample_format: hound::SampleFormat::Int,
     };
-    let err = |e: hound::Error| format!("{}: {e}", a.out.display());
-    let mut w = hound::WavWriter::create(&a.out, spec).map_err(err)?;
-    for s in tone_samples(f, a.seconds, a.amplitude) {
+    let err = |e: hound::Error| OutputError::Write {
+        path: path.to_path_buf(),
+        source: match e {
+            hound::Error::IoError(io) => io,
+            other => std::io::Error::other(other.to_string()),
+        },
+    };
+    let mut w = hound::WavWriter::create(path, spec).map_err(err)?;
+    for s in tone_samples(f_hz, seconds, amplitude) {
         w.write_sample(s).map_err(err)?;
     }
-    w.finalize().map_err(err)?;
-    println!(
-        "wrote {}: {f:.3} Hz ({label}), {} s, 48 kHz 16-bit mono, peak {:.0} % of full scale \
-         (a research tool, not a treatment)",
-        a.out.display(),
-        a.seconds,
-        100.0 * a.amplitude
-    );
-    Ok(())
+    w.finalize().map_err(err)
 }
 
 #[cfg(test)]
@@ -161,11 +179,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(frequency_from_result(&p, None).unwrap(), (52.5, 1));
-        let e = frequency_from_result(&p, Some(3)).unwrap_err();
+        let e = frequency_from_result(&p, Some(3)).unwrap_err().to_string();
         assert!(e.contains("no mode 3; the file has modes 1-1"), "{e}");
         std::fs::write(&p, "{}").unwrap();
         assert!(frequency_from_result(&p, None)
             .unwrap_err()
+            .to_string()
             .contains("no \"modes\" list"));
     }
 }

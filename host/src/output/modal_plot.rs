@@ -1,5 +1,5 @@
 //! Mode-shape figures of a free-vibration study, PNG or SVG by file extension (as
-//! [`crate::plot`]): one panel per mode, the deformed mesh over the undeformed one (light
+//! [`super::plot`]): one panel per mode, the deformed mesh over the undeformed one (light
 //! grey), filled by the displacement magnitude on a viridis colour map with a colour bar,
 //! clamped nodes marked in red, x and y in mm at equal scale. Each mode is drawn with its
 //! largest displacement [`DEFORMATION_FRACTION`] of the model's largest side (mode shapes
@@ -12,7 +12,8 @@
 //! swaying along the canal shows as motion in x, and one across the ampulla (z) only by
 //! its colour.
 
-use crate::plot::{plot_format, register_font, PlotFormat, RED_};
+use super::plot::{plot_format, register_font, PlotFormat, RED_};
+use super::OutputError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -78,8 +79,11 @@ pub fn plot_modes(
     mesh: ModeMesh,
     shapes: &[Vec<[f64; 3]>],
     freqs_hz: &[f64],
-) -> Result<(), String> {
-    let fail = |e: String| format!("{}: {e}", path.display());
+) -> Result<(), OutputError> {
+    let fail = |message: String| OutputError::Plot {
+        path: path.to_path_buf(),
+        message,
+    };
     let format = plot_format(path)?;
     let fig = Figure::new(title, mesh, shapes, freqs_hz).map_err(fail)?;
     register_font();
@@ -997,22 +1001,30 @@ mod tests {
         let text = std::fs::read_to_string(&svg).unwrap();
         assert!(text.starts_with("<svg") && text.contains("Mode 1: 1.00 Hz"));
         let bad = dir.path().join("m.pdf");
-        let e = plot_modes(&bad, "t", ModeMesh::D2(&m), std::slice::from_ref(&u), &[]).unwrap_err();
+        let e = plot_modes(&bad, "t", ModeMesh::D2(&m), std::slice::from_ref(&u), &[])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("m.pdf") && e.contains("unknown plot format"),
             "{e}"
         );
         let png = dir.path().join("m.png");
-        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[u[..3].to_vec()], &[]).unwrap_err();
+        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[u[..3].to_vec()], &[])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("m.png") && e.contains("3 nodal displacements for 9"),
             "{e}"
         );
-        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[], &[]).unwrap_err();
+        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[], &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no mode shapes"), "{e}");
         let mut nan = u.clone();
         nan[4][1] = f64::NAN;
-        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[nan], &[]).unwrap_err();
+        let e = plot_modes(&png, "t", ModeMesh::D2(&m), &[nan], &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("non-finite"), "{e}");
         let mut broken = m.clone();
         broken.quads[0][2] = 99;
@@ -1023,10 +1035,13 @@ mod tests {
             std::slice::from_ref(&u),
             &[],
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("beyond the 9 nodes"), "{e}");
         let missing = dir.path().join("no/such/dir/m.png");
-        let e = plot_modes(&missing, "t", ModeMesh::D2(&m), &[u], &[]).unwrap_err();
+        let e = plot_modes(&missing, "t", ModeMesh::D2(&m), &[u], &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no/such/dir/m.png"), "{e}");
     }
 }

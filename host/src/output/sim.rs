@@ -2,7 +2,8 @@
 //! `summary.json`, `cupula.png` and `otoconia.png`, and the text summary a
 //! physiotherapist reads.
 
-use crate::plot::{self, Panel, Series};
+use super::plot::{self, Panel, Series};
+use super::OutputError;
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
@@ -18,24 +19,19 @@ pub fn write_all(
     out: &SimOutput,
     summary: &Summary,
     dims: CanalDimensions,
-) -> Result<(), String> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create the output folder: {e}", dir.display()))?;
-    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(OutputError::write(dir))?;
     let p = dir.join("canals.csv");
-    write_canals(&p, out).map_err(|e| io(&p, e))?;
+    write_canals(&p, out).map_err(OutputError::write(&p))?;
     if !out.otoconia.is_empty() {
         let p = dir.join("otoconia.csv");
-        write_otoconia(&p, out).map_err(|e| io(&p, e))?;
+        write_otoconia(&p, out).map_err(OutputError::write(&p))?;
     }
     let p = dir.join("events.csv");
-    write_events(&p, out).map_err(|e| io(&p, e))?;
+    write_events(&p, out).map_err(OutputError::write(&p))?;
     let p = dir.join("summary.json");
-    std::fs::write(
-        &p,
-        serde_json::to_string_pretty(summary).map_err(|e| e.to_string())? + "\n",
-    )
-    .map_err(|e| io(&p, e))?;
+    let text = serde_json::to_string_pretty(summary).unwrap_or_default() + "\n";
+    std::fs::write(&p, text).map_err(OutputError::write(&p))?;
     plot_cupulae(&dir.join("cupula.png"), title, out)?;
     if !out.otoconia.is_empty() {
         plot_otoconia(&dir.join("otoconia.png"), title, out, dims)?;
@@ -146,7 +142,7 @@ fn canal_lines<'a>(out: &'a SimOutput, data: &'a [Vec<f64>]) -> Vec<Series<'a>> 
 
 /// Cupula excitation per canal (pL), the otoconia's share of it (with otoconia), and
 /// head speed over time.
-pub fn plot_cupulae(path: &Path, title: &str, out: &SimOutput) -> Result<(), String> {
+pub fn plot_cupulae(path: &Path, title: &str, out: &SimOutput) -> Result<(), OutputError> {
     let pl: Vec<Vec<f64>> = out
         .canals
         .iter()
@@ -176,7 +172,7 @@ pub fn plot_cupulae(path: &Path, title: &str, out: &SimOutput) -> Result<(), Str
             color: plot::BLUE_,
         }],
     });
-    Ok(plot::plot_panels(path, title, &panels)?)
+    plot::plot_panels(path, title, &panels)
 }
 
 /// Each otoconium's path drawn on the canal it started in, in that canal's plane
@@ -186,12 +182,15 @@ pub fn plot_otoconia(
     title: &str,
     out: &SimOutput,
     dims: CanalDimensions,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     plot::register_font();
     let lab = Labyrinth::new(dims);
     let n = out.otoconia.len().max(1);
     let root = BitMapBackend::new(path, (520 * n as u32, 560)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let err = |e: DrawingAreaErrorKind<_>| OutputError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
     for (area, o) in root.split_evenly((1, n)).iter().zip(&out.otoconia) {

@@ -3,16 +3,22 @@
 //! "Warp By Vector" in ParaView animates them) and point/cell scalars. Format: VTK file
 //! formats, "UnstructuredGrid" XML (Kitware, VTK User's Guide 11th ed., ch. 19).
 
+use super::OutputError;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// VTK cell types used here.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CellKind {
+    /// A point (particle clouds).
     Vertex = 1,
+    /// A 3-node triangle.
     Triangle = 5,
+    /// A 4-node quadrilateral.
     Quad = 9,
+    /// A 4-node tetrahedron.
     Tetra = 10,
+    /// An 8-node hexahedron.
     Hexahedron = 12,
 }
 
@@ -32,6 +38,7 @@ impl CellKind {
 pub struct Grid {
     /// Points, m (2D meshes have z = 0).
     pub points: Vec<[f64; 3]>,
+    /// Cells: their kind and point indices.
     pub cells: Vec<(CellKind, Vec<usize>)>,
     /// Named point vectors (e.g. `mode_1` displacements).
     pub point_vectors: Vec<(String, Vec<[f64; 3]>)>,
@@ -43,7 +50,16 @@ pub struct Grid {
 
 impl Grid {
     /// Checks the sizes and indices, then writes `path`.
-    pub fn write(&self, path: &Path) -> Result<(), String> {
+    pub fn write(&self, path: &Path) -> Result<(), OutputError> {
+        self.check().map_err(|message| OutputError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        })?;
+        std::fs::write(path, self.to_xml()).map_err(OutputError::write(path))
+    }
+
+    /// Every cell's node count and indices, and every field's length.
+    fn check(&self) -> Result<(), String> {
         let np = self.points.len();
         for (i, (k, c)) in self.cells.iter().enumerate() {
             if c.len() != k.nodes() {
@@ -59,32 +75,33 @@ impl Grid {
                 ));
             }
         }
-        for (name, v) in &self.point_vectors {
-            if v.len() != np {
+        let fields = self
+            .point_vectors
+            .iter()
+            .map(|(n, v)| ("point vector", n, v.len(), np))
+            .chain(
+                self.point_scalars
+                    .iter()
+                    .map(|(n, v)| ("point scalar", n, v.len(), np)),
+            )
+            .chain(
+                self.cell_scalars
+                    .iter()
+                    .map(|(n, v)| ("cell scalar", n, v.len(), self.cells.len())),
+            );
+        for (kind, name, len, want) in fields {
+            if len != want {
+                let of = if kind == "cell scalar" {
+                    "cells"
+                } else {
+                    "points"
+                };
                 return Err(format!(
-                    "vtu: point vector `{name}` has {} values for {np} points",
-                    v.len()
+                    "vtu: {kind} `{name}` has {len} values for {want} {of}"
                 ));
             }
         }
-        for (name, v) in &self.point_scalars {
-            if v.len() != np {
-                return Err(format!(
-                    "vtu: point scalar `{name}` has {} values for {np} points",
-                    v.len()
-                ));
-            }
-        }
-        for (name, v) in &self.cell_scalars {
-            if v.len() != self.cells.len() {
-                return Err(format!(
-                    "vtu: cell scalar `{name}` has {} values for {} cells",
-                    v.len(),
-                    self.cells.len()
-                ));
-            }
-        }
-        std::fs::write(path, self.to_xml()).map_err(|e| format!("{}: {e}", path.display()))
+        Ok(())
     }
 
     /// The file's text. Numbers use Rust's shortest round-trip format.
@@ -211,7 +228,10 @@ mod tests {
         let mut bad = g.clone();
         bad.cells[1].1[2] = 9;
         let dir = tempfile::tempdir().unwrap();
-        let e = bad.write(&dir.path().join("g.vtu")).unwrap_err();
+        let e = bad
+            .write(&dir.path().join("g.vtu"))
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("cell 1 refers to point 9, but there are 6 points"),
             "{e}"

@@ -3,25 +3,17 @@
 //! CSV and `modes.json` (which `vestib tone` reads), and the mode shapes as VTK for
 //! ParaView.
 
-use crate::table::TextTable;
-use crate::vtk::{CellKind, Grid};
-use serde::Serialize;
+use super::modal_plot::{plot_modes, ModeMesh};
+use super::text_table::TextTable;
+use super::vtk::{CellKind, Grid};
+use super::OutputError;
 use std::path::Path;
 use vestib_sim::modal::compare::CrossComparison;
+use vestib_sim::modal::study::{ConvergenceRow, ModalRun, ModalStudy, Solved, StudyMesh};
+use vestib_sim::scene::ModalScene;
 
-/// One method on one mesh.
-#[derive(Clone, Debug, Serialize)]
-pub struct ModalRow {
-    /// `FEM`, `RPIM`, ...
-    pub method: String,
-    /// `M1`..`M4`, or a refinement label.
-    pub mesh: String,
-    pub nodes: usize,
-    pub elements: usize,
-    pub frequencies_hz: Vec<f64>,
-    /// Assembly + eigen solve, s.
-    pub wall_s: f64,
-}
+/// One method on one mesh (a row of the frequency table).
+pub type ModalRow = ModalRun;
 
 /// The thesis' table: methods x meshes x modes (Hz, 2 decimals).
 pub fn frequency_table(title: &str, rows: &[ModalRow]) -> TextTable {
@@ -67,10 +59,11 @@ pub fn write_modes_json(
     rows: &[ModalRow],
     reference: usize,
     target_mode: usize,
-) -> Result<(), String> {
-    let r = rows
-        .get(reference)
-        .ok_or_else(|| "modes.json: no result rows".to_string())?;
+) -> Result<(), OutputError> {
+    let r = rows.get(reference).ok_or_else(|| OutputError::Invalid {
+        path: path.to_path_buf(),
+        message: "modes.json: no result rows".into(),
+    })?;
     let modes: Vec<serde_json::Value> = r
         .frequencies_hz
         .iter()
@@ -85,11 +78,8 @@ pub fn write_modes_json(
         "modes": modes,
         "runs": rows,
     });
-    std::fs::write(
-        path,
-        serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))
+    let text = serde_json::to_string_pretty(&v).unwrap_or_default();
+    std::fs::write(path, text).map_err(OutputError::write(path))
 }
 
 /// Mode shapes of one mesh as a `.vtu`: points (2D at z = 0), cells, the region of
@@ -103,7 +93,7 @@ pub fn write_modes_vtu(
     clamped: &[f64],
     modes: &[Vec<[f64; 3]>],
     scale_m: f64,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let point_vectors = modes
         .iter()
         .enumerate()
@@ -164,6 +154,161 @@ pub fn cross_table(items: &[CrossComparison]) -> TextTable {
     t
 }
 
+/// The error against run time over meshes (target mode against the reference).
+pub fn convergence_table(study: &ModalStudy) -> TextTable {
+    let r = &study.solved[study.reference].run;
+    let mut t = TextTable::new(
+        &format!(
+            "Error against run time (mode {}; reference {} {} = {:.4} Hz)",
+            study.target_mode, r.method, r.mesh, study.reference_hz
+        ),
+        &[
+            "Method",
+            "Mesh",
+            "Nodes",
+            "f (Hz)",
+            "Relative error",
+            "Observed order",
+            "Time (s)",
+        ],
+    );
+    for c in &study.convergence {
+        let ConvergenceRow {
+            method,
+            mesh,
+            nodes,
+            frequency_hz,
+            relative_error,
+            observed_order,
+            wall_s,
+        } = c;
+        t.row(vec![
+            method.clone(),
+            mesh.clone(),
+            nodes.to_string(),
+            format!("{frequency_hz:.4}"),
+            format!("{relative_error:.3e}"),
+            observed_order.map_or(String::new(), |o| format!("{o:.2}")),
+            format!("{wall_s:.3}"),
+        ]);
+    }
+    t
+}
+
+/// The three tables of a study: frequencies, error against run time, cross-comparison.
+pub struct StudyTables {
+    /// Natural frequencies, thesis Tables 1-2 layout.
+    pub frequencies: TextTable,
+    /// Error against run time.
+    pub convergence: TextTable,
+    /// Cross-comparison on the finest mesh.
+    pub cross: TextTable,
+}
+
+/// Writes a study into `dir`: frequencies.csv, convergence.csv, cross_comparison.csv,
+/// modes.json, and per method on the finest mesh modes-<method>.vtu and .png.
+pub fn write_study(
+    dir: &Path,
+    scene: &ModalScene,
+    study: &ModalStudy,
+) -> Result<StudyTables, OutputError> {
+    let rows = study.runs();
+    let title = format!("{}: natural frequencies (Hz)", scene.head.name);
+    let tables = StudyTables {
+        frequencies: frequency_table(&title, &rows),
+        convergence: convergence_table(study),
+        cross: cross_table(&study.cross),
+    };
+    tables.frequencies.write_csv(&dir.join("frequencies.csv"))?;
+    tables.convergence.write_csv(&dir.join("convergence.csv"))?;
+    tables.cross.write_csv(&dir.join("cross_comparison.csv"))?;
+    write_modes_json(
+        &dir.join("modes.json"),
+        &scene.head.name,
+        &rows,
+        study.reference,
+        study.target_mode,
+    )?;
+    for s in study.on_finest() {
+        let name = file_name(&s.run.method);
+        write_solved_vtu(&dir.join(format!("modes-{name}.vtu")), s, 1e-4)?;
+        plot_modes(
+            &dir.join(format!("modes-{name}.png")),
+            &format!(
+                "{}, {} ({} nodes): mode shapes",
+                s.run.method, s.run.mesh, s.run.nodes
+            ),
+            match &s.mesh {
+                StudyMesh::D2(m) => ModeMesh::D2(m),
+                StudyMesh::D3(m) => ModeMesh::D3(m),
+            },
+            &s.shapes,
+            &s.run.frequencies_hz,
+        )?;
+    }
+    Ok(tables)
+}
+
+/// A method's name as a file name: lower case, runs of other characters as one `-`.
+fn file_name(method: &str) -> String {
+    method
+        .to_lowercase()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect::<String>()
+        .split('-')
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+/// A solved run's mesh and mode shapes as a `.vtu` ([`write_modes_vtu`]).
+fn write_solved_vtu(path: &Path, s: &Solved, scale_m: f64) -> Result<(), OutputError> {
+    type Cells = Vec<(CellKind, Vec<usize>)>;
+    let flags = |c: &[bool]| {
+        c.iter()
+            .map(|&b| f64::from(u8::from(b)))
+            .collect::<Vec<f64>>()
+    };
+    let (points, cells, region, clamped): (Vec<[f64; 3]>, Cells, Vec<f64>, Vec<f64>) = match &s.mesh
+    {
+        StudyMesh::D2(m) => (
+            m.nodes.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+            m.quads
+                .iter()
+                .map(|q| (CellKind::Quad, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+            flags(&m.clamped),
+        ),
+        StudyMesh::D3(m) => (
+            m.nodes.clone(),
+            m.tets
+                .iter()
+                .map(|q| (CellKind::Tetra, q.to_vec()))
+                .collect(),
+            m.region.iter().map(|&r| r as f64).collect(),
+            flags(&m.clamped),
+        ),
+    };
+    write_modes_vtu(path, &points, &cells, &region, &clamped, &s.shapes, scale_m)
+}
+
+/// The JSON `vestib simulate --json` prints for a study.
+pub fn study_json(scene: &ModalScene, study: &ModalStudy) -> serde_json::Value {
+    let r = &study.solved[study.reference].run;
+    serde_json::json!({
+        "scene": scene.head.name,
+        "runs": study.runs(),
+        "target_mode": study.target_mode,
+        "reference": {"method": r.method, "mesh": r.mesh, "frequency_hz": study.reference_hz},
+        "cross_comparison": study.cross,
+        "along_canal_share": study.along_canal_share,
+        "cupula_energy_share": study.cupula_energy_share,
+        "notes": study.notes,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,7 +352,7 @@ mod tests {
         let p = dir.path().join("m.json");
         write_modes_json(&p, "s", &rows, 0, 1).unwrap();
         assert_eq!(
-            crate::tone::frequency_from_result(&p, None).unwrap(),
+            crate::output::tone::frequency_from_result(&p, None).unwrap(),
             (57.17, 1)
         );
     }

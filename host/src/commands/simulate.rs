@@ -1,0 +1,166 @@
+//! `vestib simulate`: a scene file, whichever kind it declares: the canals (cupula
+//! deflection, otoconia), the cupula's free vibration (modal), or endolymph by SPH.
+
+use super::replay::folder_for;
+use super::CmdResult;
+use crate::output::{modal, sim, sph};
+use crate::replay::{run_canal_scene, CanalRun};
+use std::path::{Path, PathBuf};
+use vestib_sim::geometry::CanalDimensions;
+use vestib_sim::integrate::IntegratorKind;
+use vestib_sim::scene::{ModalScene, SceneFile, SphScene};
+
+/// What `vestib simulate` was asked.
+#[derive(Clone, Debug)]
+pub struct Simulate {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Output folder; default `<scene stem>-out`.
+    pub out: Option<PathBuf>,
+    /// Canal scenes: the time step over the scene's, s.
+    pub dt_s: Option<f64>,
+    /// Canal scenes: the integrator over the scene's.
+    pub integrator: Option<IntegratorKind>,
+    /// Print the summary as JSON.
+    pub json: bool,
+    /// SPH scenes: particle snapshots every N steps.
+    pub vtk_every: Option<usize>,
+}
+
+/// The scene, parsed once, to the run of its kind.
+pub fn run(a: &Simulate) -> CmdResult {
+    let dir = |name: &str| a.out.clone().unwrap_or_else(|| default_dir(&a.scene, name));
+    match SceneFile::from_file(&a.scene).map_err(|e| e.to_string())? {
+        SceneFile::Sph(s) => sph_scene(&s, &dir(&format!("{}-out", s.head.name)), a),
+        SceneFile::Modal(m) => modal_scene(&m, &dir(&format!("{}-out", m.head.name)), a.json),
+        SceneFile::Canal(mut scene) => {
+            if let Some(dt) = a.dt_s {
+                scene.dt_s = dt;
+            }
+            if let Some(k) = a.integrator {
+                scene.integrator = k;
+            }
+            let (r, motion) = run_canal_scene(&scene).map_err(|e| e.to_string())?;
+            for w in &r.warnings {
+                eprintln!("warning: {w}");
+            }
+            if !a.json {
+                println!("{}: {motion}", scene.name);
+            }
+            report(
+                &r,
+                &a.out
+                    .clone()
+                    .unwrap_or_else(|| folder_for(&a.scene, "-out")),
+                a.json,
+            )
+        }
+    }
+}
+
+/// The folder of a modal or SPH scene: `<name>-out` in the current directory.
+fn default_dir(_scene: &Path, name: &str) -> PathBuf {
+    PathBuf::from(name)
+}
+
+/// Writes a canal run's files into `dir` and prints its summary (text or JSON).
+pub fn report(r: &CanalRun, dir: &Path, json: bool) -> CmdResult {
+    sim::write_all(
+        dir,
+        &r.title,
+        &r.out,
+        &r.summary,
+        CanalDimensions::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&r.summary).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    print!("{}", sim::describe(&r.summary));
+    println!(
+        "outputs in {}/ (canals.csv, events.csv, summary.json, cupula.png{})",
+        dir.display(),
+        if r.out.otoconia.is_empty() {
+            ""
+        } else {
+            ", otoconia.csv, otoconia.png"
+        }
+    );
+    Ok(())
+}
+
+/// A free-vibration study: every method and mesh, the tables, the mode shapes.
+pub fn modal_scene(scene: &ModalScene, dir: &Path, json: bool) -> CmdResult {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let study = vestib_sim::modal::study::run_study(&scene.spec, &mut |r| {
+        eprintln!(
+            "{} {}: {} nodes, f1 = {:.3} Hz, {:.3} s",
+            r.method,
+            r.mesh,
+            r.nodes,
+            r.frequencies_hz.first().copied().unwrap_or(f64::NAN),
+            r.wall_s
+        )
+    })
+    .map_err(|e| e.to_string())?;
+    let tables = modal::write_study(dir, scene, &study).map_err(|e| e.to_string())?;
+    if json {
+        let v = modal::study_json(scene, &study);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    println!("{}", scene.head.description);
+    print!("{}", tables.frequencies.render());
+    println!();
+    print!("{}", tables.convergence.render());
+    println!();
+    print!("{}", tables.cross.render());
+    for n in &study.notes {
+        println!("{n}");
+    }
+    println!(
+        "wrote {0}/frequencies.csv, convergence.csv, cross_comparison.csv, modes.json, modes-*.vtu (ParaView: Warp By Vector on mode_k) and modes-*.png (mode-shape figures)",
+        dir.display()
+    );
+    Ok(())
+}
+
+/// An SPH case at the scene's resolution: the run, its files, its summary.
+fn sph_scene(scene: &SphScene, dir: &Path, a: &Simulate) -> CmdResult {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let mut obs = sph::RunOutputs::new(a.vtk_every.unwrap_or(0), dir, a.json);
+    let result =
+        vestib_sim::sph::cases::run(&scene.spec, &scene.case, scene.spec.resolution(), &mut obs);
+    let vtk_files = obs.finish().map_err(|e| e.to_string())?;
+    let mut r = result.map_err(|e| e.to_string())?;
+    r.vtk_files = vtk_files;
+    let files = sph::write_outputs(dir, &scene.head.description, &scene.case, &r)
+        .map_err(|e| e.to_string())?;
+    let summary = sph::summary_json(scene, &r, &files);
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    std::fs::write(dir.join("summary.json"), &text)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    if a.json {
+        println!("{text}");
+        return Ok(());
+    }
+    print!("{}", sph::describe_run(scene, &r));
+    println!(
+        "wrote {} in {}{}",
+        files.join(", "),
+        dir.display(),
+        if a.vtk_every.is_some() {
+            " and particles-*.vtu (ParaView: Point Gaussian)"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
