@@ -37,7 +37,6 @@ pub mod geometry;
 pub mod integrate;
 pub mod live;
 pub mod math;
-/// Cupula free vibration: FEM modal analysis (thesis Contributions IV-V).
 pub mod modal;
 pub mod motion;
 #[allow(missing_docs)]
