@@ -207,19 +207,19 @@ impl CupulaParams {
     }
 
     /// `rho a^2 / (8 mu)`, s: the short time constant of Poiseuille flow in the duct.
-    pub fn poiseuille_short_time_constant_s(&self) -> f64 {
+    pub(crate) fn poiseuille_short_time_constant_s(&self) -> f64 {
         self.density_kg_m3 * self.duct_radius_m.powi(2) / (8.0 * self.viscosity_pa_s)
     }
 
     /// `T_s = M / R`, s: the override if set, else the Poiseuille value.
-    pub fn short_time_constant_s(&self) -> f64 {
+    pub(crate) fn short_time_constant_s(&self) -> f64 {
         self.short_time_constant_override_s
             .unwrap_or_else(|| self.poiseuille_short_time_constant_s())
     }
 
     /// `M = rho L_d / (pi a^2)`, Pa s^2/m^3, scaled by `T_s / (rho a^2 / 8 mu)` when
     /// the short time constant is overridden.
-    pub fn inertance(&self) -> f64 {
+    pub(crate) fn inertance(&self) -> f64 {
         let m = self.density_kg_m3 * self.duct_length_m / (PI * self.duct_radius_m.powi(2));
         match self.short_time_constant_override_s {
             Some(ts) => m * ts / self.poiseuille_short_time_constant_s(),
@@ -228,7 +228,7 @@ impl CupulaParams {
     }
 
     /// `R = 8 mu L_d / (pi a^4)`, Pa s/m^3.
-    pub fn resistance(&self) -> f64 {
+    pub(crate) fn resistance(&self) -> f64 {
         8.0 * self.viscosity_pa_s * self.duct_length_m / (PI * self.duct_radius_m.powi(4))
     }
 
@@ -239,25 +239,25 @@ impl CupulaParams {
 
     /// `rho 2 pi R_loop^2`, kg/m: pressure per unit angular acceleration (the loop's
     /// circulation `2 * area` times the density).
-    pub fn rotation_drive_per_alpha(&self) -> f64 {
+    pub(crate) fn rotation_drive_per_alpha(&self) -> f64 {
         self.density_kg_m3 * 2.0 * PI * self.loop_radius_m.powi(2)
     }
 
     /// Pressure across the cupula from a head angular acceleration `alpha_rad_s2` about
     /// the canal's arc normal, Pa: `-rho 2 pi R_loop^2 alpha` (the endolymph lags the
     /// head, so a positive acceleration drives flow in -s).
-    pub fn rotation_drive_pa(&self, alpha_rad_s2: f64) -> f64 {
+    pub(crate) fn rotation_drive_pa(&self, alpha_rad_s2: f64) -> f64 {
         -self.rotation_drive_per_alpha() * alpha_rad_s2
     }
 
     /// Apex displacement of the cupula, m, for a displaced volume `volume_m3`: a
     /// paraboloid of base radius `r_c` holding `V` has apex height `2 V / (pi r_c^2)`.
-    pub fn apex_deflection_m(&self, volume_m3: f64) -> f64 {
+    pub(crate) fn apex_deflection_m(&self, volume_m3: f64) -> f64 {
         2.0 * volume_m3 / (PI * self.ampulla_radius_m.powi(2))
     }
 
     /// The system `M V'' + R V' + K V = P` for an [`crate::integrate::Integrator`].
-    pub fn system(&self) -> SecondOrderSystem {
+    pub(crate) fn system(&self) -> SecondOrderSystem {
         SecondOrderSystem {
             m: self.inertance(),
             r: self.resistance(),
@@ -265,7 +265,7 @@ impl CupulaParams {
         }
     }
 
-    /// A bound on `max(|V|, |V'|)` (m^3, m^3/s) for [`crate::integrate::check_step`]:
+    /// A bound on `max(|V|, |V'|)` (m^3, m^3/s) for `crate::integrate::check_step`:
     /// ten times an upper bound on the state that any motion starting from rest (head
     /// velocity 0 at t = 0) can reach while the head's angular velocity about the
     /// canal normal stays within `max_head_velocity_rad_s` and the otoconia's pressure

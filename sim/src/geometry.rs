@@ -103,7 +103,7 @@ impl CanalId {
 
     /// Della Santina et al. 2005 (JARO 6:191), Table 1, unit normals in Reid's frame
     /// (+x nasal, +y left, +z superior): mean of the measured human labyrinths.
-    pub fn della_santina_normal(self) -> Vector {
+    pub(crate) fn della_santina_normal(self) -> Vector {
         match self.name() {
             "left-anterior" => Vector::new(-0.58954, 0.78750, -0.17971),
             "left-horizontal" => Vector::new(-0.31645, -0.04108, 0.94772),
@@ -115,7 +115,7 @@ impl CanalId {
     }
 
     /// Head rotation about this axis (right-hand rule) excites the canal.
-    pub fn excitatory_axis(self) -> Vector {
+    pub(crate) fn excitatory_axis(self) -> Vector {
         let n = self.della_santina_normal().normalize();
         match self.ear {
             Ear::Left => n,
@@ -125,7 +125,7 @@ impl CanalId {
 
     /// +1 if ampullofugal endolymph flow (V > 0) excites this canal (vertical canals),
     /// -1 if it inhibits (horizontal canals).
-    pub fn excitation_sign(self) -> f64 {
+    pub(crate) fn excitation_sign(self) -> f64 {
         if self.kind == CanalKind::Horizontal {
             -1.0
         } else {
@@ -176,13 +176,13 @@ impl Default for CanalDimensions {
 
 impl CanalDimensions {
     /// Arc length from the cupula to the non-ampullary end, m.
-    pub fn length_m(&self) -> f64 {
+    pub(crate) fn length_m(&self) -> f64 {
         self.major_radius_m * self.arc_deg.to_radians()
     }
 
     /// Lumen radius at arc length s: the ampulla radius at the cupula narrowing with a
     /// cosine taper to the duct radius at `ampulla_length_m`.
-    pub fn radius_at(&self, s_m: f64) -> f64 {
+    pub(crate) fn radius_at(&self, s_m: f64) -> f64 {
         if s_m >= self.ampulla_length_m {
             return self.duct_radius_m;
         }
@@ -279,15 +279,15 @@ pub struct Crus {
 }
 
 impl Crus {
-    pub fn length_m(&self) -> f64 {
+    pub(crate) fn length_m(&self) -> f64 {
         (self.end_m - self.start_m).norm()
     }
     /// Unit vector from the junction toward the utricle, head frame.
-    pub fn tangent(&self) -> Vector {
+    pub(crate) fn tangent(&self) -> Vector {
         (self.end_m - self.start_m).normalize()
     }
     /// Point at arc length `s_m` from the junction, head frame, m.
-    pub fn position(&self, s_m: f64) -> Vector {
+    pub(crate) fn position(&self, s_m: f64) -> Vector {
         self.start_m + self.tangent() * s_m
     }
 }
@@ -335,7 +335,7 @@ impl Labyrinth {
             .expect("all six canals exist")
     }
 
-    pub fn crus(&self, ear: Ear) -> &Crus {
+    pub(crate) fn crus(&self, ear: Ear) -> &Crus {
         self.crura
             .iter()
             .find(|c| c.ear == ear)

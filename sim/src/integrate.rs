@@ -13,17 +13,17 @@
 //!
 //! | method | order | stability | cost per step |
 //! |---|---|---|---|
-//! | [`Exponential`] (default) | 2 (exact for input linear over the step) | L-stable | a few `exp` |
-//! | [`TrBdf2`] | 2 | L-stable | two 2x2 solves |
-//! | [`Rk4`] | 4 | explicit: `dt <= 2.785 / abs(lambda_fast)` | four derivatives |
+//! | `Exponential` (default) | 2 (exact for input linear over the step) | L-stable | a few `exp` |
+//! | `TrBdf2` | 2 | L-stable | two 2x2 solves |
+//! | `Rk4` | 4 | explicit: `dt <= 2.785 / abs(lambda_fast)` | four derivatives |
 //!
 //! Every method sees the input only through `u(t)` inside `[t, t + dt]`: put the
 //! breakpoints of a piecewise input (a ramp's end, a step) on step boundaries and pass
-//! the one-sided closure, as [`integrate`] does for one segment.
+//! the one-sided closure, as `integrate` does for one segment.
 //!
 //! A step that leaves a state which is not finite, or larger than anything the physics
-//! allows, is caught by [`check_step`]; [`integrate`] turns that into an
-//! [`InstabilityError`] that names the time, the step and the method's stability limit.
+//! allows, is caught by `check_step`; `integrate` turns that into an
+//! `InstabilityError` that names the time, the step and the method's stability limit.
 
 use std::fmt;
 
@@ -38,11 +38,11 @@ pub struct SecondOrderSystem {
 }
 
 /// `[x, x']`.
-pub type State2 = [f64; 2];
+pub(crate) type State2 = [f64; 2];
 
 /// The eigenvalues of `A` (roots of `m lambda^2 + r lambda + k = 0`), 1/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Eigenvalues {
+pub(crate) enum Eigenvalues {
     /// Two real eigenvalues; `slow` has the smaller magnitude.
     Real { slow: f64, fast: f64 },
     /// A complex-conjugate pair `re +- i im`, `im > 0` (underdamped).
@@ -51,23 +51,23 @@ pub enum Eigenvalues {
 
 impl SecondOrderSystem {
     /// `r / m`, 1/s (for the cupula `1 / T_s`).
-    pub fn damping_rate(&self) -> f64 {
+    pub(crate) fn damping_rate(&self) -> f64 {
         self.r / self.m
     }
 
     /// `k / m`, 1/s^2 (for the cupula `1 / (T_s T_l)`).
-    pub fn stiffness_rate(&self) -> f64 {
+    pub(crate) fn stiffness_rate(&self) -> f64 {
         self.k / self.m
     }
 
     /// `d/dt [x, x']` for input `u`.
-    pub fn derivative(&self, x: State2, u: f64) -> State2 {
+    pub(crate) fn derivative(&self, x: State2, u: f64) -> State2 {
         [x[1], (u - self.r * x[1] - self.k * x[0]) / self.m]
     }
 
     /// The eigenvalues, computed without cancellation: the larger root from the
     /// quadratic formula with the sign that adds, the smaller one as `(k/m) / fast`.
-    pub fn eigenvalues(&self) -> Eigenvalues {
+    pub(crate) fn eigenvalues(&self) -> Eigenvalues {
         let (b, c) = (self.damping_rate(), self.stiffness_rate());
         let s = -0.5 * b;
         let disc = s * s - c;
@@ -85,9 +85,10 @@ impl SecondOrderSystem {
 }
 
 /// A one-step method for [`SecondOrderSystem`].
-pub trait Integrator: Send + Sync {
+pub(crate) trait Integrator: Send + Sync {
     fn name(&self) -> &'static str;
-    /// Order of accuracy for smooth inputs.
+    /// Order of accuracy for smooth inputs (what the convergence tests measure).
+    #[cfg(test)]
     fn order(&self) -> u32;
     /// Advance from t to t + dt; u(t) is the input as a function of time.
     fn step(
@@ -107,13 +108,13 @@ pub trait Integrator: Send + Sync {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorKind {
-    /// [`Exponential`] (the default): exact over each step for input linear in time;
+    /// `Exponential` (the default): exact over each step for input linear in time;
     /// L-stable.
     #[default]
     Exponential,
-    /// [`TrBdf2`]: second order, L-stable.
+    /// `TrBdf2`: second order, L-stable.
     TrBdf2,
-    /// [`Rk4`]: classical fourth order, explicit.
+    /// `Rk4`: classical fourth order, explicit.
     Rk4,
 }
 
@@ -125,7 +126,7 @@ impl IntegratorKind {
         IntegratorKind::Rk4,
     ];
 
-    pub fn build(self) -> Box<dyn Integrator> {
+    pub(crate) fn build(self) -> Box<dyn Integrator> {
         match self {
             IntegratorKind::Exponential => Box::new(Exponential),
             IntegratorKind::TrBdf2 => Box::new(TrBdf2),
@@ -173,16 +174,13 @@ impl std::str::FromStr for IntegratorKind {
 /// region, `|lambda dt| <= 2.785` on the negative real axis, so for the cupula
 /// `dt <= 2.785 T_s` (10.5 ms at T_s = 3.76 ms).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Rk4;
-
-/// Where the RK4 stability region `|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1` ends on the
-/// negative real axis (real root of `z^3 + 4 z^2 + 12 z + 24 = 0`).
-pub const RK4_REAL_STABILITY_LIMIT: f64 = 2.785_293_563_405_282;
+pub(crate) struct Rk4;
 
 impl Integrator for Rk4 {
     fn name(&self) -> &'static str {
         "rk4"
     }
+    #[cfg(test)]
     fn order(&self) -> u32 {
         4
     }
@@ -277,12 +275,13 @@ fn rk4_stability_radius(theta: f64) -> f64 {
 ///   (near-)repeated eigenvalues);
 /// - otherwise, a complex pair: the same recursions in complex arithmetic.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Exponential;
+pub(crate) struct Exponential;
 
 impl Integrator for Exponential {
     fn name(&self) -> &'static str {
         "exponential"
     }
+    #[cfg(test)]
     fn order(&self) -> u32 {
         2
     }
@@ -542,7 +541,7 @@ impl C {
 /// Second order, L-stable, stiffly accurate. The system is linear, so each implicit
 /// stage is one solve with `I - d dt A` (2x2, determinant `1 + d dt r/m + (d dt)^2 k/m`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct TrBdf2;
+pub(crate) struct TrBdf2;
 
 const TRBDF2_GAMMA: f64 = 2.0 - std::f64::consts::SQRT_2;
 const TRBDF2_D: f64 = 0.5 * TRBDF2_GAMMA;
@@ -552,6 +551,7 @@ impl Integrator for TrBdf2 {
     fn name(&self) -> &'static str {
         "tr-bdf2"
     }
+    #[cfg(test)]
     fn order(&self) -> u32 {
         2
     }
@@ -595,7 +595,7 @@ impl Integrator for TrBdf2 {
 
 /// What is wrong with a state.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
-pub enum StateError {
+pub(crate) enum StateError {
     #[error("the state [{0:.3e}, {1:.3e}] is not finite")]
     NonFinite(f64, f64),
     #[error("the state magnitude {magnitude:.3e} exceeds the physical bound {bound:.3e}")]
@@ -606,7 +606,7 @@ pub enum StateError {
 /// `bound`, a limit the caller derives from the physics (for the cupula:
 /// [`crate::cupula::CupulaParams::state_bound`]). Both components share the bound: an
 /// explicit method past its limit grows both together.
-pub fn check_step(x: State2, bound: f64) -> Result<(), StateError> {
+pub(crate) fn check_step(x: State2, bound: f64) -> Result<(), StateError> {
     if !(x[0].is_finite() && x[1].is_finite()) {
         return Err(StateError::NonFinite(x[0], x[1]));
     }
@@ -619,7 +619,7 @@ pub fn check_step(x: State2, bound: f64) -> Result<(), StateError> {
 
 /// An integration that left the physically possible states.
 #[derive(Clone, Debug, PartialEq)]
-pub struct InstabilityError {
+pub(crate) struct InstabilityError {
     pub integrator: &'static str,
     /// End time of the step that produced the bad state, s.
     pub t_s: f64,
@@ -657,7 +657,7 @@ impl std::error::Error for InstabilityError {}
 /// `bound` with [`check_step`] and calling `on_step(t, x)` after each step. Returns
 /// the state at `t1`.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate(
+pub(crate) fn integrate(
     integrator: &dyn Integrator,
     sys: &SecondOrderSystem,
     x0: State2,
@@ -700,6 +700,10 @@ mod tests {
 
     use super::*;
     use crate::cupula::{exact, CupulaParams};
+
+    /// Where the RK4 stability region `|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1` ends on the
+    /// negative real axis (real root of `z^3 + 4 z^2 + 12 z + 24 = 0`).
+    const RK4_REAL_STABILITY_LIMIT: f64 = 2.785_293_563_405_282;
 
     /// Samples `(t, x)` after every step from `t0` to `t1`.
     fn trajectory(

@@ -4,7 +4,7 @@
 //! [`motion`] (head orientation, angular velocity and acceleration, specific force)
 //! -> per canal: the angular acceleration about its plane normal ([`geometry`]) and the
 //! pressure of the otoconia ([`otoconia`]) drive the lumped cupula-endolymph system
-//! ([`cupula`]), advanced by an [`integrate::Integrator`] -> outputs.
+//! ([`cupula`]), advanced by an `integrate::Integrator` -> outputs.
 //!
 //! Units are SI throughout (m, s, kg, Pa, m^3). Frames: the head frame of
 //! `vestib-firmware` (x nasal, y left, z up; Reid's frame) and the earth frame NWU;

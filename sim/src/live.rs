@@ -81,7 +81,7 @@ impl LiveCanals {
     }
 
     /// The canals of a parsed scene (its motion, if any, is not used).
-    pub fn from_scene(scene: Scene) -> Self {
+    pub(crate) fn from_scene(scene: Scene) -> Self {
         Self {
             scene,
             stepper: None,

@@ -10,8 +10,8 @@
 //! `angle_to` go through `acos` of the trace or of the quaternion's scalar part, which
 //! loses half the digits near 0 (an angle of 1e-8 rad reads as 0) and near pi; the
 //! simulator's keyframes and sampled motions need the rotation vector to roundoff, so
-//! [`log_map`] uses `atan2` on the quaternion. nalgebra's `nlerp` does not take the
-//! short way round; [`nlerp`] does. [`rotation_zyx`] only names the project's Euler
+//! `log_map` uses `atan2` on the quaternion. nalgebra's `nlerp` does not take the
+//! short way round; `nlerp` does. `rotation_zyx` only names the project's Euler
 //! convention (nalgebra's `from_euler_angles` takes roll, pitch, yaw in that order).
 //!
 //! The SPH solver and the Voronoi cells are generic over the dimension and keep plain
@@ -19,27 +19,27 @@
 //! not 3-D kinematics.
 
 /// The simulator's scalar: f64 everywhere.
-pub type Real = f64;
+pub(crate) type Real = f64;
 /// A 3-vector: positions (m), velocities, forces, rotation vectors (rad).
 pub type Vector = nalgebra::Vector3<Real>;
 /// A general 3x3 matrix (not necessarily a rotation).
-pub type Matrix = nalgebra::Matrix3<Real>;
+pub(crate) type Matrix = nalgebra::Matrix3<Real>;
 /// A rotation (orientation head -> earth unless said otherwise).
 pub type Rotation = nalgebra::Rotation3<Real>;
 /// A unit quaternion, head -> earth like the rotations.
 pub type UnitQuat = nalgebra::UnitQuaternion<Real>;
 /// A quaternion, not necessarily of unit norm.
-pub type Quaternion = nalgebra::Quaternion<Real>;
+pub(crate) type Quaternion = nalgebra::Quaternion<Real>;
 
 /// `R = Rz(yaw) Ry(pitch) Rx(roll)` (intrinsic Z-Y'-X''), angles in rad. Positive pitch
 /// is nose down, positive roll right ear down, positive yaw to the left (right-hand
 /// rule about +z up).
-pub fn rotation_zyx(yaw_rad: Real, pitch_rad: Real, roll_rad: Real) -> Rotation {
+pub(crate) fn rotation_zyx(yaw_rad: Real, pitch_rad: Real, roll_rad: Real) -> Rotation {
     Rotation::from_euler_angles(roll_rad, pitch_rad, yaw_rad)
 }
 
 /// Rotation about +x by `deg` degrees (positive: right ear down, for the head).
-pub fn rot_x_deg(deg: Real) -> Rotation {
+pub(crate) fn rot_x_deg(deg: Real) -> Rotation {
     rotation_zyx(0.0, 0.0, deg.to_radians())
 }
 
@@ -103,7 +103,7 @@ pub fn wxyz(q: &UnitQuat) -> [Real; 4] {
 /// The logarithm map: the rotation vector (axis * angle, angle in [0, pi], rad) of `r`,
 /// through its quaternion with `atan2` (accurate near 0 and near pi, where the trace
 /// form is not).
-pub fn log_map(r: &Rotation) -> Vector {
+pub(crate) fn log_map(r: &Rotation) -> Vector {
     let q = quat_from_rotation(r);
     let v = q.vector();
     let s = v.norm();
@@ -126,7 +126,7 @@ pub fn slerp(a: &Rotation, b: &Rotation, s: Real) -> Rotation {
 
 /// Normalised linear interpolation from `a` (x = 0) to `b` (x = 1), the short way
 /// round (`b` negated when the two are in opposite hemispheres).
-pub fn nlerp(a: &UnitQuat, b: &UnitQuat, x: Real) -> UnitQuat {
+pub(crate) fn nlerp(a: &UnitQuat, b: &UnitQuat, x: Real) -> UnitQuat {
     let (qa, qb) = (a.quaternion(), b.quaternion());
     let s = if qa.dot(qb) < 0.0 { -1.0 } else { 1.0 };
     UnitQuat::from_quaternion(qa * (1.0 - x) + qb * (s * x))
@@ -134,7 +134,7 @@ pub fn nlerp(a: &UnitQuat, b: &UnitQuat, x: Real) -> UnitQuat {
 
 /// Largest deviation of `m^T m` from the identity and of `det m` from 1; below ~1e-9
 /// for any rotation built in f64.
-pub fn orthonormality_error(m: &Matrix) -> Real {
+pub(crate) fn orthonormality_error(m: &Matrix) -> Real {
     let e = (m.transpose() * m - Matrix::identity()).abs().max();
     e.max((m.determinant() - 1.0).abs())
 }

@@ -84,13 +84,13 @@ pub fn wall_factor(k: f64) -> f64 {
 }
 
 impl OtoconiumParams {
-    pub fn volume_m3(&self) -> f64 {
+    pub(crate) fn volume_m3(&self) -> f64 {
         4.0 / 3.0 * PI * self.radius_m.powi(3)
     }
 
     /// Submerged weight along the duct, N, for an effective gravity component
     /// `g_along_mps2` along +s.
-    pub fn force_n(&self, fluid: &Fluid, g_along_mps2: f64) -> f64 {
+    pub(crate) fn force_n(&self, fluid: &Fluid, g_along_mps2: f64) -> f64 {
         (self.density_kg_m3 - fluid.density_kg_m3) * self.volume_m3() * g_along_mps2
     }
 
@@ -114,7 +114,7 @@ pub enum Location {
 }
 
 impl Location {
-    pub fn describe(&self) -> String {
+    pub(crate) fn describe(&self) -> String {
         match self {
             Location::Canal { canal, s_m } => {
                 format!("{canal} canal, {:.2} mm from the cupula", s_m * 1e3)
@@ -127,7 +127,7 @@ impl Location {
     }
 
     /// Head-frame position, m (relative to that ear's vestibule).
-    pub fn position(&self, lab: &Labyrinth) -> Vector {
+    pub(crate) fn position(&self, lab: &Labyrinth) -> Vector {
         match *self {
             Location::Canal { canal, s_m } => lab.canal(canal).position(s_m),
             Location::Crus { ear, s_m } => lab.crus(ear).position(s_m),
@@ -182,7 +182,7 @@ impl Event {
 
 /// What an otoconium moves in during one step.
 #[derive(Clone, Copy)]
-pub struct Surroundings<'a> {
+pub(crate) struct Surroundings<'a> {
     pub lab: &'a Labyrinth,
     pub fluid: &'a Fluid,
     /// Effective gravity (minus the specific force), head frame, m/s^2.
@@ -198,7 +198,7 @@ const REST_TIME_S: f64 = 1.0;
 
 /// One otoconium and its state.
 #[derive(Clone, Debug)]
-pub struct Otoconium {
+pub(crate) struct Otoconium {
     pub id: usize,
     pub params: OtoconiumParams,
     pub location: Location,
@@ -211,7 +211,12 @@ pub struct Otoconium {
 }
 
 impl Otoconium {
-    pub fn new(id: usize, params: OtoconiumParams, location: Location, attached: bool) -> Self {
+    pub(crate) fn new(
+        id: usize,
+        params: OtoconiumParams,
+        location: Location,
+        attached: bool,
+    ) -> Self {
         Self {
             id,
             params,
@@ -225,7 +230,7 @@ impl Otoconium {
 
     /// Pressure this otoconium adds across its canal's cupula (positive: ampullofugal),
     /// Pa, for effective gravity `g_eff` (head frame, m/s^2).
-    pub fn cupula_pressure(
+    pub(crate) fn cupula_pressure(
         &self,
         lab: &Labyrinth,
         fluid: &Fluid,
@@ -246,7 +251,13 @@ impl Otoconium {
     }
 
     /// Advances the otoconium by `dt` in `env`; pushes events.
-    pub fn advance(&mut self, t_s: f64, dt: f64, env: &Surroundings, events: &mut Vec<Event>) {
+    pub(crate) fn advance(
+        &mut self,
+        t_s: f64,
+        dt: f64,
+        env: &Surroundings,
+        events: &mut Vec<Event>,
+    ) {
         let Surroundings {
             lab,
             fluid,

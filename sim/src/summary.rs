@@ -6,7 +6,7 @@ use crate::otoconia::{Event, Location};
 use crate::simulation::SimOutput;
 
 /// Head speeds below this count as "still", deg/s.
-pub const STILL_DPS: f64 = 2.0;
+pub(crate) const STILL_DPS: f64 = 2.0;
 
 /// A response above threshold while the head was still.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

@@ -19,7 +19,7 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::time::Instant;
 
-/// Settings of [`lowest_modes`]. `Copy`; see [`Default`] for the defaults.
+/// Settings of `lowest_modes`. `Copy`; see [`Default`] for the defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EigenOptions {
     /// Shift `sigma`, (rad/s)^2: the modes nearest `w^2 = sigma` are found. Default 0
@@ -183,7 +183,7 @@ fn start_vector(n: usize, seed: u64) -> Vec<f64> {
 
 /// The `n_modes` modes nearest the shift (the lowest for the default zero shift) of
 /// `K phi = w^2 M phi`, by shift-invert Lanczos; see the module docs.
-pub fn lowest_modes(
+pub(crate) fn lowest_modes(
     k: &SparseMat,
     m: &SparseMat,
     n_modes: usize,

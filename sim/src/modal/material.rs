@@ -52,18 +52,18 @@ impl Material {
     }
 
     /// Shear modulus `mu = E / (2 (1 + nu))`, Pa.
-    pub fn shear_modulus_pa(&self) -> f64 {
+    pub(crate) fn shear_modulus_pa(&self) -> f64 {
         self.youngs_pa / (2.0 * (1.0 + self.poisson))
     }
 
     /// Lame's first parameter `lambda = E nu / ((1 + nu)(1 - 2 nu))`, Pa (3D and plane
     /// strain).
-    pub fn lame_lambda_pa(&self) -> f64 {
+    pub(crate) fn lame_lambda_pa(&self) -> f64 {
         self.youngs_pa * self.poisson / ((1.0 + self.poisson) * (1.0 - 2.0 * self.poisson))
     }
 
     /// Whether the parameters are physical: `E > 0`, `-1 < nu < 0.5`, `rho > 0`, finite.
-    pub fn is_valid(&self) -> bool {
+    pub(crate) fn is_valid(&self) -> bool {
         self.youngs_pa.is_finite()
             && self.youngs_pa > 0.0
             && self.poisson > -1.0

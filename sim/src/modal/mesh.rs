@@ -43,13 +43,13 @@ impl Mesh3 {
 }
 
 /// Node index of grid point `(i, j)` in an `(nx + 1) x (ny + 1)` grid, x fastest.
-pub fn grid_index_2d(i: usize, j: usize, nx: usize) -> usize {
+pub(crate) fn grid_index_2d(i: usize, j: usize, nx: usize) -> usize {
     j * (nx + 1) + i
 }
 
 /// Structured `nx x ny` quad mesh mapped from the unit square `(u, v)` by `map`;
 /// nodes x-fastest (`index = j (nx + 1) + i`), region 0, nothing clamped.
-pub fn mapped_quads(nx: usize, ny: usize, map: impl Fn(f64, f64) -> [f64; 2]) -> Mesh2 {
+pub(crate) fn mapped_quads(nx: usize, ny: usize, map: impl Fn(f64, f64) -> [f64; 2]) -> Mesh2 {
     let mut nodes = Vec::with_capacity((nx + 1) * (ny + 1));
     for j in 0..=ny {
         for i in 0..=nx {
@@ -87,7 +87,7 @@ pub fn rectangle(lx_m: f64, ly_m: f64, nx: usize, ny: usize) -> Mesh2 {
 }
 
 /// Node index of grid point `(i, j, k)` in an `(nx + 1)(ny + 1)(nz + 1)` grid.
-pub fn grid_index_3d(i: usize, j: usize, k: usize, nx: usize, ny: usize) -> usize {
+pub(crate) fn grid_index_3d(i: usize, j: usize, k: usize, nx: usize, ny: usize) -> usize {
     (k * (ny + 1) + j) * (nx + 1) + i
 }
 
@@ -96,7 +96,7 @@ pub fn grid_index_3d(i: usize, j: usize, k: usize, nx: usize, ny: usize) -> usiz
 /// corner, so every face diagonal runs from a face's lowest to highest corner in all
 /// hexes and the mesh is conforming), mapped from the unit cube by `map`. Region 0,
 /// nothing clamped.
-pub fn mapped_tets(
+pub(crate) fn mapped_tets(
     nx: usize,
     ny: usize,
     nz: usize,

@@ -5,10 +5,10 @@
 //!
 //! Data flow: a mesh ([`mesh`], [`geometry`]) and materials ([`material`]) -> a
 //! [`fem::Discretization`] (FEM [`fem::Fem`], RPIM [`rpim::Rpim`], NNRPIM
-//! [`nnrpim::Nnrpim`] on the restricted Voronoi diagram of [`voronoi`]) assembles `K`,
-//! `M` triplets over all DOFs -> [`assemble_free`]
+//! [`nnrpim::Nnrpim`] on the restricted Voronoi diagram of `voronoi`) assembles `K`,
+//! `M` triplets over all DOFs -> `assemble_free`
 //! removes the clamped DOFs (nodal methods with the Kronecker delta property) and builds
-//! sparse matrices ([`sparse`]) -> [`eigen::lowest_modes`] -> [`FreeDofs::expand`] puts
+//! sparse matrices ([`sparse`]) -> `eigen::lowest_modes` -> [`FreeDofs::expand`] puts
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
 
 pub mod compare;
@@ -143,7 +143,7 @@ pub struct FreeSystem {
 }
 
 /// Removes clamped DOFs from all-DOF triplets and assembles sparse `K`, `M`.
-pub fn assemble_free(
+pub(crate) fn assemble_free(
     k: &[(usize, usize, f64)],
     m: &[(usize, usize, f64)],
     dofs: FreeDofs,
@@ -159,7 +159,7 @@ pub fn assemble_free(
 }
 
 /// Assembles a 2D mesh with `method` and removes its clamped nodes.
-pub fn free_system_2d(
+pub(crate) fn free_system_2d(
     method: &dyn Discretization,
     mesh: &Mesh2,
     mats: &[Material],
@@ -169,7 +169,7 @@ pub fn free_system_2d(
 }
 
 /// Assembles a 3D mesh with `method` and removes its clamped nodes.
-pub fn free_system_3d(
+pub(crate) fn free_system_3d(
     method: &dyn Discretization,
     mesh: &Mesh3,
     mats: &[Material],

@@ -4,7 +4,7 @@
 //! 2007, CMAME 196:2009-2028; REFERENCE section 7).
 //!
 //! * **Connectivity** from the Voronoi diagram of the nodes restricted to the domain
-//!   ([`super::voronoi`]): an integration point in the Voronoi cell of node `i` is
+//!   (`voronoi`): an integration point in the Voronoi cell of node `i` is
 //!   interpolated by `i`'s *first-degree* influence cell (`i` and its natural
 //!   neighbours, "NNRPIM v1", 3-9 nodes in 2D) or *second-degree* cell (adding the
 //!   neighbours' neighbours, "v2").
@@ -118,7 +118,7 @@ type Point<const D: usize> = ([f64; D], f64, usize);
 
 /// Statistics of one NNRPIM discretisation.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct NnrpimStats {
+pub(crate) struct NnrpimStats {
     /// Integration points.
     pub points: usize,
     /// Smallest, mean and largest influence-cell size.
@@ -506,7 +506,7 @@ fn materials(
 
 impl Nnrpim {
     /// `(K, M)` and statistics of a 2D (plane-strain) mesh.
-    pub fn assemble_2d_stats(
+    pub(crate) fn assemble_2d_stats(
         &self,
         mesh: &Mesh2,
         mats: &[Material],
@@ -519,7 +519,7 @@ impl Nnrpim {
     }
 
     /// `(K, M)` and statistics of a 3D mesh.
-    pub fn assemble_3d_stats(
+    pub(crate) fn assemble_3d_stats(
         &self,
         mesh: &Mesh3,
         mats: &[Material],

@@ -55,7 +55,7 @@ pub enum PolyBasis {
 
 impl PolyBasis {
     /// Number of polynomial terms in `dim` dimensions.
-    pub fn n_terms(self, dim: usize) -> usize {
+    pub(crate) fn n_terms(self, dim: usize) -> usize {
         match self {
             PolyBasis::Constant => 1,
             PolyBasis::Linear => 1 + dim,
@@ -98,7 +98,7 @@ impl Default for RpimParams {
 
 impl RpimParams {
     /// Support size for a `dim`-dimensional problem (`dim <= 2`: 2D value, else 3D).
-    pub fn n_support(&self, dim: usize) -> usize {
+    pub(crate) fn n_support(&self, dim: usize) -> usize {
         if dim <= 2 {
             self.n_support_2d
         } else {
@@ -153,7 +153,7 @@ pub type Triplets = Vec<(usize, usize, f64)>;
 
 /// Uniform bucket grid over the nodes for k-nearest-neighbour queries.
 #[derive(Clone, Debug)]
-pub struct NodeGrid<'a, const D: usize> {
+pub(crate) struct NodeGrid<'a, const D: usize> {
     nodes: &'a [[f64; D]],
     lo: [f64; D],
     h: f64,
@@ -164,7 +164,7 @@ pub struct NodeGrid<'a, const D: usize> {
 
 impl<'a, const D: usize> NodeGrid<'a, D> {
     /// Builds the grid (about two nodes per bucket).
-    pub fn new(nodes: &'a [[f64; D]]) -> Self {
+    pub(crate) fn new(nodes: &'a [[f64; D]]) -> Self {
         let mut lo = [0.0; D];
         let mut hi = [0.0; D];
         if let Some(first) = nodes.first() {
@@ -229,11 +229,6 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
         grid
     }
 
-    /// The nodes the grid was built on.
-    pub fn nodes(&self) -> &'a [[f64; D]] {
-        self.nodes
-    }
-
     fn cell_of(&self, x: &[f64; D]) -> [usize; D] {
         let mut c = [0usize; D];
         for k in 0..D {
@@ -257,7 +252,7 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
 
     /// All nodes within `radius` of `x` as `(squared distance, node)`, sorted by
     /// distance and then by node index. `out` is cleared first.
-    pub fn within(&self, x: &[f64; D], radius: f64, out: &mut Vec<(f64, usize)>) {
+    pub(crate) fn within(&self, x: &[f64; D], radius: f64, out: &mut Vec<(f64, usize)>) {
         out.clear();
         if self.nodes.is_empty() || radius.is_nan() || radius < 0.0 {
             return;
@@ -308,7 +303,7 @@ impl<'a, const D: usize> NodeGrid<'a, D> {
     /// The `n` nodes nearest to `x` as `(squared distance, node)`, sorted by distance and
     /// then by node index (deterministic tie-break). `out` is cleared first; fewer than
     /// `n` entries are returned only if there are fewer nodes.
-    pub fn nearest(&self, x: &[f64; D], n: usize, out: &mut Vec<(f64, usize)>) {
+    pub(crate) fn nearest(&self, x: &[f64; D], n: usize, out: &mut Vec<(f64, usize)>) {
         out.clear();
         let n = n.min(self.nodes.len());
         if n == 0 {
@@ -504,7 +499,7 @@ pub struct ShapeFunctions<const D: usize> {
 
 /// Evaluates RPIM shape functions repeatedly without per-point allocation.
 #[derive(Clone, Debug)]
-pub struct ShapeEvaluator<'a, const D: usize> {
+pub(crate) struct ShapeEvaluator<'a, const D: usize> {
     grid: NodeGrid<'a, D>,
     params: RpimParams,
     n_support: usize,
@@ -569,7 +564,7 @@ impl<'a, const D: usize> ShapeEvaluator<'a, D> {
     }
 
     /// Support size used.
-    pub fn n_support(&self) -> usize {
+    pub(crate) fn n_support(&self) -> usize {
         self.n_support
     }
 
@@ -720,7 +715,7 @@ impl<'a, const D: usize> ShapeEvaluator<'a, D> {
 }
 
 /// Shape functions at a single point (builds a neighbour grid; for many points use
-/// [`ShapeEvaluator`]).
+/// `ShapeEvaluator`).
 pub fn shape_functions<const D: usize>(
     nodes: &[[f64; D]],
     x: &[f64; D],
@@ -930,7 +925,7 @@ pub(super) fn assemble_shapes<const D: usize>(
 /// (`dof = 2 * node + component`), integrated with 3x3 Gauss points per background
 /// quadrilateral (`cells`, corners counter-clockwise or clockwise, bilinear map).
 /// `materials[k] = (E [Pa], nu, rho)`; `cell_material[c]` indexes `materials`.
-pub fn assemble_2d(
+pub(crate) fn assemble_2d(
     nodes: &[[f64; 2]],
     cells: &[[usize; 4]],
     cell_material: &[usize],
@@ -995,7 +990,7 @@ pub fn assemble_2d(
 
 /// 3D RPIM stiffness and consistent mass over all DOFs (`dof = 3 * node + component`),
 /// integrated with one point per background tetrahedron (centroid, weight = volume).
-pub fn assemble_3d(
+pub(crate) fn assemble_3d(
     nodes: &[[f64; 3]],
     tets: &[[usize; 4]],
     cell_material: &[usize],

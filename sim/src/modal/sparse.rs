@@ -8,10 +8,10 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
 /// Element contributions `(row, col, value)`; duplicates are summed on assembly.
-pub type Triplets = Vec<(usize, usize, f64)>;
+pub(crate) type Triplets = Vec<(usize, usize, f64)>;
 
 /// A square sparse matrix in compressed sparse column form (faer), both triangles
-/// stored. Built by [`SparseMat::from_triplets`].
+/// stored. Built by `SparseMat::from_triplets`.
 #[derive(Clone, Debug)]
 pub struct SparseMat {
     inner: SparseColMat<usize, f64>,
@@ -41,7 +41,7 @@ impl SparseMat {
     }
 
     /// Number of rows (= columns).
-    pub fn n(&self) -> usize {
+    pub(crate) fn n(&self) -> usize {
         self.inner.nrows()
     }
 
@@ -51,12 +51,12 @@ impl SparseMat {
     }
 
     /// The faer matrix.
-    pub fn as_faer(&self) -> &SparseColMat<usize, f64> {
+    pub(crate) fn as_faer(&self) -> &SparseColMat<usize, f64> {
         &self.inner
     }
 
     /// `y = A x`.
-    pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
+    pub(crate) fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.n()];
         let sym = self.inner.symbolic();
         let (col_ptr, row_idx, val) = (sym.col_ptr(), sym.row_idx(), self.inner.val());
@@ -69,7 +69,7 @@ impl SparseMat {
     }
 
     /// Infinity norm (max absolute row sum).
-    pub fn norm_inf(&self) -> f64 {
+    pub(crate) fn norm_inf(&self) -> f64 {
         let mut rows = vec![0.0f64; self.n()];
         for (r, _, v) in self.triplets() {
             rows[r] += v.abs();
@@ -78,12 +78,12 @@ impl SparseMat {
     }
 
     /// `x^T A y`.
-    pub fn inner(&self, x: &[f64], y: &[f64]) -> f64 {
+    pub(crate) fn inner(&self, x: &[f64], y: &[f64]) -> f64 {
         dot(x, &self.mul_vec(y))
     }
 
     /// Entries as triplets (sorted by column, then row).
-    pub fn triplets(&self) -> Triplets {
+    pub(crate) fn triplets(&self) -> Triplets {
         let sym = self.inner.symbolic();
         let (col_ptr, row_idx, val) = (sym.col_ptr(), sym.row_idx(), self.inner.val());
         let mut out = Vec::with_capacity(val.len());
@@ -137,7 +137,7 @@ pub struct FreeDofs {
 
 impl FreeDofs {
     /// From a per-DOF clamped flag.
-    pub fn new(clamped_dof: &[bool]) -> Self {
+    pub(crate) fn new(clamped_dof: &[bool]) -> Self {
         let mut free_to_full = Vec::new();
         let full_to_free = clamped_dof
             .iter()
@@ -158,7 +158,7 @@ impl FreeDofs {
     }
 
     /// From per-node clamped flags, `dofs_per_node` DOFs per node (all clamped together).
-    pub fn from_nodes(clamped_node: &[bool], dofs_per_node: usize) -> Self {
+    pub(crate) fn from_nodes(clamped_node: &[bool], dofs_per_node: usize) -> Self {
         let per_dof: Vec<bool> = clamped_node
             .iter()
             .flat_map(|&c| std::iter::repeat_n(c, dofs_per_node))
@@ -167,7 +167,7 @@ impl FreeDofs {
     }
 
     /// Number of free DOFs.
-    pub fn n_free(&self) -> usize {
+    pub(crate) fn n_free(&self) -> usize {
         self.free_to_full.len()
     }
 

@@ -48,7 +48,7 @@ enum Label {
 
 /// A convex piece of a restricted Voronoi cell in 2D: a counter-clockwise polygon.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Piece2 {
+pub(crate) struct Piece2 {
     /// The node whose Voronoi cell this piece belongs to.
     pub owner: usize,
     /// The background cell (quad) that contains the piece.
@@ -62,7 +62,7 @@ pub struct Piece2 {
 /// A convex piece of a restricted Voronoi cell in 3D: a polyhedron given by its faces,
 /// each face's vertices counter-clockwise seen from outside.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Piece3 {
+pub(crate) struct Piece3 {
     /// The node whose Voronoi cell this piece belongs to.
     pub owner: usize,
     /// The background cell (tetrahedron) that contains the piece.
@@ -76,7 +76,7 @@ pub struct Piece3 {
 /// A restricted Voronoi diagram: the pieces of every node's cell and the natural
 /// neighbours.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Voronoi<P> {
+pub(crate) struct Voronoi<P> {
     /// All pieces, grouped by background cell, then by owner.
     pub pieces: Vec<P>,
     /// `neighbours[i]`: the natural neighbours of node `i`, sorted, without `i`.
@@ -88,7 +88,7 @@ pub struct Voronoi<P> {
 
 impl<P> Voronoi<P> {
     /// First-degree influence cell of node `i`: `i` and its natural neighbours, sorted.
-    pub fn first_degree(&self, i: usize) -> Vec<usize> {
+    pub(crate) fn first_degree(&self, i: usize) -> Vec<usize> {
         let mut s = self.neighbours[i].clone();
         s.push(i);
         s.sort_unstable();
@@ -97,7 +97,7 @@ impl<P> Voronoi<P> {
 
     /// Second-degree influence cell of node `i`: the first-degree cell and the natural
     /// neighbours of its members, sorted.
-    pub fn second_degree(&self, i: usize) -> Vec<usize> {
+    pub(crate) fn second_degree(&self, i: usize) -> Vec<usize> {
         let mut s = self.first_degree(i);
         for &j in &self.neighbours[i] {
             s.extend_from_slice(&self.neighbours[j]);
@@ -203,7 +203,7 @@ fn gather<const D: usize>(
 // ---------------------------------------------------------------------------------------
 
 /// Signed area of a polygon (counter-clockwise positive).
-pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
+pub(crate) fn polygon_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
     (0..n)
         .map(|k| {
@@ -215,7 +215,7 @@ pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
 }
 
 /// Area centroid of a polygon.
-pub fn polygon_centroid(p: &[[f64; 2]]) -> [f64; 2] {
+pub(crate) fn polygon_centroid(p: &[[f64; 2]]) -> [f64; 2] {
     let n = p.len();
     let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
     let o = p[0];
@@ -292,7 +292,7 @@ fn clip_polygon(
 
 /// The restricted Voronoi diagram of `nodes` over the union of the convex quads
 /// `quads` (corners in either orientation).
-pub fn voronoi_2d(
+pub(crate) fn voronoi_2d(
     nodes: &[[f64; 2]],
     quads: &[[usize; 4]],
 ) -> Result<Voronoi<Piece2>, VoronoiError> {
@@ -518,7 +518,7 @@ type Poly3 = Vec<(Vec<[f64; 3]>, Label)>;
 
 /// Vector area of a polygon (Newell): its length is the area, its direction the normal
 /// of a counter-clockwise face.
-pub fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
+pub(crate) fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
     let n = f.len();
     let mut s = [0.0; 3];
     let o = f[0];
@@ -532,7 +532,7 @@ pub fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
 }
 
 /// Area centroid of a planar polygon in 3D.
-pub fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
+pub(crate) fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
     let o = f[0];
     let mut acc = [0.0; 3];
     let mut wsum = 0.0;
@@ -552,7 +552,7 @@ pub fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
 }
 
 /// Volume and centroid of a closed polyhedron with outward counter-clockwise faces.
-pub fn polyhedron_volume_centroid(faces: &[Vec<[f64; 3]>]) -> (f64, [f64; 3]) {
+pub(crate) fn polyhedron_volume_centroid(faces: &[Vec<[f64; 3]>]) -> (f64, [f64; 3]) {
     // Reference point: the vertex average (inside a convex polyhedron).
     let mut o = [0.0; 3];
     let mut nv = 0.0;
@@ -669,7 +669,7 @@ fn dedup_ring(g: &mut Vec<[f64; 3]>, eps: f64) {
 }
 
 /// The restricted Voronoi diagram of `nodes` over the union of the tetrahedra `tets`.
-pub fn voronoi_3d(
+pub(crate) fn voronoi_3d(
     nodes: &[[f64; 3]],
     tets: &[[usize; 4]],
 ) -> Result<Voronoi<Piece3>, VoronoiError> {

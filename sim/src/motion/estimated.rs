@@ -5,7 +5,7 @@
 //! [`MotionEstimate`] and calibration gives an [`ImuSample`]:
 //! - orientation ([`orientation`]): the estimator's quaternion when it tracks full
 //!   orientation (fusion), otherwise the levelling rotation of its up-vector with no
-//!   yaw ([`leveling_rotation`]; tilt-only methods cannot see heading);
+//!   yaw (`leveling_rotation`; tilt-only methods cannot see heading);
 //! - angular velocity: the gyroscope minus the estimator's bias when the rates come
 //!   from a fused gyroscope ([`RateSource::GyroMinusBias`]), otherwise the change of
 //!   orientation between neighbouring samples ([`angular_velocity`]);
@@ -31,7 +31,7 @@ pub enum RateSource {
 
 /// The rotation head -> earth that takes the head-frame up-vector `up` to earth +z
 /// with zero yaw: pitch and roll in the firmware's convention (`up` need not be unit).
-pub fn leveling_rotation(up: &Vector) -> Rotation {
+pub(crate) fn leveling_rotation(up: &Vector) -> Rotation {
     let n = up.norm().max(1e-12);
     let u = up / n;
     let pitch = (-u[0]).atan2((u[1] * u[1] + u[2] * u[2]).sqrt());

@@ -10,12 +10,12 @@
 //!
 //! The specific force is taken at the labyrinth, `pivot_offset_m` (head frame) from a
 //! pivot fixed in the earth: `alpha x p + omega x (omega x p) - R^T g`
-//! ([`kinematics::specific_force_at`]). The default offset 0 rotates the head about
+//! (`kinematics::specific_force_at`). The default offset 0 rotates the head about
 //! the labyrinth itself, so only gravity remains.
 
 use super::kinematics::{self, HeadTrajectory};
 use super::{HeadMotion, HeadState};
-use crate::math::{exp_map, log_map, orthonormality_error, Rotation, UnitQuat, Vector};
+use crate::math::{exp_map, log_map, orthonormality_error, Rotation, Vector};
 use std::cmp::Ordering;
 use thiserror::Error;
 
@@ -31,21 +31,11 @@ const MAX_ORTHONORMALITY_ERROR: f64 = 1e-6;
 
 /// A keyframe: the head's orientation (head -> earth) at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Keyframe {
+pub(crate) struct Keyframe {
     /// Time, s.
     pub t_s: f64,
     /// Orientation head -> earth (checked to be orthonormal when the motion is built).
     pub rotation: Rotation,
-}
-
-impl Keyframe {
-    /// A keyframe from a unit quaternion.
-    pub fn from_quat(t_s: f64, q: &UnitQuat) -> Self {
-        Self {
-            t_s,
-            rotation: q.to_rotation_matrix(),
-        }
-    }
 }
 
 /// One step of a keyframed motion: a hold or a move from `start` to `end`.
@@ -138,7 +128,7 @@ impl KeyframeMotion {
     /// From keyframes (times >= 0 and increasing; if the first is later than 0 the
     /// motion holds its orientation until then). Moves take the shorter arc; equal
     /// consecutive keyframes are holds.
-    pub fn from_keyframes(name: &str, keys: &[Keyframe]) -> Result<Self, KeyframeError> {
+    pub(crate) fn from_keyframes(name: &str, keys: &[Keyframe]) -> Result<Self, KeyframeError> {
         let first = keys.first().ok_or(KeyframeError::Empty)?;
         if first.t_s.is_nan() || first.t_s < 0.0 {
             return Err(KeyframeError::NegativeTime { t_s: first.t_s });
@@ -174,14 +164,9 @@ impl KeyframeMotion {
     }
 
     /// The same motion under another name (for reports).
-    pub fn with_name(mut self, name: &str) -> Self {
+    pub(crate) fn with_name(mut self, name: &str) -> Self {
         self.name = name.into();
         self
-    }
-
-    /// Labyrinth position relative to the earth-fixed pivot, head frame, m.
-    pub fn pivot_offset_m(&self) -> Vector {
-        self.pivot_offset_m
     }
 
     /// The motion's name (for reports).
@@ -211,7 +196,7 @@ impl KeyframeMotion {
 
     /// Orientation, head-frame angular velocity and angular acceleration at `t_s`
     /// (clamped to [0, duration]).
-    pub fn kinematics(&self, t_s: f64) -> (Rotation, Vector, Vector) {
+    pub(crate) fn kinematics(&self, t_s: f64) -> (Rotation, Vector, Vector) {
         let still = Vector::zeros();
         let Some(last) = self.steps.last() else {
             return (self.start, still, still);
@@ -338,7 +323,7 @@ impl KeyframeBuilder {
     /// Turn by `angle_deg` about `axis` given in the frame `frame` (head -> earth,
     /// expressed like an orientation; e.g. the body's orientation to turn about a body
     /// axis). Positive by the right-hand rule.
-    pub fn rotate_about(
+    pub(crate) fn rotate_about(
         self,
         label: &str,
         frame: &Rotation,
@@ -351,16 +336,6 @@ impl KeyframeBuilder {
         let a_earth = frame * (axis * (1.0 / n));
         let a_head = self.current.inverse_transform_vector(&a_earth);
         self.push(label, a_head * angle_deg.to_radians(), duration_s)
-    }
-
-    /// The orientation reached so far.
-    pub fn current(&self) -> Rotation {
-        self.current
-    }
-
-    /// The time reached so far, s.
-    pub fn time_s(&self) -> f64 {
-        self.t_s
     }
 
     /// The motion, or the first error of the steps given.

@@ -19,7 +19,12 @@ pub fn up_in_head(r: &Rotation) -> Vector {
 /// earth) of a head with orientation `r`, angular velocity `omega` and angular
 /// acceleration `alpha` (head frame): `alpha x p + omega x (omega x p) - R^T g`, with
 /// `g = (0, 0, -g0)` in the earth frame. At rest upright: `(0, 0, g0)`.
-pub fn specific_force_at(r: &Rotation, omega: &Vector, alpha: &Vector, p_m: &Vector) -> Vector {
+pub(crate) fn specific_force_at(
+    r: &Rotation,
+    omega: &Vector,
+    alpha: &Vector,
+    p_m: &Vector,
+) -> Vector {
     let acc = alpha.cross(p_m) + omega.cross(&omega.cross(p_m));
     acc + r.inverse_transform_vector(&Vector::new(0.0, 0.0, STANDARD_GRAVITY_MPS2))
 }
@@ -28,7 +33,11 @@ pub fn specific_force_at(r: &Rotation, omega: &Vector, alpha: &Vector, p_m: &Vec
 /// exponential map over each interval, using the interval's mean angular velocity
 /// (trapezoid; exact for a fixed axis with a linearly varying rate). Starts from
 /// `start`; returns one orientation per sample.
-pub fn integrate_omega(start: &Rotation, t_s: &[f64], omega_rad_s: &[Vector]) -> Vec<Rotation> {
+pub(crate) fn integrate_omega(
+    start: &Rotation,
+    t_s: &[f64],
+    omega_rad_s: &[Vector],
+) -> Vec<Rotation> {
     let mut out = Vec::with_capacity(t_s.len());
     let mut r = *start;
     for i in 0..t_s.len() {
@@ -93,13 +102,13 @@ pub fn sample(traj: &dyn HeadTrajectory, t_s: f64) -> KinematicSample {
 
 /// Minimum-jerk time scaling on [0, 1] (Flash & Hogan 1985): zero velocity and
 /// acceleration at both ends.
-pub fn min_jerk(tau: f64) -> f64 {
+pub(crate) fn min_jerk(tau: f64) -> f64 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
 /// d/dtau of [`min_jerk`]: `30 tau^2 - 60 tau^3 + 30 tau^4` (0 outside [0, 1]).
-pub fn min_jerk_rate(tau: f64) -> f64 {
+pub(crate) fn min_jerk_rate(tau: f64) -> f64 {
     if !(0.0..=1.0).contains(&tau) {
         return 0.0;
     }
@@ -107,14 +116,14 @@ pub fn min_jerk_rate(tau: f64) -> f64 {
 }
 
 /// d^2/dtau^2 of [`min_jerk`]: `60 tau - 180 tau^2 + 120 tau^3` (0 outside [0, 1]).
-pub fn min_jerk_accel(tau: f64) -> f64 {
+pub(crate) fn min_jerk_accel(tau: f64) -> f64 {
     if !(0.0..=1.0).contains(&tau) {
         return 0.0;
     }
     60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
 }
 
-/// A head posture: yaw, pitch, roll in degrees (conventions of [`rotation_zyx`]).
+/// A head posture: yaw, pitch, roll in degrees (conventions of `rotation_zyx`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Posture {
     /// Yaw, deg (+ nose to the left).
@@ -138,14 +147,6 @@ impl Posture {
             pitch_deg: deg,
             ..Self::UPRIGHT
         }
-    }
-    /// The orientation of this posture.
-    pub fn rotation(&self) -> Rotation {
-        rotation_zyx(
-            self.yaw_deg.to_radians(),
-            self.pitch_deg.to_radians(),
-            self.roll_deg.to_radians(),
-        )
     }
 }
 

@@ -44,7 +44,7 @@ pub enum Side {
 }
 
 impl Side {
-    pub fn opposite(self) -> Self {
+    pub(crate) fn opposite(self) -> Self {
         match self {
             Side::Left => Side::Right,
             Side::Right => Side::Left,
@@ -61,7 +61,7 @@ impl Side {
         }
     }
 
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Side::Left => "left",
             Side::Right => "right",
@@ -772,7 +772,7 @@ impl ManeuverKind {
         }
     }
 
-    pub fn from_name(name: &str) -> Result<Self, ManeuverError> {
+    pub(crate) fn from_name(name: &str) -> Result<Self, ManeuverError> {
         Self::ALL
             .into_iter()
             .find(|k| k.name() == name)
@@ -794,14 +794,14 @@ impl ManeuverKind {
     }
 
     /// Named parameter sets: `thesis-19s` for the Epley ([`EpleyParams::thesis_19s`]).
-    pub fn presets(self) -> &'static [&'static str] {
+    pub(crate) fn presets(self) -> &'static [&'static str] {
         match self {
             Self::Epley => &["thesis-19s"],
             _ => &[],
         }
     }
 
-    pub fn preset(self, preset: &str) -> Result<ManeuverParams, ManeuverError> {
+    pub(crate) fn preset(self, preset: &str) -> Result<ManeuverParams, ManeuverError> {
         match (self, preset) {
             (Self::Epley, "thesis-19s") => Ok(ManeuverParams::Epley(EpleyParams::thesis_19s())),
             _ => Err(ManeuverError::UnknownPreset {
@@ -835,7 +835,7 @@ pub enum ManeuverParams {
 }
 
 impl ManeuverParams {
-    pub fn kind(&self) -> ManeuverKind {
+    pub(crate) fn kind(&self) -> ManeuverKind {
         match self {
             Self::DixHallpike(_) => ManeuverKind::DixHallpike,
             Self::Epley(_) => ManeuverKind::Epley,
@@ -861,7 +861,7 @@ impl ManeuverParams {
 
     /// These parameters with the keys of `table` replaced (the keys of the params
     /// struct: unknown keys and wrong types are errors that name them).
-    pub fn with_overrides(&self, table: &toml::Table) -> Result<Self, ManeuverError> {
+    pub(crate) fn with_overrides(&self, table: &toml::Table) -> Result<Self, ManeuverError> {
         if table.is_empty() {
             return Ok(*self);
         }
@@ -941,7 +941,7 @@ impl TryFrom<RawManeuverSpec> for ManeuverSpec {
 
 impl ManeuverSpec {
     /// `kind`'s defaults (or `preset`), with `overrides` applied.
-    pub fn new(
+    pub(crate) fn new(
         kind: ManeuverKind,
         side: Side,
         preset: Option<&str>,

@@ -43,8 +43,8 @@ pub mod sampled;
 #[allow(missing_docs)]
 pub mod spec;
 
-pub use keyframes::{Keyframe, KeyframeError, KeyframeMotion, Step};
+pub use keyframes::{KeyframeError, KeyframeMotion, Step};
 pub use maneuvers::{ManeuverError, ManeuverKind, ManeuverParams, ManeuverSpec, Side};
-pub use profiles::{Profile, ProfileError, ProfileMotion, ProfileShape};
+pub use profiles::{Profile, ProfileError, ProfileMotion};
 pub use sampled::{AngularUnit, MotionSample, SampledError, SampledMotion};
 pub use spec::{MotionSpec, MotionSpecError};

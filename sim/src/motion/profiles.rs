@@ -5,7 +5,7 @@
 //! `R(t) = exp(theta(t) n)` with `theta` the closed-form integral of `w`, the head-frame
 //! angular velocity is `w n` and the angular acceleration `w' n`. The specific force is
 //! gravity in the head frame plus, with a pivot offset, the acceleration of the
-//! labyrinth about the pivot ([`kinematics::specific_force_at`]).
+//! labyrinth about the pivot (`kinematics::specific_force_at`).
 //!
 //! Shapes: a velocity [`StepParams`] (linear rise), a [`RampParams`] (constant angular
 //! acceleration), a [`SinusoidParams`], and the thesis' smooth steps
@@ -27,7 +27,7 @@
 
 use super::kinematics;
 use super::{HeadMotion, HeadState};
-use crate::math::{exp_map, Rotation, Vector};
+use crate::math::{exp_map, Vector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use thiserror::Error;
@@ -148,7 +148,7 @@ pub enum Profile {
 /// Which profile, by its scene-file name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum ProfileShape {
+pub(crate) enum ProfileShape {
     Step,
     Ramp,
     Sinusoid,
@@ -197,7 +197,7 @@ fn quintic(w: f64, t0: f64, rise: f64, t: f64) -> (f64, f64, f64) {
 
 impl Profile {
     /// The scene-file name of the shape.
-    pub fn shape_name(&self) -> &'static str {
+    pub(crate) fn shape_name(&self) -> &'static str {
         match self {
             Profile::Step(_) => "step",
             Profile::Ramp(_) => "ramp",
@@ -208,7 +208,7 @@ impl Profile {
     }
 
     /// Rate, angular acceleration and turned angle at `t_s` (rad/s, rad/s^2, rad).
-    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+    pub(crate) fn eval(&self, t: f64) -> (f64, f64, f64) {
         match *self {
             Profile::Step(p) => {
                 let w = p.rate_deg_s.to_radians();
@@ -314,7 +314,10 @@ impl Profile {
 
     /// The profile `shape` with its defaults overridden by `table` (the params struct's
     /// keys; unknown keys are errors).
-    pub fn from_table(shape: ProfileShape, table: &toml::Table) -> Result<Self, ProfileError> {
+    pub(crate) fn from_table(
+        shape: ProfileShape,
+        table: &toml::Table,
+    ) -> Result<Self, ProfileError> {
         let v = toml::Value::Table(table.clone());
         let err = |shape: &'static str| {
             move |e: toml::de::Error| ProfileError::Params {
@@ -367,7 +370,7 @@ impl ProfileMotion {
     }
 
     /// Labyrinth position relative to the earth-fixed pivot, head frame, m.
-    pub fn with_pivot_offset(mut self, offset_m: Vector) -> Self {
+    pub(crate) fn with_pivot_offset(mut self, offset_m: Vector) -> Self {
         self.pivot_offset_m = offset_m;
         self
     }
@@ -375,17 +378,6 @@ impl ProfileMotion {
     /// The unit axis, head frame.
     pub fn axis(&self) -> Vector {
         self.axis
-    }
-
-    /// The rate profile about the axis.
-    pub fn profile(&self) -> &Profile {
-        &self.profile
-    }
-
-    /// Orientation at `t_s` (clamped to the span): `exp(theta(t) n)`.
-    pub fn rotation(&self, t_s: f64) -> Rotation {
-        let t = t_s.clamp(0.0, self.duration_s);
-        exp_map(&(self.axis * self.profile.angle_rad(t)))
     }
 }
 

@@ -34,7 +34,7 @@ pub enum AngularUnit {
 }
 
 impl AngularUnit {
-    pub fn to_rad_s(self, v: f64) -> f64 {
+    pub(crate) fn to_rad_s(self, v: f64) -> f64 {
         match self {
             AngularUnit::DegPerS => v.to_radians(),
             AngularUnit::RadPerS => v,
@@ -56,7 +56,7 @@ impl std::str::FromStr for AngularUnit {
 }
 
 /// The header an angular-velocity CSV must start with.
-pub const OMEGA_CSV_HEADER: [&str; 4] = ["t_s", "wx", "wy", "wz"];
+pub(crate) const OMEGA_CSV_HEADER: [&str; 4] = ["t_s", "wx", "wy", "wz"];
 
 #[derive(Debug, Error)]
 pub enum SampledError {
@@ -209,7 +209,7 @@ impl SampledMotion {
     /// from upright with the exponential map of each interval's mean angular velocity
     /// ([`kinematics::integrate_omega`]; exact for a fixed axis with a piecewise-linear
     /// rate), specific force = gravity in the head frame.
-    pub fn from_omega(
+    pub(crate) fn from_omega(
         name: &str,
         t_s: &[f64],
         omega_rad_s: &[Vector],
@@ -251,7 +251,7 @@ impl SampledMotion {
     }
 
     /// As [`Self::from_omega_csv`], from any reader; `file` names it in errors.
-    pub fn from_omega_reader<R: std::io::Read>(
+    pub(crate) fn from_omega_reader<R: std::io::Read>(
         reader: R,
         file: &str,
         unit: AngularUnit,

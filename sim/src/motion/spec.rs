@@ -65,7 +65,7 @@ pub enum MotionSpecError {
 
 impl MotionSpec {
     /// The motion; relative paths are taken from `base_dir` (the scene file's folder).
-    pub fn build(&self, base_dir: &Path) -> Result<Box<dyn HeadMotion>, MotionSpecError> {
+    pub(crate) fn build(&self, base_dir: &Path) -> Result<Box<dyn HeadMotion>, MotionSpecError> {
         Ok(match self {
             MotionSpec::Maneuver(m) => Box::new(m.build()?),
             MotionSpec::Profile(p) => Box::new(p.build()?),
@@ -115,7 +115,7 @@ impl TryFrom<RawProfileSpec> for ProfileSpec {
 }
 
 impl ProfileSpec {
-    pub fn build(&self) -> Result<ProfileMotion, ProfileError> {
+    pub(crate) fn build(&self) -> Result<ProfileMotion, ProfileError> {
         Ok(
             ProfileMotion::new(self.axis, self.profile, self.duration_s)?
                 .with_pivot_offset(self.pivot_offset_m),
@@ -151,7 +151,7 @@ pub struct KeyframeEntry {
 }
 
 impl KeyframesSpec {
-    pub fn build(&self) -> Result<KeyframeMotion, MotionSpecError> {
+    pub(crate) fn build(&self) -> Result<KeyframeMotion, MotionSpecError> {
         let mut keys = Vec::with_capacity(self.keys.len());
         for (index, k) in self.keys.iter().enumerate() {
             let euler = k.yaw_deg.is_some() || k.pitch_deg.is_some() || k.roll_deg.is_some();

@@ -7,7 +7,7 @@
 //! The ring's centre line is the circle of radius `R` in the `x-y` plane about the `z`
 //! axis (also the rotation axis). At azimuth `phi` (arc length `s = R phi` from the
 //! cupula, which sits at `phi = 0`, the `x > 0` half of the `y = 0` plane) the lumen is
-//! the disc of radius `r(|s|)` of [`CanalDimensions::radius_at`]: the ampulla radius at
+//! the disc of radius `r(|s|)` of `CanalDimensions::radius_at`: the ampulla radius at
 //! the cupula, narrowing with a cosine taper to the duct radius over the ampulla length,
 //! on both sides of the cupula (the thesis' ring is closed through the utricle, which
 //! we fold into the ampulla bulb). Its volume is exactly `R int pi r^2 dphi` (the
@@ -88,7 +88,7 @@ impl Canal {
     /// Approximate signed distance of `x` outside the lumen wall, m (negative inside): the
     /// radial excess `d - r(phi)` in the section's plane, divided by
     /// `sqrt(1 + (dr/ds)^2)` for the taper's slope.
-    pub fn wall_excess(&self, x: &[f64; 3]) -> f64 {
+    pub(crate) fn wall_excess(&self, x: &[f64; 3]) -> f64 {
         let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
         let d = ((rho - self.dims.major_radius_m).powi(2) + x[2] * x[2]).sqrt();
         let phi = azimuth(x);
@@ -110,14 +110,14 @@ impl Canal {
     }
 
     /// Fluid volume `R int_0^2pi pi r(phi)^2 dphi`, m^3.
-    pub fn volume_m3(&self) -> f64 {
+    pub(crate) fn volume_m3(&self) -> f64 {
         self.dims.major_radius_m * self.around(|r| PI * r * r)
     }
 
     /// Fluid and wall particles on a cubic lattice of spacing `dx` (nodes at half
     /// spacings, so the cupula's and S1's plane `y = 0` falls between layers): fluid in
     /// the lumen, `layers` spacings of wall behind its surface.
-    pub fn particles(&self, dx: f64, layers: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    pub(crate) fn particles(&self, dx: f64, layers: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
         let (lo, hi) = self.bounds(dx, layers);
         let n: [i64; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / dx).ceil() as i64);
         let i0: [i64; 3] = std::array::from_fn(|k| (lo[k] / dx).floor() as i64);
@@ -229,7 +229,7 @@ impl Canal {
     }
 
     /// The [`Gauge::Duct`] of this ring.
-    pub fn duct_gauge(&self) -> Gauge {
+    pub(crate) fn duct_gauge(&self) -> Gauge {
         Gauge::Duct {
             inv_r4_integral: self.around(|r| r.powi(-4)),
         }
@@ -282,7 +282,7 @@ impl Canal {
     /// Inertial pressure around the ring for an angular acceleration `alpha` about `z`,
     /// Pa, in the `+phi` sense: `-rho alpha 2 pi R^2` (the section's mean distance from
     /// the axis is `R`).
-    pub fn drive_pa(&self, rho_kg_m3: f64, alpha_rad_s2: f64) -> f64 {
+    pub(crate) fn drive_pa(&self, rho_kg_m3: f64, alpha_rad_s2: f64) -> f64 {
         -rho_kg_m3 * alpha_rad_s2 * 2.0 * PI * self.dims.major_radius_m.powi(2)
     }
 }
@@ -312,7 +312,7 @@ pub enum Gauge {
     Slab,
     /// The same circulations spread along the ring in proportion to the lumen's
     /// Poiseuille resistance per unit angle, `r(phi)^-4` (the default; built by
-    /// [`Canal::duct_gauge`]): the Euler force's potential part `-alpha R^2 grad phi`
+    /// `Canal::duct_gauge`): the Euler force's potential part `-alpha R^2 grad phi`
     /// and the cupula's `-K V / rho0` are redistributed so that each section's drive
     /// balances its own viscous resistance, the centrifugal force is left out (a
     /// single-valued potential). For incompressible flow these differ from
@@ -353,14 +353,14 @@ impl SealingCupula {
     }
 
     /// Pressure jump across the cupula, Pa (positive when it pushes toward `-phi`).
-    pub fn pressure_pa(&self) -> f64 {
+    pub(crate) fn pressure_pa(&self) -> f64 {
         self.stiffness_pa_m3 * self.volume_m3
     }
 
     /// The membrane's body force per unit mass at `x` ([`Gauge::Slab`]), m/s^2:
     /// `-K V / (rho0 l)` along `y` (the canal direction at the cupula) in the slab
     /// `|y| < l / 2, x > 0`, else zero.
-    pub fn slab_acceleration(&self, x: &[f64; 3]) -> [f64; 3] {
+    pub(crate) fn slab_acceleration(&self, x: &[f64; 3]) -> [f64; 3] {
         if x[0] > 0.0 && x[1].abs() < 0.5 * self.slab_m {
             [
                 0.0,

@@ -13,7 +13,7 @@ const REACH: i64 = 2;
 
 /// A cell-linked list over `[lo, hi]`.
 #[derive(Clone, Debug)]
-pub struct CellList<const D: usize> {
+pub(crate) struct CellList<const D: usize> {
     lo: [f64; D],
     cell: [f64; D],
     dims: [usize; D],
@@ -59,7 +59,7 @@ impl<const D: usize> CellList<D> {
     /// Cells of edge at least `support / REACH` over `[lo, hi]`; `period[k] = Some(L)`
     /// makes axis `k` periodic with period `L = hi[k] - lo[k]` (cells then tile it
     /// exactly).
-    pub fn new(
+    pub(crate) fn new(
         lo: [f64; D],
         hi: [f64; D],
         support: f64,
@@ -103,7 +103,7 @@ impl<const D: usize> CellList<D> {
 
     /// Minimum-image difference `a - b`.
     #[inline]
-    pub fn delta(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+    pub(crate) fn delta(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
         let mut d = [0.0; D];
         for k in 0..D {
             d[k] = a[k] - b[k];
@@ -116,7 +116,7 @@ impl<const D: usize> CellList<D> {
 
     /// Wraps a position into the periodic box.
     #[inline]
-    pub fn wrap(&self, x: &mut [f64; D]) {
+    pub(crate) fn wrap(&self, x: &mut [f64; D]) {
         for k in 0..D {
             if let Some(l) = self.period[k] {
                 x[k] = self.lo[k] + (x[k] - self.lo[k]).rem_euclid(l);
@@ -148,7 +148,7 @@ impl<const D: usize> CellList<D> {
     }
 
     /// Bins the particles (stable: within a cell, by index).
-    pub fn build(&mut self, x: &[[f64; D]]) {
+    pub(crate) fn build(&mut self, x: &[[f64; D]]) {
         let ncell: usize = self.dims.iter().product();
         self.start.clear();
         self.start.resize(ncell + 1, 0);
@@ -173,7 +173,7 @@ impl<const D: usize> CellList<D> {
     /// Calls `f(j, x_i - x_j, r)` for every particle `j` (including `i` itself if it is
     /// in `x`) with `r < support`, in a fixed order.
     #[inline]
-    pub fn for_each_neighbour(
+    pub(crate) fn for_each_neighbour(
         &self,
         xi: &[f64; D],
         x: &[[f64; D]],

@@ -7,14 +7,14 @@ use std::f64::consts::PI;
 
 /// Wendland C2 in `D` dimensions with smoothing length `h`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WendlandC2<const D: usize> {
+pub(crate) struct WendlandC2<const D: usize> {
     h: f64,
     sigma: f64,
 }
 
 impl<const D: usize> WendlandC2<D> {
     /// The kernel of smoothing length `h_m` (support `2 h_m`). `D` must be 2 or 3.
-    pub fn new(h_m: f64) -> Self {
+    pub(crate) fn new(h_m: f64) -> Self {
         let sigma = match D {
             2 => 7.0 / (4.0 * PI * h_m * h_m),
             3 => 21.0 / (16.0 * PI * h_m * h_m * h_m),
@@ -24,18 +24,18 @@ impl<const D: usize> WendlandC2<D> {
     }
 
     /// Smoothing length, m.
-    pub fn h(&self) -> f64 {
+    pub(crate) fn h(&self) -> f64 {
         self.h
     }
 
     /// Support radius `2h`, m.
-    pub fn support(&self) -> f64 {
+    pub(crate) fn support(&self) -> f64 {
         2.0 * self.h
     }
 
     /// `W(r)`, 1/m^D.
     #[inline]
-    pub fn w(&self, r: f64) -> f64 {
+    pub(crate) fn w(&self, r: f64) -> f64 {
         let q = r / self.h;
         if q >= 2.0 {
             return 0.0;
@@ -48,7 +48,7 @@ impl<const D: usize> WendlandC2<D> {
     /// `F(r)` such that `grad_i W(|x_i - x_j|) = F(r) (x_i - x_j)`: `F = -5 sigma / h^2
     /// (1 - q/2)^3` (from `dW/dq = -5 q sigma (1 - q/2)^3`), 1/m^(D+2).
     #[inline]
-    pub fn grad_factor(&self, r: f64) -> f64 {
+    pub(crate) fn grad_factor(&self, r: f64) -> f64 {
         let q = r / self.h;
         if q >= 2.0 {
             return 0.0;

@@ -1,6 +1,6 @@
 //! Endolymph flow by smoothed particle hydrodynamics (thesis Contributions I-III;
 //! REFERENCE section 6): a weakly compressible SPH solver ([`solver`]) with the Wendland
-//! C2 kernel ([`kernel`]) and a cell-linked neighbour list ([`cells`]), validated on
+//! C2 kernel (`kernel`) and a cell-linked neighbour list ([`cells`]), validated on
 //! flows with analytic solutions ([`poiseuille`]).
 
 pub mod canal;
@@ -8,7 +8,7 @@ pub mod cases;
 // Documented module by module (issue 14); these still have undocumented items.
 #[allow(missing_docs)]
 pub mod cells;
-pub mod kernel;
+mod kernel;
 pub mod poiseuille;
 #[allow(missing_docs)]
 pub mod settling;
@@ -17,4 +17,4 @@ pub mod solver;
 #[allow(missing_docs)]
 pub mod torus;
 
-pub use solver::{BodyForce, Sph, SphError, SphParams, SphStats};
+pub use solver::{Sph, SphError, SphParams, SphStats};

@@ -42,7 +42,7 @@ impl Channel {
     }
 
     /// Steady centreline speed `F d^2 / (8 nu)`, m/s.
-    pub fn u_max(&self) -> f64 {
+    pub(crate) fn u_max(&self) -> f64 {
         self.force_mps2 * self.width_m * self.width_m / (8.0 * self.nu_m2_s)
     }
 

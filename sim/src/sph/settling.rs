@@ -5,7 +5,7 @@
 //!
 //! Set-up: a cubic lattice of spacing `dx = 2 a_p / n` (`n` particles across the sphere's
 //! diameter). The sphere is the lattice points within `a_p` of its centre, made a
-//! [`RigidBody`] of wall particles; the fluid fills the tube `rho_xy < R_c`, `|z| < H`
+//! `RigidBody` of wall particles; the fluid fills the tube `rho_xy < R_c`, `|z| < H`
 //! (`H` about `a_p` plus the cap gap) around it, at rest; fixed dummy walls three
 //! spacings thick close the tube and its caps. The reference uses the volume-equivalent
 //! radius of the sphere's particles, `a = (3 N_s dx^3 / (4 pi))^(1/3)`, and the nominal
@@ -95,7 +95,7 @@ impl Default for Settling {
     }
 }
 
-/// What one resolution of the set-up is (from [`Settling::sph`]).
+/// What one resolution of the set-up is (from `Settling::sph`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettlingLattice {
     /// Particles across the sphere's diameter.
@@ -185,7 +185,7 @@ pub struct SettlingRun {
 
 impl Settling {
     /// Kinematic viscosity, m^2/s.
-    pub fn nu_m2_s(&self) -> f64 {
+    pub(crate) fn nu_m2_s(&self) -> f64 {
         self.fluid.viscosity_pa_s / self.fluid.density_kg_m3
     }
 
@@ -245,7 +245,7 @@ impl Settling {
 
     /// The SPH set-up at `n_across` particles across the sphere's diameter: fluid at rest,
     /// the sphere a [`RigidBody`] at rest (the last walls).
-    pub fn sph(&self, n_across: usize) -> Result<(Sph<3>, SettlingLattice), SphError> {
+    pub(crate) fn sph(&self, n_across: usize) -> Result<(Sph<3>, SettlingLattice), SphError> {
         self.check(n_across)?;
         let (ap, rc) = (self.sphere_radius_m, self.tube_radius_m);
         let dx = 2.0 * ap / n_across as f64;

@@ -9,14 +9,14 @@
 //! `dt = min(cfl h / (c0 + |v|max), 0.125 h^2 / nu, 0.25 sqrt(h / |a|max))`.
 //!
 //! One step, as [`Sph::step`] reads: half kick and drift with the current rates, then
-//! [`Sph::rates`] (bin particles, extrapolate walls, sum fluid interactions, check the
+//! `Sph::rates` (bin particles, extrapolate walls, sum fluid interactions, check the
 //! density error), then the closing half kick.
 //!
 //! Every particle's sums run over its neighbours in the cell list's fixed order and
 //! write only that particle's rates, so the parallel (rayon) and serial modes give
 //! bit-identical results.
 //!
-//! A range of the wall particles may be one moving [`RigidBody`] (an otoconium): it
+//! A range of the wall particles may be one moving `RigidBody` (an otoconium): it
 //! receives the exact reaction of the pressure and viscous forces its particles exert
 //! on the fluid, summed per fluid particle and then in index order (also
 //! bit-identical), and translates with the fluid's kick-drift-kick step. Without one,
@@ -80,7 +80,7 @@ pub struct SphParams {
 
 impl SphParams {
     /// Defaults for spacing `dx_m`, viscosity `nu_m2_s` and sound speed `c0_m_s`.
-    pub fn new(dx_m: f64, nu_m2_s: f64, c0_m_s: f64) -> Self {
+    pub(crate) fn new(dx_m: f64, nu_m2_s: f64, c0_m_s: f64) -> Self {
         SphParams {
             dx_m,
             h_over_dx: 1.5,
@@ -98,14 +98,14 @@ impl SphParams {
     }
 
     /// Smoothing length `h`, m.
-    pub fn h_m(&self) -> f64 {
+    pub(crate) fn h_m(&self) -> f64 {
         self.h_over_dx * self.dx_m
     }
 }
 
 /// Distance from a fluid position to the nearest wall surface, m (for
 /// [`NoSlip::Morris`]).
-pub type WallDistance<const D: usize> = dyn Fn(&[f64; D]) -> f64 + Sync + Send;
+pub(crate) type WallDistance<const D: usize> = dyn Fn(&[f64; D]) -> f64 + Sync + Send;
 
 /// How walls impose no-slip in the viscous term.
 pub enum NoSlip<const D: usize> {
@@ -125,7 +125,8 @@ pub enum NoSlip<const D: usize> {
 }
 
 /// The body force per unit mass, m/s^2, at time `t_s`, position `x` and velocity `v`.
-pub type BodyForce<'a, const D: usize> = dyn Fn(f64, &[f64; D], &[f64; D]) -> [f64; D] + Sync + 'a;
+pub(crate) type BodyForce<'a, const D: usize> =
+    dyn Fn(f64, &[f64; D], &[f64; D]) -> [f64; D] + Sync + 'a;
 
 /// Why a run stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -200,7 +201,7 @@ impl From<CellError> for SphError {
 /// of what its wall particles exert on the fluid through the pressure and viscous terms
 /// (so fluid plus body momentum changes only by the external force).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BodyLoad<const D: usize> {
+pub(crate) struct BodyLoad<const D: usize> {
     /// Force on the body, N (N/m in 2D).
     pub force_n: [f64; D],
     /// Torque about the body's centre, N m (2D: only the `z` component, N m/m). The
@@ -220,7 +221,7 @@ pub struct BodyLoad<const D: usize> {
 /// the last acceleration, drift of the centre and of every body particle, rates (which
 /// set the new load and acceleration), closing half kick.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RigidBody<const D: usize> {
+pub(crate) struct RigidBody<const D: usize> {
     /// Its particles, indices into [`Sph::wall_x`].
     pub walls: Range<usize>,
     /// Mass, kg (per metre in 2D). In a reduced-gravity set-up (no gravity on the
@@ -241,7 +242,7 @@ pub struct RigidBody<const D: usize> {
 impl<const D: usize> RigidBody<D> {
     /// A body of wall particles `walls` at rest, centre `centre_m`, mass `mass_kg`,
     /// external force `external_force_n`.
-    pub fn at_rest(
+    pub(crate) fn at_rest(
         walls: Range<usize>,
         mass_kg: f64,
         external_force_n: [f64; D],
@@ -335,7 +336,7 @@ fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
 impl<const D: usize> Sph<D> {
     /// A fluid of particles `x` (velocities `v`) in the box `[lo, hi]` (periodic axes
     /// as given), with walls `wall_x` at rest.
-    pub fn new(
+    pub(crate) fn new(
         params: SphParams,
         x: Vec<[f64; D]>,
         v: Vec<[f64; D]>,
@@ -387,15 +388,10 @@ impl<const D: usize> Sph<D> {
         })
     }
 
-    /// The kernel.
-    pub fn kernel(&self) -> &WendlandC2<D> {
-        &self.kernel
-    }
-
     /// Makes wall particles `body.walls` a moving rigid body (replacing any earlier one):
     /// their prescribed velocity becomes the body's. Errors if the range is empty or
     /// outside the walls, or the mass is not positive and finite.
-    pub fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
+    pub(crate) fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
         let nw = self.wall_x.len();
         if body.walls.is_empty() || body.walls.end > nw {
             return Err(SphError::Setup(format!(
@@ -426,7 +422,7 @@ impl<const D: usize> Sph<D> {
     }
 
     /// The rigid body, if any.
-    pub fn rigid_body(&self) -> Option<&RigidBody<D>> {
+    pub(crate) fn rigid_body(&self) -> Option<&RigidBody<D>> {
         self.rigid.as_ref()
     }
 
@@ -450,17 +446,12 @@ impl<const D: usize> Sph<D> {
         eos(&self.params, rho)
     }
 
-    /// Minimum-image difference `a - b` (periodic axes).
-    pub fn delta(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
-        self.cells.delta(a, b)
-    }
-
     /// Rates `dv/dt`, `drho/dt` at the current state and time `t_s`, and the load on the
     /// rigid body (zero without one), which also sets the body's load and acceleration.
     /// The load is summed per fluid particle (its interactions with the body's particles,
     /// in neighbour order) and then over the fluid particles in index order, so it is the
     /// same in the parallel and serial modes.
-    pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
+    pub(crate) fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
         self.bin_particles();
         self.extrapolate_walls(body);
         let per_fluid = self.fluid_interactions(body);
@@ -700,7 +691,7 @@ impl<const D: usize> Sph<D> {
     }
 
     /// Advances by one adaptive step no longer than `max_dt_s`; returns the step taken.
-    /// A rigid body moves with the fluid (see [`RigidBody`]); if its velocity or centre
+    /// A rigid body moves with the fluid (see `RigidBody`); if its velocity or centre
     /// turns non-finite, the error names particle `n_fluid() + walls.start`.
     pub fn step(&mut self, body: &BodyForce<'_, D>, max_dt_s: f64) -> Result<f64, SphError> {
         if !self.rates_fresh {

@@ -21,7 +21,7 @@ pub struct Torus {
 
 /// `J_n(x)` by the trapezoidal rule on Bessel's integral `1/pi int_0^pi cos(n t - x
 /// sin t) dt` (spectrally accurate for the periodic integrand; 1e-15 for `x < 40`).
-pub fn bessel_j(n: u32, x: f64) -> f64 {
+pub(crate) fn bessel_j(n: u32, x: f64) -> f64 {
     let m = 64 + (2.0 * x.abs()) as usize;
     let mut s = 0.0;
     for k in 0..=m {
@@ -34,7 +34,7 @@ pub fn bessel_j(n: u32, x: f64) -> f64 {
 
 /// The first `n` positive zeros of `J0` (Newton from McMahon's asymptotic guess, with
 /// `J0' = -J1`).
-pub fn j0_zeros(n: usize) -> Vec<f64> {
+pub(crate) fn j0_zeros(n: usize) -> Vec<f64> {
     (1..=n)
         .map(|k| {
             let b = (k as f64 - 0.25) * PI;
@@ -60,7 +60,7 @@ impl Torus {
 
     /// Fluid and wall particles on a cubic lattice of spacing `dx`: fluid inside the
     /// tube, `layers` spacings of wall behind its surface.
-    pub fn particles(&self, dx: f64, layers: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    pub(crate) fn particles(&self, dx: f64, layers: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
         let (r, a) = (self.major_radius_m, self.tube_radius_m);
         let outer = a + layers as f64 * dx;
         let ext = r + outer;
@@ -107,7 +107,7 @@ impl Torus {
 
     /// The inertial-frame spin-up (for comparison with the rotating frame): fluid at rest,
     /// walls turning at `omega_rad_s` about `z` from `t = 0` (their velocity `Omega z x
-    /// r`; move them with [`Torus::turn_walls`]); `c0 = mach_factor Omega R`. Returns the
+    /// r`; move them with `Torus::turn_walls`); `c0 = mach_factor Omega R`. Returns the
     /// SPH set-up and the walls' initial positions.
     pub fn spin_up_inertial(
         &self,
@@ -127,7 +127,12 @@ impl Torus {
     /// at `Omega z x r`. The walls' centripetal acceleration (`Omega^2 R`, a pressure
     /// change of `rho Omega^2 R dx` over a wall layer) is left out of their pressure
     /// extrapolation.
-    pub fn turn_walls(sph: &mut Sph<3>, initial: &[[f64; 3]], theta_rad: f64, omega_rad_s: f64) {
+    pub(crate) fn turn_walls(
+        sph: &mut Sph<3>,
+        initial: &[[f64; 3]],
+        theta_rad: f64,
+        omega_rad_s: f64,
+    ) {
         let (s, c) = theta_rad.sin_cos();
         for (w, p) in initial.iter().enumerate() {
             let x = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
