@@ -123,7 +123,7 @@ impl CupulaParams {
     }
 
     /// Checks every field; the error names the field and a valid value.
-    pub fn validate(&self) -> Result<(), CupulaParamError> {
+    pub(crate) fn validate(&self) -> Result<(), CupulaParamError> {
         let fields: [(&'static str, f64, &'static str, &'static str); 7] = [
             (
                 "loop_radius_m",

@@ -39,6 +39,7 @@ pub mod live;
 pub mod math;
 pub mod modal;
 pub mod motion;
+mod names;
 #[allow(missing_docs)]
 pub mod otoconia;
 pub mod scene;
@@ -47,3 +48,5 @@ pub mod simulation;
 pub mod sph;
 #[allow(missing_docs)]
 pub mod summary;
+
+pub use names::UnknownName;

@@ -95,7 +95,7 @@ impl OtoconiumParams {
     }
 
     /// Velocity relative to the fluid along +s, m/s, in a lumen of radius `lumen_m`.
-    pub fn settling_velocity(&self, fluid: &Fluid, g_along_mps2: f64, lumen_m: f64) -> f64 {
+    pub(crate) fn settling_velocity(&self, fluid: &Fluid, g_along_mps2: f64, lumen_m: f64) -> f64 {
         let drag =
             6.0 * PI * fluid.viscosity_pa_s * self.radius_m * wall_factor(self.radius_m / lumen_m);
         self.force_n(fluid, g_along_mps2) / drag

@@ -13,7 +13,7 @@
 //!    [`SimError::Unstable`];
 //! 4. record the outputs every `output_every_s`.
 
-use crate::cupula::CupulaParams;
+use crate::cupula::{CupulaParamError, CupulaParams};
 use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
 use crate::math::Vector;
@@ -109,8 +109,33 @@ pub enum SimError {
         integrator: &'static str,
         stable_limit_s: Option<f64>,
     },
-    /// A parameter is out of range.
-    Invalid(String),
+    /// The cupula parameters cannot describe a canal.
+    Cupula(CupulaParamError),
+    /// A duration (`dt_s`, `duration_s`) is not a positive number of seconds.
+    NotPositiveSeconds {
+        /// The field's name.
+        name: &'static str,
+        /// Its value, s.
+        value_s: f64,
+    },
+    /// An otoconium's radius is not positive.
+    OtoconiumRadius {
+        /// The radius, m.
+        radius_m: f64,
+    },
+    /// An otoconium does not fit the lumen where it starts (its radius must stay below
+    /// 0.9 of the lumen's).
+    OtoconiumTooLarge {
+        /// The otoconium's radius, m.
+        radius_m: f64,
+        /// The lumen's radius at its start, m.
+        lumen_radius_m: f64,
+    },
+    /// An otoconium is attached to the cupula of a canal that is not simulated.
+    AttachedToUnsimulatedCanal {
+        /// The otoconium's canal.
+        canal: CanalId,
+    },
 }
 
 impl fmt::Display for SimError {
@@ -132,7 +157,27 @@ impl fmt::Display for SimError {
                     "): use a smaller dt or integrator = \"exponential\" (L-stable)"
                 )
             }
-            SimError::Invalid(m) => f.write_str(m),
+            SimError::Cupula(e) => write!(f, "cupula: {e}"),
+            SimError::NotPositiveSeconds { name, value_s } => {
+                write!(f, "{name} = {value_s} must be a positive number of seconds")
+            }
+            SimError::OtoconiumRadius { radius_m } => {
+                write!(f, "otoconium radius {radius_m} m must be positive")
+            }
+            SimError::OtoconiumTooLarge {
+                radius_m,
+                lumen_radius_m,
+            } => write!(
+                f,
+                "an otoconium of radius {:.1} um does not fit a lumen of radius {:.1} um; use radius_um below {:.1}",
+                radius_m * 1e6,
+                lumen_radius_m * 1e6,
+                0.9 * lumen_radius_m * 1e6
+            ),
+            SimError::AttachedToUnsimulatedCanal { canal } => write!(
+                f,
+                "an otoconium is attached to the {canal} cupula, but that canal is not simulated; add \"{canal}\" to the canals"
+            ),
         }
     }
 }
@@ -436,26 +481,16 @@ fn record(
 }
 
 fn validate(s: &SimulationSetup) -> Result<(), SimError> {
-    let bad = |m: String| Err(SimError::Invalid(m));
-    if let Err(e) = s.cupula.validate() {
-        return bad(format!("cupula: {e}"));
-    }
-    if !(s.dt_s.is_finite() && s.dt_s > 0.0) {
-        return bad(format!(
-            "dt_s = {} must be a positive number of seconds",
-            s.dt_s
-        ));
-    }
-    if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
-        return bad(format!(
-            "duration_s = {} must be a positive number of seconds",
-            s.duration_s
-        ));
+    s.cupula.validate().map_err(SimError::Cupula)?;
+    for (name, value_s) in [("dt_s", s.dt_s), ("duration_s", s.duration_s)] {
+        if !(value_s.is_finite() && value_s > 0.0) {
+            return Err(SimError::NotPositiveSeconds { name, value_s });
+        }
     }
     for o in &s.otoconia {
         let r = o.params.radius_m;
         if !(r.is_finite() && r > 0.0) {
-            return bad(format!("otoconium radius {r} m must be positive"));
+            return Err(SimError::OtoconiumRadius { radius_m: r });
         }
         let lumen = match o.start {
             Location::Canal { s_m, .. } => s.dims.radius_at(s_m),
@@ -463,18 +498,117 @@ fn validate(s: &SimulationSetup) -> Result<(), SimError> {
             Location::Utricle { .. } => f64::INFINITY,
         };
         if r >= 0.9 * lumen {
-            return bad(format!(
-                "an otoconium of radius {:.1} um does not fit a lumen of radius {:.1} um; use radius_um below {:.1}",
-                r * 1e6,
-                lumen * 1e6,
-                0.9 * lumen * 1e6
-            ));
+            return Err(SimError::OtoconiumTooLarge {
+                radius_m: r,
+                lumen_radius_m: lumen,
+            });
         }
         if let Location::Canal { canal, .. } = o.start {
             if o.attached && !s.canals.contains(&canal) {
-                return bad(format!("an otoconium is attached to the {canal} cupula, but that canal is not simulated; add \"{canal}\" to the canals"));
+                return Err(SimError::AttachedToUnsimulatedCanal { canal });
             }
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    //! A set-up that cannot run is refused before the first step, with an error that
+    //! names the field and the value.
+
+    use super::*;
+    use crate::geometry::{CanalKind, Ear};
+
+    fn setup() -> SimulationSetup {
+        SimulationSetup {
+            canals: vec![CanalId {
+                ear: Ear::Right,
+                kind: CanalKind::Posterior,
+            }],
+            cupula: CupulaParams::default(),
+            dims: CanalDimensions::default(),
+            fluid: Fluid::default(),
+            otoconia: Vec::new(),
+            integrator: IntegratorKind::default(),
+            dt_s: 1e-3,
+            duration_s: 1.0,
+            output_every_s: 0.01,
+        }
+    }
+
+    fn otoconium(radius_m: f64, start: Location, attached: bool) -> OtoconiumSpec {
+        OtoconiumSpec {
+            params: OtoconiumParams {
+                radius_m,
+                ..OtoconiumParams::default()
+            },
+            start,
+            attached,
+        }
+    }
+
+    #[test]
+    fn invalid_setups_name_the_field_and_the_value() {
+        let error = |s: SimulationSetup| validate(&s).unwrap_err();
+        let mut s = setup();
+        s.cupula.viscosity_pa_s = 0.0;
+        assert!(matches!(error(s), SimError::Cupula(_)));
+        let e = error(SimulationSetup {
+            dt_s: -1.0,
+            ..setup()
+        });
+        assert_eq!(
+            e.to_string(),
+            "dt_s = -1 must be a positive number of seconds"
+        );
+        let e = error(SimulationSetup {
+            duration_s: f64::NAN,
+            ..setup()
+        });
+        assert_eq!(
+            e.to_string(),
+            "duration_s = NaN must be a positive number of seconds"
+        );
+        let crus = Location::Crus {
+            ear: Ear::Right,
+            s_m: 0.0,
+        };
+        let e = error(SimulationSetup {
+            otoconia: vec![otoconium(0.0, crus, false)],
+            ..setup()
+        });
+        assert_eq!(e.to_string(), "otoconium radius 0 m must be positive");
+        let e = error(SimulationSetup {
+            otoconia: vec![otoconium(190e-6, crus, false)],
+            ..setup()
+        });
+        assert_eq!(
+            e,
+            SimError::OtoconiumTooLarge {
+                radius_m: 190e-6,
+                lumen_radius_m: 0.2e-3
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "an otoconium of radius 190.0 um does not fit a lumen of radius 200.0 um; use \
+             radius_um below 180.0"
+        );
+        let canal = CanalId {
+            ear: Ear::Left,
+            kind: CanalKind::Horizontal,
+        };
+        let start = Location::Canal { canal, s_m: 1e-3 };
+        let e = error(SimulationSetup {
+            otoconia: vec![otoconium(7.5e-6, start, true)],
+            ..setup()
+        });
+        assert_eq!(
+            e.to_string(),
+            "an otoconium is attached to the left-horizontal cupula, but that canal is not \
+             simulated; add \"left-horizontal\" to the canals"
+        );
+        assert!(validate(&setup()).is_ok());
+    }
 }

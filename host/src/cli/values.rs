@@ -28,6 +28,7 @@ pub(super) fn parse_time_unit(s: &str) -> Result<vestib_firmware::TimeUnit, Stri
 /// The affected ear of a clinical maneuver.
 pub(super) fn parse_side(s: &str) -> Result<vestib_sim::motion::Side, String> {
     s.parse()
+        .map_err(|e: vestib_sim::UnknownName| e.to_string())
 }
 
 /// `KEY=VALUE`, both trimmed.

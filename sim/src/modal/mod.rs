@@ -25,7 +25,9 @@ pub mod nnrpim;
 pub mod rpim;
 pub mod sparse;
 #[allow(missing_docs)]
-pub mod voronoi;
+mod voronoi;
+
+pub use voronoi::VoronoiError;
 
 #[cfg(test)]
 mod tests;
@@ -34,6 +36,7 @@ use eigen::{EigenError, EigenOptions, Modes};
 use fem::Discretization;
 use material::Material;
 use mesh::{Mesh2, Mesh3};
+use rpim::{PolyBasis, RpimError};
 use sparse::{FreeDofs, SparseMat};
 use std::fmt;
 
@@ -88,9 +91,34 @@ pub enum ModalError {
     OutOfMemory,
     /// The eigen solve failed.
     Eigen(EigenError),
-    /// A meshless method could not build its shape functions (e.g. an ill-conditioned
-    /// RBF moment matrix); the message says where and what to do.
-    Method(String),
+    /// RPIM could not build its shape functions or integration points.
+    Rpim(RpimError),
+    /// NNRPIM could not build the Voronoi diagram of its nodes.
+    Voronoi(VoronoiError),
+    /// An NNRPIM influence cell has too few nodes for the polynomial basis.
+    InfluenceCellTooSmall {
+        /// The node that owns the cell.
+        node: usize,
+        /// The nodes in the cell.
+        n_nodes: usize,
+        /// The basis.
+        basis: PolyBasis,
+        /// The space dimension.
+        dim: usize,
+    },
+    /// The moment matrix of an NNRPIM influence cell is singular or ill-conditioned.
+    IllConditionedCell {
+        /// The node that owns the cell.
+        node: usize,
+        /// The nodes in the cell.
+        n_nodes: usize,
+        /// The node's position, m.
+        position_m: Vec<f64>,
+        /// The 1-norm condition estimate (`inf` for an exactly zero pivot).
+        condition: f64,
+        /// The largest condition accepted (`NnrpimParams::max_condition`).
+        max_condition: f64,
+    },
 }
 
 impl fmt::Display for ModalError {
@@ -118,7 +146,32 @@ impl fmt::Display for ModalError {
             ModalError::NoFreeDofs => write!(f, "every DOF is clamped: free at least one node"),
             ModalError::OutOfMemory => write!(f, "out of memory building a sparse matrix"),
             ModalError::Eigen(e) => write!(f, "eigen solve: {e}"),
-            ModalError::Method(m) => f.write_str(m),
+            ModalError::Rpim(e) => write!(f, "{e}"),
+            ModalError::Voronoi(e) => write!(f, "{e}"),
+            ModalError::InfluenceCellTooSmall {
+                node,
+                n_nodes,
+                basis,
+                dim,
+            } => write!(
+                f,
+                "NNRPIM: node {node}'s influence cell has {n_nodes} nodes, too few for the \
+                 {basis:?} basis in {dim}D; use the second-degree influence cell or a constant \
+                 basis"
+            ),
+            ModalError::IllConditionedCell {
+                node,
+                n_nodes,
+                position_m,
+                condition,
+                max_condition,
+            } => write!(
+                f,
+                "NNRPIM: the moment matrix of node {node}'s influence cell ({n_nodes} nodes at \
+                 {position_m:?}) is ill-conditioned (1-norm condition estimate {condition:.3e} > \
+                 {max_condition:.1e}); use p away from 1 (p = 1 exactly is singular), gamma > 0, \
+                 or check for duplicate or collinear nodes"
+            ),
         }
     }
 }
@@ -128,6 +181,18 @@ impl std::error::Error for ModalError {}
 impl From<EigenError> for ModalError {
     fn from(e: EigenError) -> Self {
         ModalError::Eigen(e)
+    }
+}
+
+impl From<RpimError> for ModalError {
+    fn from(e: RpimError) -> Self {
+        ModalError::Rpim(e)
+    }
+}
+
+impl From<VoronoiError> for ModalError {
+    fn from(e: VoronoiError) -> Self {
+        ModalError::Voronoi(e)
     }
 }
 

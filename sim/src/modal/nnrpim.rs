@@ -173,11 +173,12 @@ fn owner_shapes<const D: usize>(
     let n = support.len();
     let m = params.basis.n_terms(D);
     if n < m + 1 {
-        return Err(ModalError::Method(format!(
-            "NNRPIM: node {i}'s influence cell has {n} nodes, too few for the {:?} basis in \
-             {D}D; use the second-degree influence cell or a constant basis",
-            params.basis
-        )));
+        return Err(ModalError::InfluenceCellTooSmall {
+            node: i,
+            n_nodes: n,
+            basis: params.basis,
+            dim: D,
+        });
     }
     // Local spacing d_c: mean nearest-neighbour distance within the influence cell.
     let mut sum_nn = 0.0;
@@ -220,14 +221,12 @@ fn owner_shapes<const D: usize>(
     let gnorm = (0..nm)
         .map(|j| (0..nm).map(|r| lu.a[r * nm + j].abs()).sum::<f64>())
         .fold(0.0, f64::max);
-    let ill = |cond: f64| {
-        ModalError::Method(format!(
-            "NNRPIM: the moment matrix of node {i}'s influence cell ({n} nodes at {xi:?}) is \
-             ill-conditioned (1-norm condition estimate {cond:.3e} > {:.1e}); use p away \
-             from 1 (p = 1 exactly is singular), gamma > 0, or check for duplicate or \
-             collinear nodes",
-            params.max_condition
-        ))
+    let ill = |condition: f64| ModalError::IllConditionedCell {
+        node: i,
+        n_nodes: n,
+        position_m: xi.to_vec(),
+        condition,
+        max_condition: params.max_condition,
     };
     if !lu.factor() {
         return Err(ill(f64::INFINITY));
@@ -500,7 +499,7 @@ fn materials(
         .map(|m| (m.youngs_pa, m.poisson, m.density_kg_m3))
         .collect();
     let cm: Vec<usize> = region.iter().map(|&r| r as usize).collect();
-    check_materials(&cm, n_cells, &m).map_err(|e| ModalError::Method(e.to_string()))?;
+    check_materials(&cm, n_cells, &m)?;
     Ok(m)
 }
 
@@ -512,8 +511,7 @@ impl Nnrpim {
         mats: &[Material],
     ) -> Result<(Triplets, Triplets, NnrpimStats), ModalError> {
         let m = materials(mats, &mesh.region, mesh.quads.len())?;
-        let vor =
-            voronoi_2d(&mesh.nodes, &mesh.quads).map_err(|e| ModalError::Method(e.to_string()))?;
+        let vor = voronoi_2d(&mesh.nodes, &mesh.quads)?;
         let pts = points_2d(&mesh.nodes, &vor.pieces, &mesh.region, self.params.gauss_2d);
         assemble(&mesh.nodes, &vor, &pts, &m, &self.params)
     }
@@ -525,8 +523,7 @@ impl Nnrpim {
         mats: &[Material],
     ) -> Result<(Triplets, Triplets, NnrpimStats), ModalError> {
         let m = materials(mats, &mesh.region, mesh.tets.len())?;
-        let vor =
-            voronoi_3d(&mesh.nodes, &mesh.tets).map_err(|e| ModalError::Method(e.to_string()))?;
+        let vor = voronoi_3d(&mesh.nodes, &mesh.tets)?;
         let pts = points_3d(
             &mesh.nodes,
             &vor.pieces,

@@ -115,8 +115,81 @@ pub enum RpimError {
     IllConditioned { point: Vec<f64>, condition: f64 },
     /// Two support nodes of `point` coincide.
     DuplicateNodes { point: Vec<f64>, nodes: [usize; 2] },
-    /// Inconsistent input (indices, materials, degenerate cells, parameters).
-    InvalidInput(String),
+    /// The multiquadric parameters are not finite, or `c < 0`.
+    InvalidRbf {
+        /// The shape parameter (dimensionless).
+        c: f64,
+        /// The exponent.
+        p: f64,
+    },
+    /// Fewer support nodes than the polynomial basis needs.
+    TooFewSupportNodes {
+        /// The support nodes available.
+        available: usize,
+        /// The basis.
+        basis: PolyBasis,
+        /// The space dimension.
+        dim: usize,
+        /// The basis' number of terms: the support needs more nodes than this.
+        n_terms: usize,
+    },
+    /// A node's coordinates are not finite.
+    NonFiniteNode {
+        /// The node's index.
+        node: usize,
+    },
+    /// The cell-material list and the cells differ in length.
+    CellMaterialCount {
+        /// How many cells there are.
+        n_cells: usize,
+        /// How many cell materials were given.
+        n_cell_materials: usize,
+    },
+    /// A material is unphysical.
+    InvalidMaterial {
+        /// The material's index.
+        index: usize,
+        /// Young's modulus, Pa.
+        youngs_pa: f64,
+        /// Poisson's ratio.
+        poisson: f64,
+        /// Density, kg/m^3.
+        density_kg_m3: f64,
+    },
+    /// A cell's material index is out of range.
+    UnknownMaterial {
+        /// The cell's index.
+        cell: usize,
+        /// Its material index.
+        material: usize,
+        /// How many materials were given.
+        n_materials: usize,
+    },
+    /// A background cell (quadrilateral in 2D, tetrahedron in 3D) references a node
+    /// that does not exist.
+    MissingNode {
+        /// The space dimension, 2 or 3.
+        dim: usize,
+        /// The cell's index.
+        cell: usize,
+        /// The node it references.
+        node: usize,
+        /// How many nodes there are.
+        n_nodes: usize,
+    },
+    /// A background quadrilateral is degenerate or folded (its Jacobian is zero,
+    /// non-finite or changes sign).
+    FoldedCell {
+        /// The cell's index.
+        cell: usize,
+        /// The Jacobian determinant at the offending Gauss point, m^2.
+        det_j: f64,
+    },
+    /// A background tetrahedron has zero or non-finite volume.
+    FlatTetrahedron {
+        /// The tetrahedron's index.
+        tet: usize,
+    },
 }
 
 impl fmt::Display for RpimError {
@@ -136,7 +209,75 @@ impl fmt::Display for RpimError {
                  distance); merge or remove duplicate nodes",
                 nodes[0], nodes[1]
             ),
-            RpimError::InvalidInput(msg) => write!(f, "RPIM: invalid input: {msg}"),
+            RpimError::InvalidRbf { c, p } => write!(
+                f,
+                "RPIM: invalid input: RBF parameters c = {c}, p = {p} (need finite c >= 0 and \
+                 finite p)"
+            ),
+            RpimError::TooFewSupportNodes {
+                available,
+                basis,
+                dim,
+                n_terms,
+            } => write!(
+                f,
+                "RPIM: invalid input: {available} support nodes available but the {basis:?} \
+                 basis in {dim}D needs more than {n_terms}"
+            ),
+            RpimError::NonFiniteNode { node } => {
+                write!(
+                    f,
+                    "RPIM: invalid input: node {node} has non-finite coordinates"
+                )
+            }
+            RpimError::CellMaterialCount {
+                n_cells,
+                n_cell_materials,
+            } => write!(
+                f,
+                "RPIM: invalid input: {n_cells} cells but {n_cell_materials} cell materials"
+            ),
+            RpimError::InvalidMaterial {
+                index,
+                youngs_pa,
+                poisson,
+                density_kg_m3,
+            } => write!(
+                f,
+                "RPIM: invalid input: material {index}: E = {youngs_pa}, nu = {poisson}, rho = \
+                 {density_kg_m3} (need E > 0, -1 < nu < 0.5, rho > 0)"
+            ),
+            RpimError::UnknownMaterial {
+                cell,
+                material,
+                n_materials,
+            } => write!(
+                f,
+                "RPIM: invalid input: cell {cell} has material {material} but only \
+                 {n_materials} materials"
+            ),
+            RpimError::MissingNode {
+                dim,
+                cell,
+                node,
+                n_nodes,
+            } => {
+                let what = if *dim == 2 { "cell" } else { "tetrahedron" };
+                write!(
+                    f,
+                    "RPIM: invalid input: {what} {cell} references node {node} (only {n_nodes} \
+                     nodes)"
+                )
+            }
+            RpimError::FoldedCell { cell, det_j } => write!(
+                f,
+                "RPIM: invalid input: background cell {cell} is degenerate or folded (det J = \
+                 {det_j:e})"
+            ),
+            RpimError::FlatTetrahedron { tet } => write!(
+                f,
+                "RPIM: invalid input: tetrahedron {tet} has zero or non-finite volume"
+            ),
         }
     }
 }
@@ -145,7 +286,7 @@ impl std::error::Error for RpimError {}
 
 /// K or M as triplets `(row dof, column dof, value)`; `dof = dim * node + component`.
 /// Entries with the same `(row, col)` appear at most once.
-pub type Triplets = Vec<(usize, usize, f64)>;
+pub(crate) type Triplets = Vec<(usize, usize, f64)>;
 
 // ---------------------------------------------------------------------------------------
 // Nearest-neighbour search on a uniform bucket grid
@@ -530,25 +671,25 @@ pub(super) fn poly_eval<const D: usize>(basis: PolyBasis, xi: &[f64; D], out: &m
 
 impl<'a, const D: usize> ShapeEvaluator<'a, D> {
     /// Validates the parameters and builds the neighbour grid.
-    pub fn new(nodes: &'a [[f64; D]], params: &RpimParams) -> Result<Self, RpimError> {
+    pub(crate) fn new(nodes: &'a [[f64; D]], params: &RpimParams) -> Result<Self, RpimError> {
         let m = params.basis.n_terms(D);
         let n_support = params.n_support(D).min(nodes.len());
         if !(params.c.is_finite() && params.c >= 0.0 && params.p.is_finite()) {
-            return Err(RpimError::InvalidInput(format!(
-                "RBF parameters c = {}, p = {} (need finite c >= 0 and finite p)",
-                params.c, params.p
-            )));
+            return Err(RpimError::InvalidRbf {
+                c: params.c,
+                p: params.p,
+            });
         }
         if n_support < m + 1 {
-            return Err(RpimError::InvalidInput(format!(
-                "{} support nodes available but the {:?} basis in {D}D needs more than {m}",
-                n_support, params.basis
-            )));
+            return Err(RpimError::TooFewSupportNodes {
+                available: n_support,
+                basis: params.basis,
+                dim: D,
+                n_terms: m,
+            });
         }
         if let Some(i) = nodes.iter().position(|x| x.iter().any(|t| !t.is_finite())) {
-            return Err(RpimError::InvalidInput(format!(
-                "node {i} has non-finite coordinates"
-            )));
+            return Err(RpimError::NonFiniteNode { node: i });
         }
         Ok(ShapeEvaluator {
             grid: NodeGrid::new(nodes),
@@ -569,7 +710,11 @@ impl<'a, const D: usize> ShapeEvaluator<'a, D> {
     }
 
     /// Shape functions and gradients at `x`, written into `out` (buffers reused).
-    pub fn eval(&mut self, x: &[f64; D], out: &mut ShapeFunctions<D>) -> Result<(), RpimError> {
+    pub(crate) fn eval(
+        &mut self,
+        x: &[f64; D],
+        out: &mut ShapeFunctions<D>,
+    ) -> Result<(), RpimError> {
         let nodes = self.grid.nodes;
         let n = self.n_support;
         let basis = self.params.basis;
@@ -745,19 +890,20 @@ pub(super) fn check_materials(
     materials: &[(f64, f64, f64)],
 ) -> Result<(), RpimError> {
     if cell_material.len() != n_cells {
-        return Err(RpimError::InvalidInput(format!(
-            "{} cells but {} cell materials",
+        return Err(RpimError::CellMaterialCount {
             n_cells,
-            cell_material.len()
-        )));
+            n_cell_materials: cell_material.len(),
+        });
     }
     for (i, &(e, nu, rho)) in materials.iter().enumerate() {
         let ok = e.is_finite() && e > 0.0 && nu > -1.0 && nu < 0.5 && rho.is_finite() && rho > 0.0;
         if !ok {
-            return Err(RpimError::InvalidInput(format!(
-                "material {i}: E = {e}, nu = {nu}, rho = {rho} (need E > 0, -1 < nu < 0.5, \
-                 rho > 0)"
-            )));
+            return Err(RpimError::InvalidMaterial {
+                index: i,
+                youngs_pa: e,
+                poisson: nu,
+                density_kg_m3: rho,
+            });
         }
     }
     if let Some((c, &m)) = cell_material
@@ -765,10 +911,11 @@ pub(super) fn check_materials(
         .enumerate()
         .find(|(_, &m)| m >= materials.len())
     {
-        return Err(RpimError::InvalidInput(format!(
-            "cell {c} has material {m} but only {} materials",
-            materials.len()
-        )));
+        return Err(RpimError::UnknownMaterial {
+            cell: c,
+            material: m,
+            n_materials: materials.len(),
+        });
     }
     Ok(())
 }
@@ -938,10 +1085,12 @@ pub(crate) fn assemble_2d(
     let mut points = Vec::with_capacity(cells.len() * 9);
     for (ci, cell) in cells.iter().enumerate() {
         if let Some(&bad) = cell.iter().find(|&&v| v >= nodes.len()) {
-            return Err(RpimError::InvalidInput(format!(
-                "cell {ci} references node {bad} (only {} nodes)",
-                nodes.len()
-            )));
+            return Err(RpimError::MissingNode {
+                dim: 2,
+                cell: ci,
+                node: bad,
+                n_nodes: nodes.len(),
+            });
         }
         let xc = cell.map(|v| nodes[v]);
         let mut sign = 0.0;
@@ -976,9 +1125,10 @@ pub(crate) fn assemble_2d(
                 }
                 let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
                 if det == 0.0 || !det.is_finite() || det * sign < 0.0 {
-                    return Err(RpimError::InvalidInput(format!(
-                        "background cell {ci} is degenerate or folded (det J = {det:e})"
-                    )));
+                    return Err(RpimError::FoldedCell {
+                        cell: ci,
+                        det_j: det,
+                    });
                 }
                 sign = det.signum();
                 points.push((x, wx * we * det.abs(), cell_material[ci]));
@@ -1001,10 +1151,12 @@ pub(crate) fn assemble_3d(
     let mut points = Vec::with_capacity(tets.len());
     for (ci, t) in tets.iter().enumerate() {
         if let Some(&bad) = t.iter().find(|&&v| v >= nodes.len()) {
-            return Err(RpimError::InvalidInput(format!(
-                "tetrahedron {ci} references node {bad} (only {} nodes)",
-                nodes.len()
-            )));
+            return Err(RpimError::MissingNode {
+                dim: 3,
+                cell: ci,
+                node: bad,
+                n_nodes: nodes.len(),
+            });
         }
         let x = t.map(|v| nodes[v]);
         let e = |a: usize| [x[a][0] - x[0][0], x[a][1] - x[0][1], x[a][2] - x[0][2]];
@@ -1013,9 +1165,7 @@ pub(crate) fn assemble_3d(
             + a[2] * (b[0] * c[1] - b[1] * c[0]);
         let vol = det.abs() / 6.0;
         if vol == 0.0 || !vol.is_finite() {
-            return Err(RpimError::InvalidInput(format!(
-                "tetrahedron {ci} has zero or non-finite volume"
-            )));
+            return Err(RpimError::FlatTetrahedron { tet: ci });
         }
         let mut cen = [0.0; 3];
         for p in &x {
@@ -1067,7 +1217,7 @@ impl super::fem::Discretization for Rpim {
             &Self::materials(mats),
             &self.params,
         )
-        .map_err(|e| super::ModalError::Method(e.to_string()))
+        .map_err(super::ModalError::Rpim)
     }
 
     fn assemble_3d(
@@ -1083,7 +1233,7 @@ impl super::fem::Discretization for Rpim {
             &Self::materials(mats),
             &self.params,
         )
-        .map_err(|e| super::ModalError::Method(e.to_string()))
+        .map_err(super::ModalError::Rpim)
     }
 }
 
@@ -1728,5 +1878,70 @@ mod tests {
             assert!(worst < 1e-9 * kmax, "component {comp}: |K u| = {worst}");
             assert!((mass - 1.7).abs() < 1e-9, "mass {mass}");
         }
+    }
+
+    #[test]
+    fn invalid_inputs_name_the_cell_node_or_material() {
+        let msg = |e: RpimError| e.to_string();
+        let mat = [(5.0, 0.49, 1000.0)];
+        let e = check_materials(&[0], 2, &mat).unwrap_err();
+        assert_eq!(msg(e), "RPIM: invalid input: 2 cells but 1 cell materials");
+        let e = check_materials(&[0], 1, &[(0.0, 0.49, 1000.0)]).unwrap_err();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: material 0: E = 0, nu = 0.49, rho = 1000 (need E > 0, \
+             -1 < nu < 0.5, rho > 0)"
+        );
+        let e = check_materials(&[1], 1, &mat).unwrap_err();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: cell 0 has material 1 but only 1 materials"
+        );
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let p = RpimParams::default();
+        let e = assemble_2d(&square, &[[0, 1, 2, 7]], &[0], &mat, &p).unwrap_err();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: cell 0 references node 7 (only 4 nodes)"
+        );
+        let e = assemble_2d(&[[0.0; 2]; 4], &[[0, 1, 2, 3]], &[0], &mat, &p).unwrap_err();
+        assert_eq!(
+            e,
+            RpimError::FoldedCell {
+                cell: 0,
+                det_j: 0.0
+            }
+        );
+        let e = assemble_3d(&[[0.0; 3]; 4], &[[0, 1, 2, 5]], &[0], &mat, &p).unwrap_err();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: tetrahedron 0 references node 5 (only 4 nodes)"
+        );
+        let e = assemble_3d(&[[0.0; 3]; 4], &[[0, 1, 2, 3]], &[0], &mat, &p).unwrap_err();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: tetrahedron 0 has zero or non-finite volume"
+        );
+        let bad_c = RpimParams {
+            c: -1.0,
+            ..p.clone()
+        };
+        let e = ShapeEvaluator::new(&square, &bad_c).err().unwrap();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: RBF parameters c = -1, p = 1.03 (need finite c >= 0 and \
+             finite p)"
+        );
+        let e = ShapeEvaluator::new(&square, &params(PolyBasis::Quadratic))
+            .err()
+            .unwrap();
+        assert_eq!(
+            msg(e),
+            "RPIM: invalid input: 4 support nodes available but the Quadratic basis in 2D \
+             needs more than 6"
+        );
+        let nan = [[0.0, 0.0], [f64::NAN, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let e = ShapeEvaluator::new(&nan, &p).err().unwrap();
+        assert_eq!(e, RpimError::NonFiniteNode { node: 1 });
     }
 }

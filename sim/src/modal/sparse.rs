@@ -19,7 +19,10 @@ pub struct SparseMat {
 
 impl SparseMat {
     /// Assembles an `n x n` matrix from triplets, summing duplicates.
-    pub fn from_triplets(n: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, ModalError> {
+    pub(crate) fn from_triplets(
+        n: usize,
+        triplets: &[(usize, usize, f64)],
+    ) -> Result<Self, ModalError> {
         let mut sorted: Vec<(usize, usize, f64)> = triplets.to_vec();
         if let Some(&(r, c, _)) = sorted.iter().find(|&&(r, c, _)| r >= n || c >= n) {
             return Err(ModalError::IndexOutOfRange { row: r, col: c, n });
@@ -96,7 +99,12 @@ impl SparseMat {
     }
 
     /// `a A + b B` (same size).
-    pub fn lin_comb(&self, a: f64, other: &SparseMat, b: f64) -> Result<SparseMat, ModalError> {
+    pub(crate) fn lin_comb(
+        &self,
+        a: f64,
+        other: &SparseMat,
+        b: f64,
+    ) -> Result<SparseMat, ModalError> {
         let mut t: Triplets = self
             .triplets()
             .into_iter()
@@ -181,7 +189,7 @@ impl FreeDofs {
     }
 
     /// Keeps the triplets whose row and column are free, renumbered, and assembles them.
-    pub fn reduce(&self, triplets: &[(usize, usize, f64)]) -> Result<SparseMat, ModalError> {
+    pub(crate) fn reduce(&self, triplets: &[(usize, usize, f64)]) -> Result<SparseMat, ModalError> {
         let n_full = self.full_to_free.len();
         let mut t = Vec::with_capacity(triplets.len());
         for &(r, c, v) in triplets {

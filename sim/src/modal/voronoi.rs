@@ -111,8 +111,29 @@ impl<P> Voronoi<P> {
 /// Why a restricted Voronoi diagram could not be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum VoronoiError {
-    /// A background cell is degenerate, not convex, or references a missing node.
-    BadCell { cell: usize, why: String },
+    /// A background cell has zero or non-finite area (2D) or volume (3D).
+    DegenerateCell {
+        /// The cell's index.
+        cell: usize,
+        /// The space dimension, 2 or 3.
+        dim: usize,
+        /// Its area, m^2, or volume, m^3.
+        measure: f64,
+    },
+    /// A background quadrilateral is not strictly convex.
+    NotConvex {
+        /// The cell's index.
+        cell: usize,
+    },
+    /// A background cell references a node that does not exist.
+    MissingNode {
+        /// The cell's index.
+        cell: usize,
+        /// The node it references.
+        node: usize,
+        /// How many nodes there are.
+        n_nodes: usize,
+    },
     /// Two nodes coincide.
     DuplicateNodes([usize; 2]),
     /// A node's restricted cell is empty (the node lies outside the meshed domain).
@@ -125,9 +146,26 @@ pub enum VoronoiError {
 impl std::fmt::Display for VoronoiError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            VoronoiError::BadCell { cell, why } => {
-                write!(f, "Voronoi: background cell {cell}: {why}")
+            VoronoiError::DegenerateCell { cell, dim, measure } => {
+                let what = if *dim == 2 { "area" } else { "volume" };
+                write!(
+                    f,
+                    "Voronoi: background cell {cell}: zero or non-finite {what} {measure:e}"
+                )
             }
+            VoronoiError::NotConvex { cell } => write!(
+                f,
+                "Voronoi: background cell {cell}: the quadrilateral is not strictly convex; \
+                 split it into triangles or remesh"
+            ),
+            VoronoiError::MissingNode {
+                cell,
+                node,
+                n_nodes,
+            } => write!(
+                f,
+                "Voronoi: background cell {cell}: references node {node} (only {n_nodes} nodes)"
+            ),
             VoronoiError::DuplicateNodes([a, b]) => write!(
                 f,
                 "Voronoi: nodes {a} and {b} coincide; merge or remove duplicate nodes"
@@ -355,21 +393,17 @@ fn cell_2d(
     let area = area.abs();
     let (_, r) = gather(grid, &corners, cand, near);
     if area.is_nan() || area <= 1e-14 * r * r {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::DegenerateCell {
             cell: e,
-            why: format!("zero or non-finite area {area:e}"),
+            dim: 2,
+            measure: area,
         });
     }
     for k in 0..4 {
         let (a, b, c) = (corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]);
         let (u, v) = (sub(&b, &a), sub(&c, &b));
         if u[0] * v[1] - u[1] * v[0] <= 0.0 {
-            return Err(VoronoiError::BadCell {
-                cell: e,
-                why: "the quadrilateral is not strictly convex; split it into triangles or \
-                      remesh"
-                    .into(),
-            });
+            return Err(VoronoiError::NotConvex { cell: e });
         }
     }
     let eps = EPS_REL * r;
@@ -437,9 +471,10 @@ fn corners<const D: usize, const K: usize>(
     cell: &[usize; K],
 ) -> Result<[[f64; D]; K], VoronoiError> {
     if let Some(&bad) = cell.iter().find(|&&v| v >= nodes.len()) {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::MissingNode {
             cell: e,
-            why: format!("references node {bad} (only {} nodes)", nodes.len()),
+            node: bad,
+            n_nodes: nodes.len(),
         });
     }
     Ok(cell.map(|v| nodes[v]))
@@ -706,9 +741,10 @@ fn cell_3d(
     );
     let volume = det.abs() / 6.0;
     if volume.is_nan() || volume <= 1e-14 * r * r * r {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::DegenerateCell {
             cell: e,
-            why: format!("zero or non-finite volume {volume:e}"),
+            dim: 3,
+            measure: volume,
         });
     }
     // Faces opposite each vertex, oriented outward.
@@ -881,6 +917,12 @@ mod tests {
         assert_eq!(e, VoronoiError::EmptyCell { node: 4 });
         let nodes = vec![[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]];
         let e = voronoi_2d(&nodes, &[[0, 1, 2, 3]]).unwrap_err();
-        assert!(matches!(e, VoronoiError::BadCell { cell: 0, .. }), "{e}");
+        assert_eq!(e, VoronoiError::NotConvex { cell: 0 });
+        assert!(e.to_string().contains("split it into triangles"), "{e}");
+        let e = voronoi_2d(&nodes, &[[0, 1, 2, 9]]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "Voronoi: background cell 0: references node 9 (only 4 nodes)"
+        );
     }
 }

@@ -32,6 +32,7 @@
 
 use super::keyframes::{KeyframeError, KeyframeMotion};
 use crate::math::{rot_x_deg, rot_y_deg, rot_z_deg, Rotation, Vector};
+use crate::UnknownName;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -70,12 +71,16 @@ impl Side {
 }
 
 impl std::str::FromStr for Side {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s.trim().to_ascii_lowercase().as_str() {
             "left" | "l" => Ok(Side::Left),
             "right" | "r" => Ok(Side::Right),
-            _ => Err(format!("`{s}` is not a side: use left or right")),
+            _ => Err(UnknownName {
+                what: "a side",
+                given: s.into(),
+                choices: "left or right",
+            }),
         }
     }
 }

@@ -19,6 +19,7 @@ use super::kinematics;
 use super::{HeadMotion, HeadState};
 use crate::constants::STANDARD_GRAVITY_MPS2;
 use crate::math::{exp_map, log_map, orthonormality_error, Rotation, UnitQuat, Vector};
+use crate::UnknownName;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::path::Path;
@@ -43,14 +44,16 @@ impl AngularUnit {
 }
 
 impl std::str::FromStr for AngularUnit {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s.trim().to_ascii_lowercase().as_str() {
             "deg/s" | "dps" => Ok(AngularUnit::DegPerS),
             "rad/s" => Ok(AngularUnit::RadPerS),
-            _ => Err(format!(
-                "`{s}` is not an angular-velocity unit: use deg/s or rad/s"
-            )),
+            _ => Err(UnknownName {
+                what: "an angular-velocity unit",
+                given: s.into(),
+                choices: "deg/s or rad/s",
+            }),
         }
     }
 }

@@ -58,7 +58,7 @@
 //! nearly uniform and the cupula's volume follows the duct's within 3 % at ten times
 //! the wall speed.
 
-use super::solver::{Sph, SphError, SphParams};
+use super::solver::{SetupError, Sph, SphError, SphParams};
 use super::torus::rotating_frame;
 use crate::geometry::CanalDimensions;
 use crate::integrate::{integrate, Exponential, SecondOrderSystem};
@@ -79,7 +79,7 @@ fn azimuth(x: &[f64; 3]) -> f64 {
 
 impl Canal {
     /// Lumen radius at azimuth `phi_rad` (the cupula at 0), m.
-    pub fn lumen_radius(&self, phi_rad: f64) -> f64 {
+    pub(crate) fn lumen_radius(&self, phi_rad: f64) -> f64 {
         let phi = phi_rad.rem_euclid(2.0 * PI);
         let phi = phi.min(2.0 * PI - phi);
         self.dims.radius_at(self.dims.major_radius_m * phi)
@@ -181,18 +181,13 @@ impl Canal {
             && d.ampulla_length_m > 0.0
             && d.ampulla_length_m < PI * d.major_radius_m)
         {
-            return Err(SphError::Setup(format!(
-                "canal dimensions {d:?}: need major radius > ampulla radius >= duct radius > \
-                 0 and 0 < ampulla length < pi x major radius"
-            )));
+            return Err(SphError::Setup(SetupError::CanalDimensions(*d)));
         }
         if dx > 0.8 * d.duct_radius_m {
-            return Err(SphError::Setup(format!(
-                "spacing {:.4} mm leaves fewer than 2.5 particles across the {:.3} mm duct; \
-                 use more particles",
-                dx * 1e3,
-                2e3 * d.duct_radius_m
-            )));
+            return Err(SphError::Setup(SetupError::CanalTooCoarse {
+                dx_m: dx,
+                duct_radius_m: d.duct_radius_m,
+            }));
         }
         let layers = 3;
         let (x, wall) = self.particles(dx, layers);

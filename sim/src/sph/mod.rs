@@ -17,4 +17,4 @@ pub mod solver;
 #[allow(missing_docs)]
 pub mod torus;
 
-pub use solver::{Sph, SphError, SphParams, SphStats};
+pub use solver::{SetupError, Sph, SphError, SphParams, SphStats};

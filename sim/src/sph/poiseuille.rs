@@ -5,7 +5,7 @@
 //! `u(y, t) = F / (2 nu) y (d - y) - sum_{n odd} 4 F d^2 / (nu pi^3 n^3) sin(n pi y / d)
 //! exp(-n^2 pi^2 nu t / d^2)`.
 
-use super::solver::{Sph, SphError, SphParams};
+use super::solver::{SetupError, Sph, SphError, SphParams};
 use std::f64::consts::PI;
 
 /// The channel.
@@ -52,10 +52,10 @@ impl Channel {
         let dx = self.width_m / n as f64;
         let nx = (self.length_m / dx).round() as usize;
         if nx == 0 || (nx as f64 * dx - self.length_m).abs() > 1e-9 * self.length_m {
-            return Err(SphError::Setup(format!(
-                "the periodic length {} m is not a multiple of the spacing {dx} m",
-                self.length_m
-            )));
+            return Err(SphError::Setup(SetupError::PeriodicLength {
+                length_m: self.length_m,
+                dx_m: dx,
+            }));
         }
         let mut x = Vec::with_capacity(nx * n);
         for j in 0..n {
@@ -112,6 +112,22 @@ mod tests {
             force_mps2: 8.0 * nu * 1e-3 / (d * d),
             nu_m2_s: nu,
         }
+    }
+
+    #[test]
+    fn a_length_off_the_lattice_is_a_set_up_error() {
+        let c = Channel {
+            length_m: 1.5e-3,
+            ..channel()
+        };
+        let e = c.sph(10, 3, 10.0).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "SPH set-up: the periodic length 0.0015 m is not a multiple of the spacing {} m",
+                c.width_m / 10.0
+            )
+        );
     }
 
     #[test]

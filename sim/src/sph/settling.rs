@@ -34,7 +34,7 @@
 //! gains nothing). At the defaults `c0` is about 0.9 m/s, over 2000 times the settling
 //! speed, and the density error stays below 0.05 %.
 
-use super::solver::{RigidBody, Sph, SphError, SphParams};
+use super::solver::{RigidBody, SetupError, Sph, SphError, SphParams};
 use crate::otoconia::{wall_factor, Fluid, OtoconiumParams};
 use std::f64::consts::PI;
 use std::ops::Range;
@@ -193,23 +193,18 @@ impl Settling {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let s = self;
         if n_across < 2 {
-            return Err(SphError::Setup(format!(
-                "{n_across} particles across the sphere's diameter: use at least 2 (6 or more \
-                 for a few per cent)"
-            )));
+            return Err(SphError::Setup(SetupError::SphereTooCoarse { n_across }));
         }
         if !(pos(s.sphere_radius_m) && pos(s.tube_radius_m) && pos(s.cap_gap_m)) {
-            return Err(SphError::Setup(format!(
-                "sphere radius {} m, tube radius {} m and cap gap {} m must be positive",
-                s.sphere_radius_m, s.tube_radius_m, s.cap_gap_m
-            )));
+            return Err(SphError::Setup(SetupError::SettlingSizes {
+                sphere_radius_m: s.sphere_radius_m,
+                tube_radius_m: s.tube_radius_m,
+                cap_gap_m: s.cap_gap_m,
+            }));
         }
         let k = s.sphere_radius_m / s.tube_radius_m;
         if k >= 0.6 {
-            return Err(SphError::Setup(format!(
-                "sphere radius / tube radius = {k:.3}: Bohlin's wall factor holds below 0.6; \
-                 widen the tube"
-            )));
+            return Err(SphError::Setup(SetupError::SphereTooWide { ratio: k }));
         }
         if !(pos(s.sphere_density_kg_m3)
             && pos(s.fluid.density_kg_m3)
@@ -217,27 +212,22 @@ impl Settling {
             && pos(s.gravity_mps2)
             && s.sphere_density_kg_m3 > s.fluid.density_kg_m3)
         {
-            return Err(SphError::Setup(format!(
-                "densities {} (sphere) and {} (fluid) kg/m^3, viscosity {} Pa s and gravity \
-                 {} m/s^2 must be positive, with the sphere denser than the fluid so that it \
-                 settles",
-                s.sphere_density_kg_m3,
-                s.fluid.density_kg_m3,
-                s.fluid.viscosity_pa_s,
-                s.gravity_mps2
-            )));
+            return Err(SphError::Setup(SetupError::SettlingPhysics {
+                sphere_density_kg_m3: s.sphere_density_kg_m3,
+                fluid_density_kg_m3: s.fluid.density_kg_m3,
+                viscosity_pa_s: s.fluid.viscosity_pa_s,
+                gravity_mps2: s.gravity_mps2,
+            }));
         }
         if !(pos(s.compressibility_time_viscous) && pos(s.duration_viscous_times)) {
-            return Err(SphError::Setup(format!(
-                "compressibility time {} and duration {} (viscous times) must be positive",
-                s.compressibility_time_viscous, s.duration_viscous_times
-            )));
+            return Err(SphError::Setup(SetupError::SettlingTimes {
+                compressibility: s.compressibility_time_viscous,
+                duration: s.duration_viscous_times,
+            }));
         }
         if !(s.averaging_fraction > 0.0 && s.averaging_fraction <= 0.5) {
-            return Err(SphError::Setup(format!(
-                "averaging fraction {} must be in (0, 0.5] (the drift compares the last two \
-                 windows)",
-                s.averaging_fraction
+            return Err(SphError::Setup(SetupError::AveragingFraction(
+                s.averaging_fraction,
             )));
         }
         Ok(())
@@ -372,9 +362,7 @@ impl Settling {
         let (mut sph, mut lattice) = self.sph(n_across)?;
         let t_end = t_end_s.unwrap_or(lattice.t_end_s);
         if !(t_end.is_finite() && t_end > 0.0) {
-            return Err(SphError::Setup(format!(
-                "run length {t_end} s must be positive and finite"
-            )));
+            return Err(SphError::Setup(SetupError::RunLength(t_end)));
         }
         lattice.t_end_s = t_end;
         let no_gravity = |_: f64, _: &[f64; 3], _: &[f64; 3]| [0.0; 3];
@@ -395,7 +383,7 @@ impl Settling {
             }
             let b = sph
                 .rigid_body()
-                .ok_or_else(|| SphError::Setup("the settling sphere is missing".into()))?;
+                .ok_or(SphError::Setup(SetupError::SphereMissing))?;
             let state = SettlingState {
                 t_s: sph.t_s,
                 speed_m_s: -b.v_m_s[2],
@@ -602,7 +590,7 @@ mod tests {
     fn bad_set_ups_are_errors_that_say_what_to_do() {
         let set = Settling::default();
         let msg = |r: Result<(Sph<3>, SettlingLattice), SphError>| match r {
-            Err(SphError::Setup(m)) => m,
+            Err(SphError::Setup(m)) => m.to_string(),
             Err(e) => panic!("expected a set-up error, got {e}"),
             Ok(_) => panic!("expected a set-up error"),
         };

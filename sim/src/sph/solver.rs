@@ -34,6 +34,7 @@
 
 use super::cells::{CellError, CellList};
 use super::kernel::WendlandC2;
+use crate::geometry::CanalDimensions;
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -148,8 +149,147 @@ pub enum SphError {
     StepCollapsed { t_s: f64, dt_s: f64 },
     /// The neighbour grid could not be built.
     Cells(CellError),
-    /// Inconsistent set-up.
-    Setup(String),
+    /// The set-up cannot run.
+    Setup(SetupError),
+}
+
+/// Why an SPH set-up cannot run: the solver's particles, parameters or rigid body, or a
+/// validation case's geometry. Each message names the values and what to change.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// Positions and velocities differ in number.
+    #[error("{positions} positions but {velocities} velocities")]
+    ParticleCount {
+        /// The number of positions.
+        positions: usize,
+        /// The number of velocities.
+        velocities: usize,
+    },
+    /// A spacing, `h/dx`, density, viscosity or sound speed is not positive.
+    #[error("spacing, h/dx, density, viscosity and sound speed must be positive: {0:?}")]
+    Params(SphParams),
+    /// A rigid body's wall range is empty or outside the wall particles.
+    #[error(
+        "the rigid body's wall particles {walls:?} must be a non-empty range inside the \
+         {n_walls} wall particles; append the body's particles to the walls and pass \
+         their range"
+    )]
+    RigidBodyWalls {
+        /// The body's range of wall particles.
+        walls: Range<usize>,
+        /// The number of wall particles.
+        n_walls: usize,
+    },
+    /// A rigid body's mass is not positive.
+    #[error("the rigid body's mass {mass_kg} kg must be positive and finite")]
+    RigidBodyMass {
+        /// The mass, kg.
+        mass_kg: f64,
+    },
+    /// A rigid body's force, centre or velocity is not finite.
+    #[error("the rigid body's force, centre and velocity must be finite: {body}")]
+    RigidBodyNotFinite {
+        /// The body, as `{:?}` prints it.
+        body: String,
+    },
+    /// The canal's dimensions do not describe a canal with an ampulla.
+    #[error(
+        "canal dimensions {0:?}: need major radius > ampulla radius >= duct radius > \
+         0 and 0 < ampulla length < pi x major radius"
+    )]
+    CanalDimensions(CanalDimensions),
+    /// The particle spacing leaves fewer than 2.5 particles across the canal's duct.
+    #[error(
+        "spacing {:.4} mm leaves fewer than 2.5 particles across the {:.3} mm duct; \
+         use more particles",
+        .dx_m * 1e3,
+        2e3 * .duct_radius_m
+    )]
+    CanalTooCoarse {
+        /// The spacing, m.
+        dx_m: f64,
+        /// The duct's radius, m.
+        duct_radius_m: f64,
+    },
+    /// A periodic channel's length is not a whole number of particle spacings.
+    #[error("the periodic length {length_m} m is not a multiple of the spacing {dx_m} m")]
+    PeriodicLength {
+        /// The channel's periodic length, m.
+        length_m: f64,
+        /// The spacing, m.
+        dx_m: f64,
+    },
+    /// Fewer than 2 particles across the settling sphere's diameter.
+    #[error(
+        "{n_across} particles across the sphere's diameter: use at least 2 (6 or more \
+         for a few per cent)"
+    )]
+    SphereTooCoarse {
+        /// The particles across the diameter.
+        n_across: usize,
+    },
+    /// A settling set-up's sphere radius, tube radius or cap gap is not positive.
+    #[error(
+        "sphere radius {sphere_radius_m} m, tube radius {tube_radius_m} m and cap gap \
+         {cap_gap_m} m must be positive"
+    )]
+    SettlingSizes {
+        /// The sphere's radius, m.
+        sphere_radius_m: f64,
+        /// The tube's radius, m.
+        tube_radius_m: f64,
+        /// The gap to the tube's end caps, m.
+        cap_gap_m: f64,
+    },
+    /// The settling sphere is too wide for its tube for Bohlin's wall factor.
+    #[error(
+        "sphere radius / tube radius = {ratio:.3}: Bohlin's wall factor holds below 0.6; \
+         widen the tube"
+    )]
+    SphereTooWide {
+        /// Sphere radius over tube radius.
+        ratio: f64,
+    },
+    /// A settling set-up's densities, viscosity or gravity are not positive, or the
+    /// sphere is not denser than the fluid.
+    #[error(
+        "densities {sphere_density_kg_m3} (sphere) and {fluid_density_kg_m3} (fluid) kg/m^3, \
+         viscosity {viscosity_pa_s} Pa s and gravity {gravity_mps2} m/s^2 must be positive, \
+         with the sphere denser than the fluid so that it settles"
+    )]
+    SettlingPhysics {
+        /// The sphere's density, kg/m^3.
+        sphere_density_kg_m3: f64,
+        /// The fluid's density, kg/m^3.
+        fluid_density_kg_m3: f64,
+        /// The fluid's dynamic viscosity, Pa s.
+        viscosity_pa_s: f64,
+        /// Gravity, m/s^2.
+        gravity_mps2: f64,
+    },
+    /// A settling set-up's compressibility time or duration is not positive.
+    #[error(
+        "compressibility time {compressibility} and duration {duration} (viscous times) \
+         must be positive"
+    )]
+    SettlingTimes {
+        /// The compressibility time, in viscous times.
+        compressibility: f64,
+        /// The run's duration, in viscous times.
+        duration: f64,
+    },
+    /// A settling set-up's averaging fraction is outside (0, 0.5].
+    #[error(
+        "averaging fraction {0} must be in (0, 0.5] (the drift compares the last two \
+         windows)"
+    )]
+    AveragingFraction(f64),
+    /// A run length is not positive.
+    #[error("run length {0} s must be positive and finite")]
+    RunLength(f64),
+    /// The settling sphere's rigid body is missing from the solver.
+    #[error("the settling sphere is missing")]
+    SphereMissing,
 }
 
 impl std::fmt::Display for SphError {
@@ -346,18 +486,15 @@ impl<const D: usize> Sph<D> {
         periodic: [bool; D],
     ) -> Result<Self, SphError> {
         if x.len() != v.len() {
-            return Err(SphError::Setup(format!(
-                "{} positions but {} velocities",
-                x.len(),
-                v.len()
-            )));
+            return Err(SphError::Setup(SetupError::ParticleCount {
+                positions: x.len(),
+                velocities: v.len(),
+            }));
         }
         let p = &params;
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !(ok(p.dx_m) && ok(p.h_over_dx) && ok(p.rho0_kg_m3) && ok(p.nu_m2_s) && ok(p.c0_m_s)) {
-            return Err(SphError::Setup(format!(
-                "spacing, h/dx, density, viscosity and sound speed must be positive: {p:?}"
-            )));
+            return Err(SphError::Setup(SetupError::Params(*p)));
         }
         let kernel = WendlandC2::<D>::new(p.h_m());
         let cells = CellList::new(lo, hi, kernel.support(), periodic)?;
@@ -394,24 +531,21 @@ impl<const D: usize> Sph<D> {
     pub(crate) fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
         let nw = self.wall_x.len();
         if body.walls.is_empty() || body.walls.end > nw {
-            return Err(SphError::Setup(format!(
-                "the rigid body's wall particles {:?} must be a non-empty range inside the \
-                 {nw} wall particles; append the body's particles to the walls and pass \
-                 their range",
-                body.walls
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyWalls {
+                walls: body.walls,
+                n_walls: nw,
+            }));
         }
         if !(body.mass_kg.is_finite() && body.mass_kg > 0.0) {
-            return Err(SphError::Setup(format!(
-                "the rigid body's mass {} kg must be positive and finite",
-                body.mass_kg
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyMass {
+                mass_kg: body.mass_kg,
+            }));
         }
         let finite = |v: &[f64; D]| v.iter().all(|c| c.is_finite());
         if !(finite(&body.external_force_n) && finite(&body.centre_m) && finite(&body.v_m_s)) {
-            return Err(SphError::Setup(format!(
-                "the rigid body's force, centre and velocity must be finite: {body:?}"
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyNotFinite {
+                body: format!("{body:?}"),
+            }));
         }
         for w in body.walls.clone() {
             self.wall_v[w] = body.v_m_s;
@@ -807,5 +941,50 @@ impl<const D: usize> Sph<D> {
             each(self);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_up_errors_name_the_values() {
+        let params = SphParams::new(1e-3, 1e-6, 1.0);
+        let new = |x: Vec<[f64; 2]>, v: Vec<[f64; 2]>, p: SphParams| {
+            Sph::new(p, x, v, Vec::new(), [0.0; 2], [1e-2; 2], [true; 2])
+                .err()
+                .unwrap()
+        };
+        let e = new(vec![[1e-3; 2]; 2], vec![[0.0; 2]], params);
+        assert_eq!(
+            e,
+            SphError::Setup(SetupError::ParticleCount {
+                positions: 2,
+                velocities: 1
+            })
+        );
+        assert_eq!(e.to_string(), "SPH set-up: 2 positions but 1 velocities");
+        let bad = SphParams {
+            c0_m_s: 0.0,
+            ..params
+        };
+        let e = new(vec![[1e-3; 2]], vec![[0.0; 2]], bad);
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "SPH set-up: spacing, h/dx, density, viscosity and sound speed must be \
+                 positive: {bad:?}"
+            )
+        );
+        let e = SphError::Setup(SetupError::CanalTooCoarse {
+            dx_m: 0.2e-3,
+            duct_radius_m: 0.16e-3,
+        });
+        assert_eq!(
+            e.to_string(),
+            "SPH set-up: spacing 0.2000 mm leaves fewer than 2.5 particles across the 0.320 \
+             mm duct; use more particles"
+        );
     }
 }
