@@ -4,7 +4,7 @@
 //! [`motion`] (head orientation, angular velocity and acceleration, specific force)
 //! -> per canal: the angular acceleration about its plane normal ([`geometry`]) and the
 //! pressure of the otoconia ([`otoconia`]) drive the lumped cupula-endolymph system
-//! ([`cupula`]), advanced by an [`integrate::Integrator`] -> outputs.
+//! ([`cupula`]), advanced by an `integrate::Integrator` -> outputs.
 //!
 //! Units are SI throughout (m, s, kg, Pa, m^3). Frames: the head frame of
 //! `vestib-firmware` (x nasal, y left, z up; Reid's frame) and the earth frame NWU;
@@ -38,9 +38,9 @@ pub mod geometry;
 pub mod integrate;
 pub mod live;
 pub mod math;
-/// Cupula free vibration: FEM modal analysis (thesis Contributions IV-V).
 pub mod modal;
 pub mod motion;
+mod names;
 #[allow(missing_docs)]
 pub mod otoconia;
 pub mod scene;
@@ -49,3 +49,5 @@ pub mod simulation;
 pub mod sph;
 #[allow(missing_docs)]
 pub mod summary;
+
+pub use names::UnknownName;

@@ -5,10 +5,10 @@
 //!
 //! Data flow: a mesh ([`mesh`], [`geometry`]) and materials ([`material`]) -> a
 //! [`fem::Discretization`] (FEM [`fem::Fem`], RPIM [`rpim::Rpim`], NNRPIM
-//! [`nnrpim::Nnrpim`] on the restricted Voronoi diagram of [`voronoi`]) assembles `K`,
-//! `M` triplets over all DOFs -> [`assemble_free`]
+//! [`nnrpim::Nnrpim`] on the restricted Voronoi diagram of `voronoi`) assembles `K`,
+//! `M` triplets over all DOFs -> `assemble_free`
 //! removes the clamped DOFs (nodal methods with the Kronecker delta property) and builds
-//! sparse matrices ([`sparse`]) -> [`eigen::lowest_modes`] -> [`FreeDofs::expand`] puts
+//! sparse matrices ([`sparse`]) -> `eigen::lowest_modes` -> [`FreeDofs::expand`] puts
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
 
 pub mod compare;
@@ -26,7 +26,9 @@ pub mod rpim;
 pub mod sparse;
 pub mod study;
 #[allow(missing_docs)]
-pub mod voronoi;
+mod voronoi;
+
+pub use voronoi::VoronoiError;
 
 #[cfg(test)]
 mod tests;
@@ -35,6 +37,7 @@ use eigen::{EigenError, EigenOptions, Modes};
 use fem::Discretization;
 use material::Material;
 use mesh::{Mesh2, Mesh3};
+use rpim::{PolyBasis, RpimError};
 use sparse::{FreeDofs, SparseMat};
 use std::fmt;
 
@@ -89,9 +92,34 @@ pub enum ModalError {
     OutOfMemory,
     /// The eigen solve failed.
     Eigen(EigenError),
-    /// A meshless method could not build its shape functions (e.g. an ill-conditioned
-    /// RBF moment matrix); the message says where and what to do.
-    Method(String),
+    /// RPIM could not build its shape functions or integration points.
+    Rpim(RpimError),
+    /// NNRPIM could not build the Voronoi diagram of its nodes.
+    Voronoi(VoronoiError),
+    /// An NNRPIM influence cell has too few nodes for the polynomial basis.
+    InfluenceCellTooSmall {
+        /// The node that owns the cell.
+        node: usize,
+        /// The nodes in the cell.
+        n_nodes: usize,
+        /// The basis.
+        basis: PolyBasis,
+        /// The space dimension.
+        dim: usize,
+    },
+    /// The moment matrix of an NNRPIM influence cell is singular or ill-conditioned.
+    IllConditionedCell {
+        /// The node that owns the cell.
+        node: usize,
+        /// The nodes in the cell.
+        n_nodes: usize,
+        /// The node's position, m.
+        position_m: Vec<f64>,
+        /// The 1-norm condition estimate (`inf` for an exactly zero pivot).
+        condition: f64,
+        /// The largest condition accepted (`NnrpimParams::max_condition`).
+        max_condition: f64,
+    },
 }
 
 impl fmt::Display for ModalError {
@@ -119,7 +147,32 @@ impl fmt::Display for ModalError {
             ModalError::NoFreeDofs => write!(f, "every DOF is clamped: free at least one node"),
             ModalError::OutOfMemory => write!(f, "out of memory building a sparse matrix"),
             ModalError::Eigen(e) => write!(f, "eigen solve: {e}"),
-            ModalError::Method(m) => f.write_str(m),
+            ModalError::Rpim(e) => write!(f, "{e}"),
+            ModalError::Voronoi(e) => write!(f, "{e}"),
+            ModalError::InfluenceCellTooSmall {
+                node,
+                n_nodes,
+                basis,
+                dim,
+            } => write!(
+                f,
+                "NNRPIM: node {node}'s influence cell has {n_nodes} nodes, too few for the \
+                 {basis:?} basis in {dim}D; use the second-degree influence cell or a constant \
+                 basis"
+            ),
+            ModalError::IllConditionedCell {
+                node,
+                n_nodes,
+                position_m,
+                condition,
+                max_condition,
+            } => write!(
+                f,
+                "NNRPIM: the moment matrix of node {node}'s influence cell ({n_nodes} nodes at \
+                 {position_m:?}) is ill-conditioned (1-norm condition estimate {condition:.3e} > \
+                 {max_condition:.1e}); use p away from 1 (p = 1 exactly is singular), gamma > 0, \
+                 or check for duplicate or collinear nodes"
+            ),
         }
     }
 }
@@ -129,6 +182,18 @@ impl std::error::Error for ModalError {}
 impl From<EigenError> for ModalError {
     fn from(e: EigenError) -> Self {
         ModalError::Eigen(e)
+    }
+}
+
+impl From<RpimError> for ModalError {
+    fn from(e: RpimError) -> Self {
+        ModalError::Rpim(e)
+    }
+}
+
+impl From<VoronoiError> for ModalError {
+    fn from(e: VoronoiError) -> Self {
+        ModalError::Voronoi(e)
     }
 }
 
@@ -144,7 +209,7 @@ pub struct FreeSystem {
 }
 
 /// Removes clamped DOFs from all-DOF triplets and assembles sparse `K`, `M`.
-pub fn assemble_free(
+pub(crate) fn assemble_free(
     k: &[(usize, usize, f64)],
     m: &[(usize, usize, f64)],
     dofs: FreeDofs,
@@ -160,7 +225,7 @@ pub fn assemble_free(
 }
 
 /// Assembles a 2D mesh with `method` and removes its clamped nodes.
-pub fn free_system_2d(
+pub(crate) fn free_system_2d(
     method: &dyn Discretization,
     mesh: &Mesh2,
     mats: &[Material],
@@ -170,7 +235,7 @@ pub fn free_system_2d(
 }
 
 /// Assembles a 3D mesh with `method` and removes its clamped nodes.
-pub fn free_system_3d(
+pub(crate) fn free_system_3d(
     method: &dyn Discretization,
     mesh: &Mesh3,
     mats: &[Material],

@@ -48,7 +48,7 @@ enum Label {
 
 /// A convex piece of a restricted Voronoi cell in 2D: a counter-clockwise polygon.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Piece2 {
+pub(crate) struct Piece2 {
     /// The node whose Voronoi cell this piece belongs to.
     pub owner: usize,
     /// The background cell (quad) that contains the piece.
@@ -62,7 +62,7 @@ pub struct Piece2 {
 /// A convex piece of a restricted Voronoi cell in 3D: a polyhedron given by its faces,
 /// each face's vertices counter-clockwise seen from outside.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Piece3 {
+pub(crate) struct Piece3 {
     /// The node whose Voronoi cell this piece belongs to.
     pub owner: usize,
     /// The background cell (tetrahedron) that contains the piece.
@@ -76,7 +76,7 @@ pub struct Piece3 {
 /// A restricted Voronoi diagram: the pieces of every node's cell and the natural
 /// neighbours.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Voronoi<P> {
+pub(crate) struct Voronoi<P> {
     /// All pieces, grouped by background cell, then by owner.
     pub pieces: Vec<P>,
     /// `neighbours[i]`: the natural neighbours of node `i`, sorted, without `i`.
@@ -88,7 +88,7 @@ pub struct Voronoi<P> {
 
 impl<P> Voronoi<P> {
     /// First-degree influence cell of node `i`: `i` and its natural neighbours, sorted.
-    pub fn first_degree(&self, i: usize) -> Vec<usize> {
+    pub(crate) fn first_degree(&self, i: usize) -> Vec<usize> {
         let mut s = self.neighbours[i].clone();
         s.push(i);
         s.sort_unstable();
@@ -97,7 +97,7 @@ impl<P> Voronoi<P> {
 
     /// Second-degree influence cell of node `i`: the first-degree cell and the natural
     /// neighbours of its members, sorted.
-    pub fn second_degree(&self, i: usize) -> Vec<usize> {
+    pub(crate) fn second_degree(&self, i: usize) -> Vec<usize> {
         let mut s = self.first_degree(i);
         for &j in &self.neighbours[i] {
             s.extend_from_slice(&self.neighbours[j]);
@@ -111,8 +111,29 @@ impl<P> Voronoi<P> {
 /// Why a restricted Voronoi diagram could not be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum VoronoiError {
-    /// A background cell is degenerate, not convex, or references a missing node.
-    BadCell { cell: usize, why: String },
+    /// A background cell has zero or non-finite area (2D) or volume (3D).
+    DegenerateCell {
+        /// The cell's index.
+        cell: usize,
+        /// The space dimension, 2 or 3.
+        dim: usize,
+        /// Its area, m^2, or volume, m^3.
+        measure: f64,
+    },
+    /// A background quadrilateral is not strictly convex.
+    NotConvex {
+        /// The cell's index.
+        cell: usize,
+    },
+    /// A background cell references a node that does not exist.
+    MissingNode {
+        /// The cell's index.
+        cell: usize,
+        /// The node it references.
+        node: usize,
+        /// How many nodes there are.
+        n_nodes: usize,
+    },
     /// Two nodes coincide.
     DuplicateNodes([usize; 2]),
     /// A node's restricted cell is empty (the node lies outside the meshed domain).
@@ -125,9 +146,26 @@ pub enum VoronoiError {
 impl std::fmt::Display for VoronoiError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            VoronoiError::BadCell { cell, why } => {
-                write!(f, "Voronoi: background cell {cell}: {why}")
+            VoronoiError::DegenerateCell { cell, dim, measure } => {
+                let what = if *dim == 2 { "area" } else { "volume" };
+                write!(
+                    f,
+                    "Voronoi: background cell {cell}: zero or non-finite {what} {measure:e}"
+                )
             }
+            VoronoiError::NotConvex { cell } => write!(
+                f,
+                "Voronoi: background cell {cell}: the quadrilateral is not strictly convex; \
+                 split it into triangles or remesh"
+            ),
+            VoronoiError::MissingNode {
+                cell,
+                node,
+                n_nodes,
+            } => write!(
+                f,
+                "Voronoi: background cell {cell}: references node {node} (only {n_nodes} nodes)"
+            ),
             VoronoiError::DuplicateNodes([a, b]) => write!(
                 f,
                 "Voronoi: nodes {a} and {b} coincide; merge or remove duplicate nodes"
@@ -203,7 +241,7 @@ fn gather<const D: usize>(
 // ---------------------------------------------------------------------------------------
 
 /// Signed area of a polygon (counter-clockwise positive).
-pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
+pub(crate) fn polygon_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
     (0..n)
         .map(|k| {
@@ -215,7 +253,7 @@ pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
 }
 
 /// Area centroid of a polygon.
-pub fn polygon_centroid(p: &[[f64; 2]]) -> [f64; 2] {
+pub(crate) fn polygon_centroid(p: &[[f64; 2]]) -> [f64; 2] {
     let n = p.len();
     let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
     let o = p[0];
@@ -292,7 +330,7 @@ fn clip_polygon(
 
 /// The restricted Voronoi diagram of `nodes` over the union of the convex quads
 /// `quads` (corners in either orientation).
-pub fn voronoi_2d(
+pub(crate) fn voronoi_2d(
     nodes: &[[f64; 2]],
     quads: &[[usize; 4]],
 ) -> Result<Voronoi<Piece2>, VoronoiError> {
@@ -355,21 +393,17 @@ fn cell_2d(
     let area = area.abs();
     let (_, r) = gather(grid, &corners, cand, near);
     if area.is_nan() || area <= 1e-14 * r * r {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::DegenerateCell {
             cell: e,
-            why: format!("zero or non-finite area {area:e}"),
+            dim: 2,
+            measure: area,
         });
     }
     for k in 0..4 {
         let (a, b, c) = (corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]);
         let (u, v) = (sub(&b, &a), sub(&c, &b));
         if u[0] * v[1] - u[1] * v[0] <= 0.0 {
-            return Err(VoronoiError::BadCell {
-                cell: e,
-                why: "the quadrilateral is not strictly convex; split it into triangles or \
-                      remesh"
-                    .into(),
-            });
+            return Err(VoronoiError::NotConvex { cell: e });
         }
     }
     let eps = EPS_REL * r;
@@ -437,9 +471,10 @@ fn corners<const D: usize, const K: usize>(
     cell: &[usize; K],
 ) -> Result<[[f64; D]; K], VoronoiError> {
     if let Some(&bad) = cell.iter().find(|&&v| v >= nodes.len()) {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::MissingNode {
             cell: e,
-            why: format!("references node {bad} (only {} nodes)", nodes.len()),
+            node: bad,
+            n_nodes: nodes.len(),
         });
     }
     Ok(cell.map(|v| nodes[v]))
@@ -518,7 +553,7 @@ type Poly3 = Vec<(Vec<[f64; 3]>, Label)>;
 
 /// Vector area of a polygon (Newell): its length is the area, its direction the normal
 /// of a counter-clockwise face.
-pub fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
+pub(crate) fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
     let n = f.len();
     let mut s = [0.0; 3];
     let o = f[0];
@@ -532,7 +567,7 @@ pub fn face_vector_area(f: &[[f64; 3]]) -> [f64; 3] {
 }
 
 /// Area centroid of a planar polygon in 3D.
-pub fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
+pub(crate) fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
     let o = f[0];
     let mut acc = [0.0; 3];
     let mut wsum = 0.0;
@@ -552,7 +587,7 @@ pub fn face_centroid(f: &[[f64; 3]]) -> [f64; 3] {
 }
 
 /// Volume and centroid of a closed polyhedron with outward counter-clockwise faces.
-pub fn polyhedron_volume_centroid(faces: &[Vec<[f64; 3]>]) -> (f64, [f64; 3]) {
+pub(crate) fn polyhedron_volume_centroid(faces: &[Vec<[f64; 3]>]) -> (f64, [f64; 3]) {
     // Reference point: the vertex average (inside a convex polyhedron).
     let mut o = [0.0; 3];
     let mut nv = 0.0;
@@ -669,7 +704,7 @@ fn dedup_ring(g: &mut Vec<[f64; 3]>, eps: f64) {
 }
 
 /// The restricted Voronoi diagram of `nodes` over the union of the tetrahedra `tets`.
-pub fn voronoi_3d(
+pub(crate) fn voronoi_3d(
     nodes: &[[f64; 3]],
     tets: &[[usize; 4]],
 ) -> Result<Voronoi<Piece3>, VoronoiError> {
@@ -706,9 +741,10 @@ fn cell_3d(
     );
     let volume = det.abs() / 6.0;
     if volume.is_nan() || volume <= 1e-14 * r * r * r {
-        return Err(VoronoiError::BadCell {
+        return Err(VoronoiError::DegenerateCell {
             cell: e,
-            why: format!("zero or non-finite volume {volume:e}"),
+            dim: 3,
+            measure: volume,
         });
     }
     // Faces opposite each vertex, oriented outward.
@@ -881,6 +917,12 @@ mod tests {
         assert_eq!(e, VoronoiError::EmptyCell { node: 4 });
         let nodes = vec![[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]];
         let e = voronoi_2d(&nodes, &[[0, 1, 2, 3]]).unwrap_err();
-        assert!(matches!(e, VoronoiError::BadCell { cell: 0, .. }), "{e}");
+        assert_eq!(e, VoronoiError::NotConvex { cell: 0 });
+        assert!(e.to_string().contains("split it into triangles"), "{e}");
+        let e = voronoi_2d(&nodes, &[[0, 1, 2, 9]]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "Voronoi: background cell 0: references node 9 (only 4 nodes)"
+        );
     }
 }

@@ -19,6 +19,7 @@ use super::kinematics;
 use super::{HeadMotion, HeadState};
 use crate::constants::STANDARD_GRAVITY_MPS2;
 use crate::math::{exp_map, log_map, orthonormality_error, Rotation, UnitQuat, Vector};
+use crate::UnknownName;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::path::Path;
@@ -34,7 +35,7 @@ pub enum AngularUnit {
 }
 
 impl AngularUnit {
-    pub fn to_rad_s(self, v: f64) -> f64 {
+    pub(crate) fn to_rad_s(self, v: f64) -> f64 {
         match self {
             AngularUnit::DegPerS => v.to_radians(),
             AngularUnit::RadPerS => v,
@@ -43,20 +44,22 @@ impl AngularUnit {
 }
 
 impl std::str::FromStr for AngularUnit {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s.trim().to_ascii_lowercase().as_str() {
             "deg/s" | "dps" => Ok(AngularUnit::DegPerS),
             "rad/s" => Ok(AngularUnit::RadPerS),
-            _ => Err(format!(
-                "`{s}` is not an angular-velocity unit: use deg/s or rad/s"
-            )),
+            _ => Err(UnknownName {
+                what: "an angular-velocity unit",
+                given: s.into(),
+                choices: "deg/s or rad/s",
+            }),
         }
     }
 }
 
 /// The header an angular-velocity CSV must start with.
-pub const OMEGA_CSV_HEADER: [&str; 4] = ["t_s", "wx", "wy", "wz"];
+pub(crate) const OMEGA_CSV_HEADER: [&str; 4] = ["t_s", "wx", "wy", "wz"];
 
 #[derive(Debug, Error)]
 pub enum SampledError {
@@ -209,7 +212,7 @@ impl SampledMotion {
     /// from upright with the exponential map of each interval's mean angular velocity
     /// ([`kinematics::integrate_omega`]; exact for a fixed axis with a piecewise-linear
     /// rate), specific force = gravity in the head frame.
-    pub fn from_omega(
+    pub(crate) fn from_omega(
         name: &str,
         t_s: &[f64],
         omega_rad_s: &[Vector],
@@ -251,7 +254,7 @@ impl SampledMotion {
     }
 
     /// As [`Self::from_omega_csv`], from any reader; `file` names it in errors.
-    pub fn from_omega_reader<R: std::io::Read>(
+    pub(crate) fn from_omega_reader<R: std::io::Read>(
         reader: R,
         file: &str,
         unit: AngularUnit,

@@ -9,14 +9,14 @@
 //! `dt = min(cfl h / (c0 + |v|max), 0.125 h^2 / nu, 0.25 sqrt(h / |a|max))`.
 //!
 //! One step, as [`Sph::step`] reads: half kick and drift with the current rates, then
-//! [`Sph::rates`] (bin particles, extrapolate walls, sum fluid interactions, check the
+//! `Sph::rates` (bin particles, extrapolate walls, sum fluid interactions, check the
 //! density error), then the closing half kick.
 //!
 //! Every particle's sums run over its neighbours in the cell list's fixed order and
 //! write only that particle's rates, so the parallel (rayon) and serial modes give
 //! bit-identical results.
 //!
-//! A range of the wall particles may be one moving [`RigidBody`] (an otoconium): it
+//! A range of the wall particles may be one moving `RigidBody` (an otoconium): it
 //! receives the exact reaction of the pressure and viscous forces its particles exert
 //! on the fluid, summed per fluid particle and then in index order (also
 //! bit-identical), and translates with the fluid's kick-drift-kick step. Without one,
@@ -34,6 +34,7 @@
 
 use super::cells::{CellError, CellList};
 use super::kernel::WendlandC2;
+use crate::geometry::CanalDimensions;
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -80,7 +81,7 @@ pub struct SphParams {
 
 impl SphParams {
     /// Defaults for spacing `dx_m`, viscosity `nu_m2_s` and sound speed `c0_m_s`.
-    pub fn new(dx_m: f64, nu_m2_s: f64, c0_m_s: f64) -> Self {
+    pub(crate) fn new(dx_m: f64, nu_m2_s: f64, c0_m_s: f64) -> Self {
         SphParams {
             dx_m,
             h_over_dx: 1.5,
@@ -98,14 +99,14 @@ impl SphParams {
     }
 
     /// Smoothing length `h`, m.
-    pub fn h_m(&self) -> f64 {
+    pub(crate) fn h_m(&self) -> f64 {
         self.h_over_dx * self.dx_m
     }
 }
 
 /// Distance from a fluid position to the nearest wall surface, m (for
 /// [`NoSlip::Morris`]).
-pub type WallDistance<const D: usize> = dyn Fn(&[f64; D]) -> f64 + Sync + Send;
+pub(crate) type WallDistance<const D: usize> = dyn Fn(&[f64; D]) -> f64 + Sync + Send;
 
 /// How walls impose no-slip in the viscous term.
 pub enum NoSlip<const D: usize> {
@@ -125,7 +126,8 @@ pub enum NoSlip<const D: usize> {
 }
 
 /// The body force per unit mass, m/s^2, at time `t_s`, position `x` and velocity `v`.
-pub type BodyForce<'a, const D: usize> = dyn Fn(f64, &[f64; D], &[f64; D]) -> [f64; D] + Sync + 'a;
+pub(crate) type BodyForce<'a, const D: usize> =
+    dyn Fn(f64, &[f64; D], &[f64; D]) -> [f64; D] + Sync + 'a;
 
 /// Why a run stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -147,8 +149,147 @@ pub enum SphError {
     StepCollapsed { t_s: f64, dt_s: f64 },
     /// The neighbour grid could not be built.
     Cells(CellError),
-    /// Inconsistent set-up.
-    Setup(String),
+    /// The set-up cannot run.
+    Setup(SetupError),
+}
+
+/// Why an SPH set-up cannot run: the solver's particles, parameters or rigid body, or a
+/// validation case's geometry. Each message names the values and what to change.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// Positions and velocities differ in number.
+    #[error("{positions} positions but {velocities} velocities")]
+    ParticleCount {
+        /// The number of positions.
+        positions: usize,
+        /// The number of velocities.
+        velocities: usize,
+    },
+    /// A spacing, `h/dx`, density, viscosity or sound speed is not positive.
+    #[error("spacing, h/dx, density, viscosity and sound speed must be positive: {0:?}")]
+    Params(SphParams),
+    /// A rigid body's wall range is empty or outside the wall particles.
+    #[error(
+        "the rigid body's wall particles {walls:?} must be a non-empty range inside the \
+         {n_walls} wall particles; append the body's particles to the walls and pass \
+         their range"
+    )]
+    RigidBodyWalls {
+        /// The body's range of wall particles.
+        walls: Range<usize>,
+        /// The number of wall particles.
+        n_walls: usize,
+    },
+    /// A rigid body's mass is not positive.
+    #[error("the rigid body's mass {mass_kg} kg must be positive and finite")]
+    RigidBodyMass {
+        /// The mass, kg.
+        mass_kg: f64,
+    },
+    /// A rigid body's force, centre or velocity is not finite.
+    #[error("the rigid body's force, centre and velocity must be finite: {body}")]
+    RigidBodyNotFinite {
+        /// The body, as `{:?}` prints it.
+        body: String,
+    },
+    /// The canal's dimensions do not describe a canal with an ampulla.
+    #[error(
+        "canal dimensions {0:?}: need major radius > ampulla radius >= duct radius > \
+         0 and 0 < ampulla length < pi x major radius"
+    )]
+    CanalDimensions(CanalDimensions),
+    /// The particle spacing leaves fewer than 2.5 particles across the canal's duct.
+    #[error(
+        "spacing {:.4} mm leaves fewer than 2.5 particles across the {:.3} mm duct; \
+         use more particles",
+        .dx_m * 1e3,
+        2e3 * .duct_radius_m
+    )]
+    CanalTooCoarse {
+        /// The spacing, m.
+        dx_m: f64,
+        /// The duct's radius, m.
+        duct_radius_m: f64,
+    },
+    /// A periodic channel's length is not a whole number of particle spacings.
+    #[error("the periodic length {length_m} m is not a multiple of the spacing {dx_m} m")]
+    PeriodicLength {
+        /// The channel's periodic length, m.
+        length_m: f64,
+        /// The spacing, m.
+        dx_m: f64,
+    },
+    /// Fewer than 2 particles across the settling sphere's diameter.
+    #[error(
+        "{n_across} particles across the sphere's diameter: use at least 2 (6 or more \
+         for a few per cent)"
+    )]
+    SphereTooCoarse {
+        /// The particles across the diameter.
+        n_across: usize,
+    },
+    /// A settling set-up's sphere radius, tube radius or cap gap is not positive.
+    #[error(
+        "sphere radius {sphere_radius_m} m, tube radius {tube_radius_m} m and cap gap \
+         {cap_gap_m} m must be positive"
+    )]
+    SettlingSizes {
+        /// The sphere's radius, m.
+        sphere_radius_m: f64,
+        /// The tube's radius, m.
+        tube_radius_m: f64,
+        /// The gap to the tube's end caps, m.
+        cap_gap_m: f64,
+    },
+    /// The settling sphere is too wide for its tube for Bohlin's wall factor.
+    #[error(
+        "sphere radius / tube radius = {ratio:.3}: Bohlin's wall factor holds below 0.6; \
+         widen the tube"
+    )]
+    SphereTooWide {
+        /// Sphere radius over tube radius.
+        ratio: f64,
+    },
+    /// A settling set-up's densities, viscosity or gravity are not positive, or the
+    /// sphere is not denser than the fluid.
+    #[error(
+        "densities {sphere_density_kg_m3} (sphere) and {fluid_density_kg_m3} (fluid) kg/m^3, \
+         viscosity {viscosity_pa_s} Pa s and gravity {gravity_mps2} m/s^2 must be positive, \
+         with the sphere denser than the fluid so that it settles"
+    )]
+    SettlingPhysics {
+        /// The sphere's density, kg/m^3.
+        sphere_density_kg_m3: f64,
+        /// The fluid's density, kg/m^3.
+        fluid_density_kg_m3: f64,
+        /// The fluid's dynamic viscosity, Pa s.
+        viscosity_pa_s: f64,
+        /// Gravity, m/s^2.
+        gravity_mps2: f64,
+    },
+    /// A settling set-up's compressibility time or duration is not positive.
+    #[error(
+        "compressibility time {compressibility} and duration {duration} (viscous times) \
+         must be positive"
+    )]
+    SettlingTimes {
+        /// The compressibility time, in viscous times.
+        compressibility: f64,
+        /// The run's duration, in viscous times.
+        duration: f64,
+    },
+    /// A settling set-up's averaging fraction is outside (0, 0.5].
+    #[error(
+        "averaging fraction {0} must be in (0, 0.5] (the drift compares the last two \
+         windows)"
+    )]
+    AveragingFraction(f64),
+    /// A run length is not positive.
+    #[error("run length {0} s must be positive and finite")]
+    RunLength(f64),
+    /// The settling sphere's rigid body is missing from the solver.
+    #[error("the settling sphere is missing")]
+    SphereMissing,
 }
 
 impl std::fmt::Display for SphError {
@@ -200,7 +341,7 @@ impl From<CellError> for SphError {
 /// of what its wall particles exert on the fluid through the pressure and viscous terms
 /// (so fluid plus body momentum changes only by the external force).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BodyLoad<const D: usize> {
+pub(crate) struct BodyLoad<const D: usize> {
     /// Force on the body, N (N/m in 2D).
     pub force_n: [f64; D],
     /// Torque about the body's centre, N m (2D: only the `z` component, N m/m). The
@@ -220,7 +361,7 @@ pub struct BodyLoad<const D: usize> {
 /// the last acceleration, drift of the centre and of every body particle, rates (which
 /// set the new load and acceleration), closing half kick.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RigidBody<const D: usize> {
+pub(crate) struct RigidBody<const D: usize> {
     /// Its particles, indices into [`Sph::wall_x`].
     pub walls: Range<usize>,
     /// Mass, kg (per metre in 2D). In a reduced-gravity set-up (no gravity on the
@@ -241,7 +382,7 @@ pub struct RigidBody<const D: usize> {
 impl<const D: usize> RigidBody<D> {
     /// A body of wall particles `walls` at rest, centre `centre_m`, mass `mass_kg`,
     /// external force `external_force_n`.
-    pub fn at_rest(
+    pub(crate) fn at_rest(
         walls: Range<usize>,
         mass_kg: f64,
         external_force_n: [f64; D],
@@ -335,7 +476,7 @@ fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
 impl<const D: usize> Sph<D> {
     /// A fluid of particles `x` (velocities `v`) in the box `[lo, hi]` (periodic axes
     /// as given), with walls `wall_x` at rest.
-    pub fn new(
+    pub(crate) fn new(
         params: SphParams,
         x: Vec<[f64; D]>,
         v: Vec<[f64; D]>,
@@ -345,18 +486,15 @@ impl<const D: usize> Sph<D> {
         periodic: [bool; D],
     ) -> Result<Self, SphError> {
         if x.len() != v.len() {
-            return Err(SphError::Setup(format!(
-                "{} positions but {} velocities",
-                x.len(),
-                v.len()
-            )));
+            return Err(SphError::Setup(SetupError::ParticleCount {
+                positions: x.len(),
+                velocities: v.len(),
+            }));
         }
         let p = &params;
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !(ok(p.dx_m) && ok(p.h_over_dx) && ok(p.rho0_kg_m3) && ok(p.nu_m2_s) && ok(p.c0_m_s)) {
-            return Err(SphError::Setup(format!(
-                "spacing, h/dx, density, viscosity and sound speed must be positive: {p:?}"
-            )));
+            return Err(SphError::Setup(SetupError::Params(*p)));
         }
         let kernel = WendlandC2::<D>::new(p.h_m());
         let cells = CellList::new(lo, hi, kernel.support(), periodic)?;
@@ -387,35 +525,27 @@ impl<const D: usize> Sph<D> {
         })
     }
 
-    /// The kernel.
-    pub fn kernel(&self) -> &WendlandC2<D> {
-        &self.kernel
-    }
-
     /// Makes wall particles `body.walls` a moving rigid body (replacing any earlier one):
     /// their prescribed velocity becomes the body's. Errors if the range is empty or
     /// outside the walls, or the mass is not positive and finite.
-    pub fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
+    pub(crate) fn set_rigid_body(&mut self, body: RigidBody<D>) -> Result<(), SphError> {
         let nw = self.wall_x.len();
         if body.walls.is_empty() || body.walls.end > nw {
-            return Err(SphError::Setup(format!(
-                "the rigid body's wall particles {:?} must be a non-empty range inside the \
-                 {nw} wall particles; append the body's particles to the walls and pass \
-                 their range",
-                body.walls
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyWalls {
+                walls: body.walls,
+                n_walls: nw,
+            }));
         }
         if !(body.mass_kg.is_finite() && body.mass_kg > 0.0) {
-            return Err(SphError::Setup(format!(
-                "the rigid body's mass {} kg must be positive and finite",
-                body.mass_kg
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyMass {
+                mass_kg: body.mass_kg,
+            }));
         }
         let finite = |v: &[f64; D]| v.iter().all(|c| c.is_finite());
         if !(finite(&body.external_force_n) && finite(&body.centre_m) && finite(&body.v_m_s)) {
-            return Err(SphError::Setup(format!(
-                "the rigid body's force, centre and velocity must be finite: {body:?}"
-            )));
+            return Err(SphError::Setup(SetupError::RigidBodyNotFinite {
+                body: format!("{body:?}"),
+            }));
         }
         for w in body.walls.clone() {
             self.wall_v[w] = body.v_m_s;
@@ -426,7 +556,7 @@ impl<const D: usize> Sph<D> {
     }
 
     /// The rigid body, if any.
-    pub fn rigid_body(&self) -> Option<&RigidBody<D>> {
+    pub(crate) fn rigid_body(&self) -> Option<&RigidBody<D>> {
         self.rigid.as_ref()
     }
 
@@ -450,17 +580,12 @@ impl<const D: usize> Sph<D> {
         eos(&self.params, rho)
     }
 
-    /// Minimum-image difference `a - b` (periodic axes).
-    pub fn delta(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
-        self.cells.delta(a, b)
-    }
-
     /// Rates `dv/dt`, `drho/dt` at the current state and time `t_s`, and the load on the
     /// rigid body (zero without one), which also sets the body's load and acceleration.
     /// The load is summed per fluid particle (its interactions with the body's particles,
     /// in neighbour order) and then over the fluid particles in index order, so it is the
     /// same in the parallel and serial modes.
-    pub fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
+    pub(crate) fn rates(&mut self, body: &BodyForce<'_, D>) -> Result<BodyLoad<D>, SphError> {
         self.bin_particles();
         self.extrapolate_walls(body);
         let per_fluid = self.fluid_interactions(body);
@@ -700,7 +825,7 @@ impl<const D: usize> Sph<D> {
     }
 
     /// Advances by one adaptive step no longer than `max_dt_s`; returns the step taken.
-    /// A rigid body moves with the fluid (see [`RigidBody`]); if its velocity or centre
+    /// A rigid body moves with the fluid (see `RigidBody`); if its velocity or centre
     /// turns non-finite, the error names particle `n_fluid() + walls.start`.
     pub fn step(&mut self, body: &BodyForce<'_, D>, max_dt_s: f64) -> Result<f64, SphError> {
         if !self.rates_fresh {
@@ -816,5 +941,50 @@ impl<const D: usize> Sph<D> {
             each(self);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_up_errors_name_the_values() {
+        let params = SphParams::new(1e-3, 1e-6, 1.0);
+        let new = |x: Vec<[f64; 2]>, v: Vec<[f64; 2]>, p: SphParams| {
+            Sph::new(p, x, v, Vec::new(), [0.0; 2], [1e-2; 2], [true; 2])
+                .err()
+                .unwrap()
+        };
+        let e = new(vec![[1e-3; 2]; 2], vec![[0.0; 2]], params);
+        assert_eq!(
+            e,
+            SphError::Setup(SetupError::ParticleCount {
+                positions: 2,
+                velocities: 1
+            })
+        );
+        assert_eq!(e.to_string(), "SPH set-up: 2 positions but 1 velocities");
+        let bad = SphParams {
+            c0_m_s: 0.0,
+            ..params
+        };
+        let e = new(vec![[1e-3; 2]], vec![[0.0; 2]], bad);
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "SPH set-up: spacing, h/dx, density, viscosity and sound speed must be \
+                 positive: {bad:?}"
+            )
+        );
+        let e = SphError::Setup(SetupError::CanalTooCoarse {
+            dx_m: 0.2e-3,
+            duct_radius_m: 0.16e-3,
+        });
+        assert_eq!(
+            e.to_string(),
+            "SPH set-up: spacing 0.2000 mm leaves fewer than 2.5 particles across the 0.320 \
+             mm duct; use more particles"
+        );
     }
 }
