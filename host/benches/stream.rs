@@ -17,8 +17,9 @@
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
+use vestib::motion::CalibrationOverrides;
 use vestib::serial::decode::{CsvUnits, StreamDecoder};
-use vestib::serial::live::{CalibrationFlags, LiveHead};
+use vestib::serial::live::LiveHead;
 use vestib::serial::{Layout, Protocol, WireSample};
 use vestib_firmware::wire::frame::{encode_frame, SampleFrame, MAX_ENCODED_LEN};
 use vestib_firmware::{AccUnit, GyroUnit};
@@ -79,7 +80,8 @@ fn run(bytes: &[u8], stage: Stage, scene: &Path) -> (f64, usize, Vec<u64>) {
         gyro_unit: Some(GyroUnit::DegPerS),
     };
     let canals = (stage == Stage::Canals).then(|| LiveCanals::from_scene_file(scene).unwrap());
-    let mut head = LiveHead::new("bench", layout, &CalibrationFlags::default(), canals).unwrap();
+    let mut head =
+        LiveHead::new("bench", layout, &CalibrationOverrides::default(), canals).unwrap();
     let mut latencies = Vec::with_capacity(bytes.len() / 40);
     let mut samples = 0usize;
     let start = Instant::now();

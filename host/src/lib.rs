@@ -1,28 +1,30 @@
 //! # vestib
 //!
-//! The host side of vestib. A recording travels:
-//! [`recording`] (read any layout) -> [`motion`] (calibration + one head-motion
-//! estimator from `vestib-firmware`) -> CSV, summary and [`plot`]s. [`synth`] makes
-//! recordings from known motion (`vestib_sim::motion::kinematics`), with ground truth.
-//! [`cli`] and [`commands`] are the `vestib` binary.
+//! The host library of vestib (the `vestib` binary's `cli` and `commands` sit on it;
+//! the library parses no flags). `ARCHITECTURE.md` maps the tree. Three data flows:
 //!
-//! A physical-activity study travels: raw files ([`actigraph`], [`axivity`]) ->
-//! counts ([`pa_commands`], firmware `activity`) -> epochs, wear and intensity minutes
-//! ([`study_epochs`]) -> with DHI answers ([`dhi`]) and participant information the
-//! joined analysis ([`study_report`]) on the statistics of [`stats`], printed as SPSS
-//! does ([`table`], [`stats_commands`]). [`synth_cohort`] makes a cohort with a known
-//! effect.
+//! - A recording: [`recording`] (read any layout, units checked) -> [`motion`]
+//!   (calibration + one head-motion estimator from `vestib-firmware`; [`motion::sampled`]
+//!   turns it into the simulator's `SampledMotion`) -> [`replay`] (the canal simulator of
+//!   `vestib-sim` on that motion) -> [`output`] (CSV, JSON, plots, VTK). [`synth`] makes
+//!   recordings from known motion, with ground truth.
+//! - A physical-activity study: raw files and epoch exports ([`study::devices`]) ->
+//!   counts ([`study::counts`], firmware `activity`) -> epochs, wear and intensity
+//!   minutes ([`study::epochs`]) -> DHI scores ([`study::dhi`]) -> the joined analysis
+//!   ([`study::analysis`], [`study::report`]) on [`study::stats`], printed as SPSS does
+//!   ([`output`]). [`study::cohort`] makes a cohort with a known effect.
+//! - A live sensor: [`serial`] port -> frames or CSV lines -> the same pipeline per
+//!   sample, recorded as it arrives.
 //!
-//! A live sensor: [`serial`] port -> frames or CSV lines -> the same pipeline per sample.
+//! One rule, one place: tables (delimiters, quotes, missing values, numbers) in
+//! [`table`]; dates and times in [`clock`]; named choices in [`choice`].
 
 #![forbid(unsafe_code)]
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
 pub mod choice;
-pub mod cli;
 pub mod clock;
-pub mod commands;
 pub mod motion;
 pub mod output;
 pub mod recording;

@@ -1,7 +1,12 @@
+//! The `vestib` binary: [`cli`] parses the flags into settings, [`commands`] runs one
+//! subcommand on them through the `vestib` library. Only this crate knows clap.
+
+mod cli;
+mod commands;
+
 use clap::Parser;
+use cli::{Cli, Command, SynthCommand};
 use std::process::ExitCode;
-use vestib::cli::{Cli, Command, SynthCommand};
-use vestib::commands;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -22,39 +22,40 @@ use vestib_sim::math::{quat_from_rotation, wxyz, Vector};
 use vestib_sim::motion::kinematics::{self, KeyframeTrajectory, KinematicSample, Posture};
 use vestib_sim::motion::{HeadMotion, KeyframeMotion, ManeuverKind, ManeuverSpec, Side};
 
-/// The maneuvers `vestib synth maneuver` knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// The maneuvers `vestib synth maneuver` knows; [`Maneuver::help`] describes each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Maneuver {
-    /// The thesis' flexion-extension test movement (Contribution II, Fig. 1): head
-    /// backward ~40 deg, forward through ~92 deg, back ~52 deg to upright, with
-    /// reversals near 1.2 s and 3.2 s; planar, about a neck pivot 0.2 m below the
-    /// sensor.
+    /// The thesis' flexion-extension test movement.
     FlexionExtension,
-    /// A slow sequence of still postures (flexion, extension, both lateral tilts, a
-    /// yaw turn, lying back) with 3-5 s holds, 42 s.
+    /// A slow sequence of still postures.
     Postures,
-    /// The six-position static calibration: the sensor (not a head) placed still with
-    /// each axis up and down, 4 s each, rotating in place.
+    /// The six-position static calibration.
     SixPosition,
-    /// Dix-Hallpike test toward the affected side (`--side`): head turned 45 deg,
-    /// supine with the neck extended 20 deg, 30-s hold, sit up.
+    /// Dix-Hallpike test toward the affected side.
     DixHallpike,
-    /// Epley maneuver for the posterior canal of `--side`: 45 deg turn, Dix-Hallpike
-    /// position, 90 deg turn to the healthy side, roll onto it, sit up; 30-s holds
-    /// (`--preset thesis-19s`: the thesis' 19-s simulation).
+    /// Epley maneuver for the posterior canal.
     Epley,
-    /// Semont maneuver: head 45 deg toward the healthy side, drop onto the affected
-    /// side, fast 180-deg swing onto the other, sit up; 30-s holds.
+    /// Semont maneuver.
     Semont,
-    /// BBQ (Lempert) roll for the horizontal canal: supine, three 90-deg rolls toward
-    /// the healthy side, sit up; 30-s holds.
+    /// BBQ (Lempert) roll for the horizontal canal.
     BbqRoll,
-    /// Gufoni maneuver (geotropic by default; `--param variant=apogeotropic`): lie on
-    /// the healthy side, head 45 deg nose-down, sit up; 2-min holds.
+    /// Gufoni maneuver.
     Gufoni,
-    /// Sham: lie straight back and sit up, no head turn (should reposition nothing).
+    /// Sham: lie straight back and sit up.
     Sham,
 }
+
+crate::named!(Maneuver, "maneuver", {
+    FlexionExtension => "flexion-extension",
+    Postures => "postures",
+    SixPosition => "six-position",
+    DixHallpike => "dix-hallpike",
+    Epley => "epley",
+    Semont => "semont",
+    BbqRoll => "bbq-roll",
+    Gufoni => "gufoni",
+    Sham => "sham",
+});
 
 /// Options of the clinical maneuvers ([`Maneuver::clinical`]); the test movements
 /// take none.
@@ -76,11 +77,48 @@ impl ManeuverOptions {
 }
 
 impl Maneuver {
-    /// The name used on the command line (`flexion-extension`, ...).
-    pub fn name(self) -> String {
-        clap::ValueEnum::to_possible_value(&self)
-            .map(|v| v.get_name().to_string())
-            .unwrap_or_default()
+    /// What the maneuver is, as `--help` lists it.
+    pub fn help(self) -> &'static str {
+        match self {
+            Maneuver::FlexionExtension => {
+                "The thesis' flexion-extension test movement (Contribution II, Fig. 1): head \
+                 backward ~40 deg, forward through ~92 deg, back ~52 deg to upright, with \
+                 reversals near 1.2 s and 3.2 s; planar, about a neck pivot 0.2 m below the \
+                 sensor"
+            }
+            Maneuver::Postures => {
+                "A slow sequence of still postures (flexion, extension, both lateral tilts, a \
+                 yaw turn, lying back) with 3-5 s holds, 42 s"
+            }
+            Maneuver::SixPosition => {
+                "The six-position static calibration: the sensor (not a head) placed still \
+                 with each axis up and down, 4 s each, rotating in place"
+            }
+            Maneuver::DixHallpike => {
+                "Dix-Hallpike test toward the affected side (`--side`): head turned 45 deg, \
+                 supine with the neck extended 20 deg, 30-s hold, sit up"
+            }
+            Maneuver::Epley => {
+                "Epley maneuver for the posterior canal of `--side`: 45 deg turn, \
+                 Dix-Hallpike position, 90 deg turn to the healthy side, roll onto it, sit \
+                 up; 30-s holds (`--preset thesis-19s`: the thesis' 19-s simulation)"
+            }
+            Maneuver::Semont => {
+                "Semont maneuver: head 45 deg toward the healthy side, drop onto the \
+                 affected side, fast 180-deg swing onto the other, sit up; 30-s holds"
+            }
+            Maneuver::BbqRoll => {
+                "BBQ (Lempert) roll for the horizontal canal: supine, three 90-deg rolls \
+                 toward the healthy side, sit up; 30-s holds"
+            }
+            Maneuver::Gufoni => {
+                "Gufoni maneuver (geotropic by default; `--param variant=apogeotropic`): lie \
+                 on the healthy side, head 45 deg nose-down, sit up; 2-min holds"
+            }
+            Maneuver::Sham => {
+                "Sham: lie straight back and sit up, no head turn (should reposition nothing)"
+            }
+        }
     }
 
     /// The scripted clinical maneuver, for the maneuvers that are one.
@@ -418,11 +456,11 @@ pub fn synthesize_with(
             pivot_radius_m: Some(pivot_radius_m),
             extra: match &source {
                 Source::Euler(_) => vec![
-                    ("synthetic".into(), maneuver.name()),
+                    ("synthetic".into(), maneuver.name().into()),
                     ("seed".into(), sensor.seed.to_string()),
                 ],
                 Source::Clinical(m) => vec![
-                    ("synthetic".into(), maneuver.name()),
+                    ("synthetic".into(), maneuver.name().into()),
                     ("motion".into(), m.describe()),
                     ("seed".into(), sensor.seed.to_string()),
                 ],

@@ -1,7 +1,7 @@
 //! The command line, and the only place that knows clap: the flags of each
 //! subcommand ([`recording`], [`sim`], [`study`], [`serial`]) are parsed into one
 //! [`Command`] and turned, once, into the validated settings that the subcommand's
-//! module in `crate::commands` takes (ripgrep's flags -> HiArgs pattern). Value
+//! module in [`crate::commands`] takes (ripgrep's flags -> HiArgs pattern). Value
 //! parsers live in [`values`].
 
 pub mod recording;
@@ -10,15 +10,10 @@ pub mod sim;
 pub mod study;
 pub mod values;
 
-pub use recording::{
-    read_options, CalibrateArgs, CalibrationArgs, InputArgs, MotionArgs, SynthArgs,
-};
+pub use recording::{CalibrateArgs, MotionArgs, SynthArgs};
 pub use serial::{EmulateArgs, PortsArgs, StreamArgs};
 pub use sim::{ConvergenceArgs, ReplayArgs, SimulateArgs, ToneArgs};
-pub use study::{
-    CountsArgs, DhiArgs, EpochsArgs, NoDizzinessScore, StatsArgs, StatsTest, StudyArgs,
-    SynthCohortArgs,
-};
+pub use study::{CountsArgs, DhiArgs, EpochsArgs, StatsArgs, StudyArgs, SynthCohortArgs};
 
 use clap::{Parser, Subcommand};
 
@@ -138,7 +133,7 @@ pub enum SynthCommand {
     /// A recording of a maneuver from its exact kinematics, plus <OUT stem>.truth.csv.
     Maneuver(SynthArgs),
     /// A demonstration PA/dizziness cohort with a known, stated effect (see
-    /// `vestib::synth_cohort`): a week of epochs per participant, DHI answers for those
+    /// `vestib::study::cohort`): a week of epochs per participant, DHI answers for those
     /// who report dizziness, participant information and the truth.
     Cohort(SynthCohortArgs),
 }

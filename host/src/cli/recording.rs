@@ -2,10 +2,10 @@
 //! `emulate`, `counts`) and of `synth maneuver`, and their settings.
 
 use super::values::*;
-use crate::motion::Method;
-use crate::synth::Maneuver;
 use clap::Args;
 use std::path::PathBuf;
+use vestib::motion::Method;
+use vestib::synth::Maneuver;
 
 /// How to read a recording (shared by the commands that read one).
 #[derive(Args, Debug, Clone, Default)]
@@ -59,8 +59,8 @@ pub struct CalibrationArgs {
 
 impl CalibrationArgs {
     /// These flags with the units of `input` over a recording's metadata.
-    pub fn overrides(&self, input: &InputArgs) -> crate::motion::CalibrationOverrides {
-        crate::motion::CalibrationOverrides {
+    pub fn overrides(&self, input: &InputArgs) -> vestib::motion::CalibrationOverrides {
+        vestib::motion::CalibrationOverrides {
             acc_unit: input.acc_unit,
             gyro_unit: input.gyro_unit,
             acc_offset: self.acc_offset,
@@ -107,7 +107,7 @@ pub struct MotionArgs {
 #[derive(Args, Debug)]
 pub struct SynthArgs {
     /// Which maneuver.
-    #[arg(value_enum)]
+    #[arg(value_parser = maneuver_parser())]
     pub name: Maneuver,
     /// Output recording (vestib CSV). Default: <name>.csv in the current directory.
     #[arg(long, short)]
@@ -181,17 +181,17 @@ pub struct CalibrateArgs {
 }
 
 /// Three column names or numbers for `--{flag}`.
-fn columns3(flag: &str, s: &str) -> Result<[crate::recording::ColumnSpec; 3], String> {
-    crate::recording::ColumnSpec::parse_three(s).map_err(|e| format!("--{flag}: {e}"))
+fn columns3(flag: &str, s: &str) -> Result<[vestib::recording::ColumnSpec; 3], String> {
+    vestib::recording::ColumnSpec::parse_three(s).map_err(|e| format!("--{flag}: {e}"))
 }
 
 /// The reading options of the input flags.
-pub fn read_options(a: &InputArgs) -> Result<crate::recording::ReadOptions, String> {
-    Ok(crate::recording::ReadOptions {
-        delimited: crate::recording::DelimitedOptions {
+pub fn read_options(a: &InputArgs) -> Result<vestib::recording::ReadOptions, String> {
+    Ok(vestib::recording::ReadOptions {
+        delimited: vestib::recording::DelimitedOptions {
             acc: a.acc.as_deref().map(|s| columns3("acc", s)).transpose()?,
             gyro: a.gyro.as_deref().map(|s| columns3("gyro", s)).transpose()?,
-            time: a.time.as_deref().map(crate::recording::ColumnSpec::parse),
+            time: a.time.as_deref().map(vestib::recording::ColumnSpec::parse),
             acc_unit: a.acc_unit,
             gyro_unit: a.gyro_unit,
             time_unit: a.time_unit,
@@ -207,7 +207,7 @@ impl MotionArgs {
         Ok(crate::commands::motion::Motion {
             file: self.file.clone(),
             read: read_options(&self.input)?,
-            motion: crate::motion::MotionSettings {
+            motion: vestib::motion::MotionSettings {
                 method: self.method,
                 calibration: self.calibration.overrides(&self.input),
                 pivot_radius_m: self.pivot_radius_m,
@@ -227,7 +227,7 @@ impl CalibrateArgs {
         Ok(crate::commands::calibrate::Calibrate {
             file: self.file.clone(),
             read: read_options(&self.input)?,
-            settings: crate::motion::calibration::SixPositionSettings {
+            settings: vestib::motion::calibration::SixPositionSettings {
                 acc_unit: self.input.acc_unit,
                 block_len: self.block_len,
                 max_std_g: self.max_std_g,
@@ -246,7 +246,7 @@ impl SynthArgs {
                 self.pivot_radius_m
             ));
         }
-        let mut options = crate::synth::ManeuverOptions {
+        let mut options = vestib::synth::ManeuverOptions {
             side: self.side,
             preset: self.preset.clone(),
             params: Vec::new(),
@@ -259,7 +259,7 @@ impl SynthArgs {
         options.params.extend(self.params.iter().cloned());
         Ok(crate::commands::synth::SynthManeuver {
             name: self.name,
-            sensor: crate::synth::SensorModel {
+            sensor: vestib::synth::SensorModel {
                 rate_hz: self.rate_hz,
                 acc_unit: self.acc_unit,
                 offset_error_g: self.offset_error_g,

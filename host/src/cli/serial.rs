@@ -24,8 +24,8 @@ pub struct StreamArgs {
     pub baud: u32,
     /// What the device sends: `frame` (vestib's COBS frames with CRC-32C, sequence
     /// number and device time) or `csv` (text lines `t,ax,ay,az[,gx,gy,gz]`, t in s).
-    #[arg(long, default_value = "frame", value_parser = parse_from_str::<crate::serial::Protocol>)]
-    pub protocol: crate::serial::Protocol,
+    #[arg(long, default_value = "frame", value_parser = parse_from_str::<vestib::serial::Protocol>)]
+    pub protocol: vestib::serial::Protocol,
     /// Unit of the accelerometer values: g, m/s2, V or counts (V and counts need
     /// --acc-offset and --acc-sensitivity). Default: the frame's own unit; g for CSV.
     #[arg(long, value_name = "UNIT", value_parser = parse_acc_unit)]
@@ -73,8 +73,8 @@ pub struct EmulateArgs {
     pub input: InputArgs,
     /// What to send: `frame` (vestib COBS frames), `csv` (text lines) or `raw` (the
     /// file's bytes as they are, e.g. a capture, at --baud / 10 bytes per second).
-    #[arg(long, default_value = "frame", value_parser = parse_from_str::<crate::serial::EmulateProtocol>)]
-    pub protocol: crate::serial::EmulateProtocol,
+    #[arg(long, default_value = "frame", value_parser = parse_from_str::<vestib::serial::EmulateProtocol>)]
+    pub protocol: vestib::serial::EmulateProtocol,
     /// Baud rate of --port (and the pace of `--protocol raw`).
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
@@ -136,7 +136,7 @@ pub struct EmulateArgs {
 impl EmulateArgs {
     /// The validated settings of `vestib emulate`.
     pub fn settings(&self) -> Result<crate::commands::emulate::Emulate, String> {
-        let settings = crate::serial::emulate::EmulateSettings {
+        let settings = vestib::serial::emulate::EmulateSettings {
             port: self.port.clone(),
             protocol: self.protocol,
             baud: self.baud,
@@ -166,23 +166,24 @@ impl EmulateArgs {
 
 impl StreamArgs {
     /// The validated settings of `vestib stream`.
-    pub fn settings(&self) -> Result<crate::serial::stream::StreamSettings, String> {
+    pub fn settings(&self) -> Result<vestib::serial::stream::StreamSettings, String> {
         let c = &self.calibration;
         if let Some(p) = &c.placement {
             vestib_firmware::AxisRemap::parse(p).map_err(|e| format!("--placement `{p}`: {e}"))?;
         }
         check_seconds("--idle-timeout-s", self.idle_timeout_s)?;
         check_seconds("--reconnect-timeout-s", Some(self.reconnect_timeout_s))?;
-        Ok(crate::serial::stream::StreamSettings {
+        Ok(vestib::serial::stream::StreamSettings {
             port: self.port.clone(),
             baud: self.baud,
             protocol: self.protocol,
             acc_unit: self.acc_unit,
             gyro_unit: self.gyro_unit,
-            calibration: crate::serial::live::CalibrationFlags {
+            calibration: vestib::motion::CalibrationOverrides {
                 acc_offset: c.acc_offset,
                 acc_sensitivity: c.acc_sensitivity,
                 placement: c.placement.clone(),
+                ..Default::default()
             },
             record: self.record.clone(),
             scene: self.scene.clone(),

@@ -2,9 +2,9 @@
 
 use super::recording::{read_options, CalibrationArgs, InputArgs};
 use super::values::*;
-use crate::motion::Method;
 use clap::Args;
 use std::path::PathBuf;
+use vestib::motion::Method;
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
@@ -160,7 +160,7 @@ impl ReplayArgs {
         Ok(crate::commands::replay::ReplayCmd {
             file: self.file.clone(),
             read: read_options(&self.input)?,
-            settings: crate::replay::ReplaySettings {
+            settings: vestib::replay::ReplaySettings {
                 method: self.method,
                 calibration: self.calibration.overrides(&self.input),
                 scene: self.scene.clone(),

@@ -111,7 +111,7 @@ pub struct StudyArgs {
     pub out_dir: PathBuf,
 }
 
-pub use crate::study::report::NoDizzinessScore;
+pub use vestib::study::report::NoDizzinessScore;
 
 #[derive(Args, Debug)]
 pub struct EpochsArgs {
@@ -119,8 +119,8 @@ pub struct EpochsArgs {
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Non-wear rule: troiano or choi.
-    #[arg(long, default_value = "troiano", value_parser = parse_from_str::<crate::study::epochs::NonWearRule>)]
-    pub nonwear: crate::study::epochs::NonWearRule,
+    #[arg(long, default_value = "troiano", value_parser = parse_from_str::<vestib::study::epochs::NonWearRule>)]
+    pub nonwear: vestib::study::epochs::NonWearRule,
     /// Hours of wear for a valid day (thesis 8; NHANES 10).
     #[arg(long, default_value_t = 8.0)]
     pub min_wear_h: f64,
@@ -175,7 +175,7 @@ pub struct CountsArgs {
 fn dhi_scale_and_bands(
     scale: &str,
     bands: &str,
-) -> Result<(crate::study::dhi::Scale, crate::study::dhi::SeverityBands), String> {
+) -> Result<(vestib::study::dhi::Scale, vestib::study::dhi::SeverityBands), String> {
     let scale = scale.parse().map_err(|e| format!("--scale: {e}"))?;
     let bands = bands.parse().map_err(|e| format!("--bands: {e}"))?;
     Ok((scale, bands))
@@ -185,7 +185,7 @@ impl SynthCohortArgs {
     /// The settings of `vestib synth cohort` (checked when it runs).
     pub fn settings(&self) -> crate::commands::synth::SynthCohort {
         crate::commands::synth::SynthCohort {
-            settings: crate::study::cohort::CohortSettings {
+            settings: vestib::study::cohort::CohortSettings {
                 n: self.n,
                 seed: self.seed,
                 days: self.days,
@@ -202,7 +202,7 @@ impl StudyArgs {
     pub fn settings(&self) -> Result<crate::commands::study::Study, String> {
         let (scale, bands) = dhi_scale_and_bands(&self.scale, &self.bands)?;
         Ok(crate::commands::study::Study {
-            settings: crate::study::report::StudySettings {
+            settings: vestib::study::report::StudySettings {
                 pa: self.pa.clone(),
                 dhi: self.dhi.clone(),
                 participants: self.participants.clone(),
@@ -288,7 +288,7 @@ impl EpochsArgs {
         } else {
             self.cutpoints.clone()
         };
-        let cutpoints = crate::study::epochs::parse_cutpoints(&text)
+        let cutpoints = vestib::study::epochs::parse_cutpoints(&text)
             .map_err(|e| format!("--cutpoints {e}, or a file holding them"))?;
         let timezone = match &self.timezone {
             Some(z) => Some(z.parse::<chrono_tz::Tz>().map_err(|_| {
@@ -301,7 +301,7 @@ impl EpochsArgs {
         };
         Ok(crate::commands::epochs::Epochs {
             files: self.files.clone(),
-            params: crate::study::epochs::StudyParams {
+            params: vestib::study::epochs::StudyParams {
                 nonwear: self.nonwear,
                 cutpoints,
                 min_wear_h: self.min_wear_h,
@@ -321,7 +321,7 @@ impl CountsArgs {
     pub fn settings(&self) -> Result<crate::commands::counts::Counts, String> {
         Ok(crate::commands::counts::Counts {
             file: self.file.clone(),
-            settings: crate::study::counts::CountsSettings {
+            settings: vestib::study::counts::CountsSettings {
                 epoch_s: self.epoch_s,
                 axis_order: self.axis_order,
                 read: read_options(&self.input)?,

@@ -2,6 +2,8 @@
 //! the vocabulary's own `FromStr` (units, delimiters, axis orders, methods, ...), so a
 //! spelling means the same on the command line as in a file.
 
+use vestib::synth::Maneuver;
+
 /// Any `FromStr` type whose error displays, as a clap value parser.
 pub(super) fn parse_from_str<T: std::str::FromStr>(s: &str) -> Result<T, String>
 where
@@ -45,14 +47,14 @@ pub(super) fn parse_integrator(s: &str) -> Result<vestib_sim::integrate::Integra
         .map_err(|e: vestib_sim::integrate::UnknownIntegrator| e.to_string())
 }
 
-/// A field delimiter: one ASCII character, `tab` or `space` (`crate::table::delimiter`).
+/// A field delimiter: one ASCII character, `tab` or `space` (`vestib::table::delimiter`).
 pub(super) fn parse_delimiter(s: &str) -> Result<u8, String> {
-    crate::table::Delimiter::parse_option(s)
+    vestib::table::Delimiter::parse_option(s)
 }
 
-/// Three numbers separated by commas, `X,Y,Z` (`crate::table::cells::numbers`).
+/// Three numbers separated by commas, `X,Y,Z` (`vestib::table::cells::numbers`).
 pub(super) fn parse_triple(s: &str) -> Result<[f64; 3], String> {
-    crate::table::cells::numbers::<3>(s).ok_or_else(|| {
+    vestib::table::cells::numbers::<3>(s).ok_or_else(|| {
         format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
     })
 }
@@ -65,4 +67,13 @@ pub(super) fn check_seconds(flag: &str, v: Option<f64>) -> Result<(), String> {
         }
         _ => Ok(()),
     }
+}
+
+/// A maneuver of `vestib synth maneuver`, listed with its description in `--help`.
+pub(super) fn maneuver_parser() -> impl clap::builder::TypedValueParser<Value = Maneuver> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    let values = Maneuver::ALL
+        .iter()
+        .map(|m| PossibleValue::new(m.name()).help(m.help()));
+    PossibleValuesParser::new(values).try_map(|s| s.parse::<Maneuver>())
 }

@@ -1,9 +1,9 @@
 //! `vestib calibrate`: per-axis offset and sensitivity from a six-position recording.
 
 use super::{read_recording, CmdResult};
-use crate::motion::calibration::{six_position, SixPositionSettings};
-use crate::recording::ReadOptions;
 use std::path::PathBuf;
+use vestib::motion::calibration::{six_position, SixPositionSettings};
+use vestib::recording::ReadOptions;
 use vestib_firmware::frame::AXIS_NAMES;
 
 /// What `vestib calibrate` was asked.

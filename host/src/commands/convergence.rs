@@ -5,8 +5,8 @@
 use super::replay::folder_for;
 use super::simulate::modal_scene;
 use super::CmdResult;
-use crate::output::{convergence as out, sph};
 use std::path::PathBuf;
+use vestib::output::{convergence as out, sph};
 use vestib_sim::convergence::{dt_ladder, DtRun, Ladder, LadderObserver, Reference};
 use vestib_sim::scene::{SceneFile, SphScene};
 use vestib_sim::sph::cases::Quiet;

@@ -1,9 +1,9 @@
 //! `vestib counts`: a raw recording -> ActiGraph activity counts per epoch, as CSV.
 
 use super::CmdResult;
-use crate::output;
-use crate::study::counts::{self, CountsRun, CountsSettings};
 use std::path::{Path, PathBuf};
+use vestib::output;
+use vestib::study::counts::{self, CountsRun, CountsSettings};
 
 /// What `vestib counts` was asked.
 #[derive(Clone, Debug)]

@@ -2,10 +2,10 @@
 //! write one row of scores per participant.
 
 use super::CmdResult;
-use crate::output::dhi::write_scores_csv;
-use crate::output::text_table::TextTable;
-use crate::study::dhi::{self, Scale, SeverityBands};
 use std::path::PathBuf;
+use vestib::output::dhi::write_scores_csv;
+use vestib::output::text_table::TextTable;
+use vestib::study::dhi::{self, Scale, SeverityBands};
 
 /// What `vestib dhi` was asked.
 #[derive(Clone, Debug)]

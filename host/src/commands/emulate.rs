@@ -2,11 +2,11 @@
 //! a sensor would, to test `vestib stream` without hardware.
 
 use super::{read_recording, CmdResult};
-use crate::recording::ReadOptions;
-use crate::serial::emulate::{self, describe_report, EmulateSettings, Notice, Source};
-use crate::serial::EmulateProtocol;
 use std::io::Write;
 use std::path::PathBuf;
+use vestib::recording::ReadOptions;
+use vestib::serial::emulate::{self, describe_report, EmulateSettings, Notice, Source};
+use vestib::serial::EmulateProtocol;
 
 /// What `vestib emulate` was asked.
 #[derive(Clone, Debug)]

@@ -2,10 +2,10 @@
 //! participants.csv, optionally every minute and a figure per participant.
 
 use super::{progress, CmdResult};
-use crate::output::epochs::{plot_week, write_minutes_csv, write_rows_csv};
-use crate::study::epochs::{analyse_file, Day, FileResult, Participant, StudyParams};
 use rayon::prelude::*;
 use std::path::PathBuf;
+use vestib::output::epochs::{plot_week, write_minutes_csv, write_rows_csv};
+use vestib::study::epochs::{analyse_file, Day, FileResult, Participant, StudyParams};
 
 /// What `vestib epochs` was asked.
 #[derive(Clone, Debug)]

@@ -1,5 +1,5 @@
 //! One module per subcommand. Each reads as named stages: validated settings (from
-//! `crate::cli`) -> one library call -> outputs (`crate::output`) and a report on
+//! `crate::cli`) -> one library call -> outputs (`vestib::output`) and a report on
 //! stdout; a failure is a message for the user.
 
 pub mod calibrate;
@@ -18,8 +18,8 @@ pub mod study;
 pub mod synth;
 pub mod tone;
 
-use crate::recording::{self, ReadOptions, Recording};
 use std::path::{Path, PathBuf};
+use vestib::recording::{self, ReadOptions, Recording};
 
 /// A failed command: the message is printed as is.
 pub type CmdResult = Result<(), String>;

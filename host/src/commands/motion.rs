@@ -1,10 +1,10 @@
 //! `vestib motion`: a recording -> head motion per sample (CSV), a summary, a plot.
 
 use super::{read_recording, sibling, CmdResult};
-use crate::motion::{self, MotionSettings};
-use crate::output::motion::{plot_motion, write_motion_csv, SummaryText};
-use crate::recording::ReadOptions;
 use std::path::PathBuf;
+use vestib::motion::{self, MotionSettings};
+use vestib::output::motion::{plot_motion, write_motion_csv, SummaryText};
+use vestib::recording::ReadOptions;
 
 /// What `vestib motion` was asked.
 #[derive(Clone, Debug)]

@@ -1,7 +1,7 @@
 //! `vestib ports`: the serial ports of this machine, one line each or as JSON.
 
 use super::CmdResult;
-use crate::serial::ports::{describe, list_ports};
+use vestib::serial::ports::{describe, list_ports};
 
 /// What `vestib ports` was asked.
 #[derive(Clone, Copy, Debug)]

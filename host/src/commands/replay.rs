@@ -3,9 +3,9 @@
 
 use super::simulate::report;
 use super::{read_recording, CmdResult};
-use crate::recording::ReadOptions;
-use crate::replay::{replay, ReplaySettings};
 use std::path::{Path, PathBuf};
+use vestib::recording::ReadOptions;
+use vestib::replay::{replay, ReplaySettings};
 
 /// What `vestib replay` was asked.
 #[derive(Clone, Debug)]

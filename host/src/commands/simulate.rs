@@ -3,9 +3,9 @@
 
 use super::replay::folder_for;
 use super::CmdResult;
-use crate::output::{modal, sim, sph};
-use crate::replay::{run_canal_scene, CanalRun};
 use std::path::{Path, PathBuf};
+use vestib::output::{modal, sim, sph};
+use vestib::replay::{run_canal_scene, CanalRun};
 use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::integrate::IntegratorKind;
 use vestib_sim::scene::{ModalScene, SceneFile, SphScene};

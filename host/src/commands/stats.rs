@@ -2,11 +2,11 @@
 //! printed as SPSS lays it out or as JSON.
 
 use super::CmdResult;
-use crate::output::stats as out;
-use crate::study::analysis;
-use crate::table::Table;
 use std::path::PathBuf;
 use std::time::Instant;
+use vestib::output::stats as out;
+use vestib::study::analysis;
+use vestib::table::Table;
 
 /// Which analysis.
 #[derive(Clone, Debug)]

@@ -2,7 +2,7 @@
 //! recorded as it arrives; the counters at the end.
 
 use super::CmdResult;
-use crate::serial::stream::{self, describe_report, StreamSettings};
+use vestib::serial::stream::{self, describe_report, StreamSettings};
 
 /// Stream until told to stop, then print the counters (JSON or text).
 pub fn run(a: &StreamSettings) -> CmdResult {

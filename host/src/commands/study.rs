@@ -2,9 +2,9 @@
 //! and participant information.
 
 use super::CmdResult;
-use crate::output::study::write_report;
-use crate::study::report::{analyse, StudySettings};
 use std::path::PathBuf;
+use vestib::output::study::write_report;
+use vestib::study::report::{analyse, StudySettings};
 
 /// What `vestib study` was asked.
 #[derive(Clone, Debug)]

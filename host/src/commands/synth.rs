@@ -2,11 +2,11 @@
 //! truth, and a demonstration study with a known effect.
 
 use super::{sibling, CmdResult};
-use crate::output::cohort::CohortWriter;
-use crate::recording;
-use crate::study::cohort::{self, CohortSettings};
-use crate::synth::{self, Maneuver, ManeuverOptions, SensorModel};
 use std::path::PathBuf;
+use vestib::output::cohort::CohortWriter;
+use vestib::recording;
+use vestib::study::cohort::{self, CohortSettings};
+use vestib::synth::{self, Maneuver, ManeuverOptions, SensorModel};
 
 /// What `vestib synth maneuver` was asked.
 #[derive(Clone, Debug)]

@@ -2,8 +2,8 @@
 //! treatment).
 
 use super::CmdResult;
-use crate::output::tone::{frequency_from_result, write_tone_wav};
 use std::path::PathBuf;
+use vestib::output::tone::{frequency_from_result, write_tone_wav};
 
 /// Where the frequency comes from.
 #[derive(Clone, Debug)]

@@ -65,10 +65,3 @@ impl OutputError {
         }
     }
 }
-
-// Interim, while the simulation outputs move to typed errors.
-impl From<OutputError> for String {
-    fn from(e: OutputError) -> String {
-        e.to_string()
-    }
-}

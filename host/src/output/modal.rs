@@ -206,7 +206,7 @@ pub struct StudyTables {
 }
 
 /// Writes a study into `dir`: frequencies.csv, convergence.csv, cross_comparison.csv,
-/// modes.json, and per method on the finest mesh modes-<method>.vtu and .png.
+/// modes.json, and per method on the finest mesh `modes-<method>.vtu` and `.png`.
 pub fn write_study(
     dir: &Path,
     scene: &ModalScene,

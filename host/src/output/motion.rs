@@ -7,7 +7,7 @@ use std::fmt;
 use std::io::Write;
 use std::path::Path;
 
-/// Writes the estimates of `run` to `path` ([`write_motion`]).
+/// Writes the estimates of `run` to `path` (`write_motion`).
 pub fn write_motion_csv(path: &Path, run: &MotionRun) -> Result<(), OutputError> {
     let file = std::fs::File::create(path).map_err(OutputError::write(path))?;
     write_motion(file, run).map_err(OutputError::write(path))

@@ -111,7 +111,7 @@ const TIMING_ISSUES_SHOWN: usize = 5;
 
 impl Recording {
     /// What a reader got past, one line each, for the user: every skipped record,
-    /// the first [`TIMING_ISSUES_SHOWN`] timing issues and how many more there are.
+    /// the first `TIMING_ISSUES_SHOWN` timing issues and how many more there are.
     pub fn warnings(&self) -> Vec<String> {
         let src = self.source.display();
         let mut out: Vec<String> = self

@@ -2,7 +2,7 @@
 //! bytes (a frame, or a CSV line), optionally preceded by a stray text line and
 //! followed by a repeat; the bytes are damaged on request ([`Damage`]), paced at the
 //! recording's timing (times `--rate-x`), and written to a port or a pseudo-terminal
-//! ([`Link`]), which can be dropped and made anew. The truth of what was sent, and
+//! (`Link`), which can be dropped and made anew. The truth of what was sent, and
 //! whether each sample can arrive intact, is written with `--truth`.
 //!
 //! A sample can arrive intact when none of its bytes were damaged and the delimiter

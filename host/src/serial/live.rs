@@ -14,20 +14,13 @@ use vestib_sim::live::{LiveCanal, LiveCanals};
 use vestib_sim::math::{UnitQuat, Vector};
 use vestib_sim::motion::estimated;
 
-/// The calibration flags of `vestib stream` (over the stream's own units).
-#[derive(Clone, Debug, Default)]
-pub struct CalibrationFlags {
-    pub acc_offset: Option<[f64; 3]>,
-    pub acc_sensitivity: Option<[f64; 3]>,
-    pub placement: Option<String>,
-}
-
 /// The firmware calibration for a stream of `layout`, with the same checks and messages
-/// as for a recording (volts and counts need an offset and a sensitivity).
+/// as for a recording (volts and counts need an offset and a sensitivity). The units
+/// are the layout's; `overrides` gives offsets, sensitivities and placement.
 pub fn calibration(
     port: &str,
     layout: Layout,
-    flags: &CalibrationFlags,
+    overrides: &CalibrationOverrides,
 ) -> Result<Calibration, String> {
     let rec = Recording {
         source: PathBuf::from(port),
@@ -40,10 +33,9 @@ pub fn calibration(
         ..Recording::default()
     };
     let overrides = CalibrationOverrides {
-        acc_offset: flags.acc_offset,
-        acc_sensitivity: flags.acc_sensitivity,
-        placement: flags.placement.clone(),
-        ..CalibrationOverrides::default()
+        acc_unit: None,
+        gyro_unit: None,
+        ..overrides.clone()
     };
     calibration_for(&rec, &overrides).map_err(|e| e.to_string())
 }
@@ -76,10 +68,10 @@ impl LiveHead {
     pub fn new(
         port: &str,
         layout: Layout,
-        flags: &CalibrationFlags,
+        overrides: &CalibrationOverrides,
         canals: Option<LiveCanals>,
     ) -> Result<Self, String> {
-        let calibration = calibration(port, layout, flags)?;
+        let calibration = calibration(port, layout, overrides)?;
         let estimator: Box<dyn HeadMotionEstimator> = match layout.gyro_unit {
             Some(_) => Box::new(MahonyFusion::new(MahonyParams::default())),
             None => Box::new(AccelerometerTilt::new(TiltParams::default())),
@@ -172,7 +164,7 @@ mod tests {
             acc_unit: AccUnit::G,
             gyro_unit: None,
         };
-        let mut h = LiveHead::new("p", layout, &CalibrationFlags::default(), None).expect("g");
+        let mut h = LiveHead::new("p", layout, &CalibrationOverrides::default(), None).expect("g");
         // Nose down 30 deg: up = (-sin 30, 0, cos 30).
         let s30 = 0.5f32;
         let c30 = 0.75f32.sqrt();
@@ -184,7 +176,7 @@ mod tests {
             acc_unit: AccUnit::G,
             gyro_unit: Some(GyroUnit::DegPerS),
         };
-        let mut h = LiveHead::new("p", layout, &CalibrationFlags::default(), None).expect("g");
+        let mut h = LiveHead::new("p", layout, &CalibrationOverrides::default(), None).expect("g");
         for i in 0..400 {
             h.push(&sample(i as f64 * 0.005, [0.0, 0.0, 1.0], Some([0.0; 3])));
         }
@@ -202,13 +194,13 @@ mod tests {
             acc_unit: AccUnit::Volts,
             gyro_unit: None,
         };
-        let e =
-            calibration("/dev/ttyUSB0", layout, &CalibrationFlags::default()).expect_err("volts");
+        let e = calibration("/dev/ttyUSB0", layout, &CalibrationOverrides::default())
+            .expect_err("volts");
         assert!(e.contains("--acc-offset"), "{e}");
-        let flags = CalibrationFlags {
+        let flags = CalibrationOverrides {
             acc_offset: Some([1.5; 3]),
             acc_sensitivity: Some([0.3; 3]),
-            placement: None,
+            ..CalibrationOverrides::default()
         };
         assert!(calibration("/dev/ttyUSB0", layout, &flags).is_ok());
     }

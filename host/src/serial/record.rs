@@ -6,7 +6,7 @@
 //! comment lines, which readers skip.
 //!
 //! Lines are collected in memory and written whole at least once a second
-//! ([`FLUSH_EVERY`]): a killed process loses at most the last second and never leaves a
+//! (`FLUSH_EVERY`): a killed process loses at most the last second and never leaves a
 //! half-written line behind.
 
 use super::{Layout, WireSample};

@@ -2,7 +2,7 @@
 //!
 //! A frame carries a `u32` counter that the device increments per frame, wrapping. The
 //! next kept frame must be ahead of the last kept one (modulo 2^32): a frame at or
-//! behind it, within [`REORDER_WINDOW`], is a repeat or arrived out of order and is
+//! behind it, within `REORDER_WINDOW`, is a repeat or arrived out of order and is
 //! dropped; a frame far ahead leaves a gap of `gap` missing frames. A counter that
 //! jumps back by more than the window, or is behind on the first frame after a
 //! reconnect, is a device restart (it began counting again): the frame is kept and a

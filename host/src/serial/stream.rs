@@ -3,11 +3,12 @@
 //! goes away; stop on Ctrl-C, a sample count or silence, and report the counters.
 
 use super::decode::{CsvUnits, DecodeCounts, StreamDecoder};
-use super::live::{load_scene, CalibrationFlags, LiveHead};
+use super::live::{load_scene, LiveHead};
 use super::record::{Meta, Recorder};
 use super::seq::{SeqTracker, SeqVerdict};
 use super::view::{RateMeter, Snapshot, View};
 use super::{interrupted, Protocol, SerialError, WireSample};
+use crate::motion::CalibrationOverrides;
 use serialport::SerialPort;
 use std::io::{ErrorKind, IsTerminal, Read};
 use std::path::PathBuf;
@@ -28,7 +29,7 @@ pub struct StreamSettings {
     /// Unit of the gyroscope values, over the frames' own (CSV default deg/s).
     pub gyro_unit: Option<GyroUnit>,
     /// Offsets, sensitivities and placement over the stream's units.
-    pub calibration: CalibrationFlags,
+    pub calibration: CalibrationOverrides,
     /// Write every intact sample into this vestib recording.
     pub record: Option<PathBuf>,
     /// Also run this scene's canals live.
@@ -154,7 +155,7 @@ struct Session<'a> {
     seq: SeqTracker,
     head: Option<LiveHead>,
     scene: Option<vestib_sim::live::LiveCanals>,
-    flags: CalibrationFlags,
+    flags: CalibrationOverrides,
     recorder: Option<Recorder>,
     view: View,
     rate: RateMeter,

@@ -1,6 +1,6 @@
 //! What `vestib stream` shows while it runs: on a terminal a screen redrawn in place
-//! (cursor home, clear to the end) at most [`REDRAW_EVERY`]; otherwise one status line
-//! on stderr every [`STATUS_EVERY`].
+//! (cursor home, clear to the end) at most `REDRAW_EVERY`; otherwise one status line
+//! on stderr every `STATUS_EVERY`.
 
 use super::live::HeadNow;
 use std::collections::VecDeque;
@@ -151,7 +151,7 @@ pub struct View {
 
 impl View {
     /// `tty`: redraw in place on stdout (the first frame at once); else status lines on
-    /// stderr, the first after [`STATUS_EVERY`].
+    /// stderr, the first after `STATUS_EVERY`.
     pub fn new(tty: bool) -> Self {
         Self {
             tty,

@@ -24,8 +24,6 @@ pub mod delimiter;
 
 pub use cells::{is_missing, parse_decimal, MISSING_TOKENS};
 pub use delimiter::Delimiter;
-// Until the simulation outputs move into `output/`: the old path of the result tables.
-pub use crate::output::text_table::TextTable;
 
 use std::path::{Path, PathBuf};
 
@@ -144,13 +142,6 @@ pub enum TableError {
         /// What was found and what to do.
         message: String,
     },
-}
-
-// Interim, while the callers move to typed errors.
-impl From<TableError> for String {
-    fn from(e: TableError) -> String {
-        e.to_string()
-    }
 }
 
 /// How to read a table; [`Options::default`] detects the delimiter and takes the first

@@ -187,7 +187,7 @@ impl Skips {
 }
 
 /// Decode `.cwa` bytes; `path` is only used in messages. The header, then every data
-/// block in order through a [`Decoder`], then the warnings of what was skipped.
+/// block in order through a `Decoder`, then the warnings of what was skipped.
 pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
     let fmt_err = |block: usize, expected: &str, found: String, hint: &str| CwaError::Format {
         path: path.to_path_buf(),

@@ -13,7 +13,7 @@
 //! LogRecords/Activity.md, info.txt.md), checked against pygt3x.
 //!
 //! Also ActiLife's epoch CSV export ([`read_epoch_csv`]), Axivity's `.cwa` raw files
-//! ([`cwa`]) and vestib's own counts CSV ([`read_counts_csv`]).
+//! ([`cwa`]) and vestib's own counts CSV ([`counts_csv`]).
 
 mod agd;
 pub mod counts_csv;

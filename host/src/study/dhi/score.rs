@@ -26,7 +26,7 @@ pub struct DhiScore {
     pub missing_reason: Option<String>,
 }
 
-/// The columns of [`write_scores_csv`].
+/// The columns of [`crate::output::dhi::write_scores_csv`].
 pub const SCORE_COLUMNS: [&str; 8] = [
     "id",
     "total",

@@ -1,11 +1,11 @@
-//! The one error type of [`crate::stats`].
+//! The one error type of [`crate::study::stats`].
 
 use thiserror::Error;
 
 /// Why an analysis could not be computed.
 ///
 /// Every message names the variable (column) it is about and says what to do, so a
-/// CLI can print it as is. None of the functions in [`crate::stats`] panics on user
+/// CLI can print it as is. None of the functions in [`crate::study::stats`] panics on user
 /// data: everything a data set can get wrong comes back as one of these.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StatsError {

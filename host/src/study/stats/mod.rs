@@ -52,8 +52,8 @@ pub use spearman::{
 };
 
 /// The API as the `vestib stats` commands and the study report use it (field types
-/// included): a compile-time contract for the callers in `stats_commands.rs` and
-/// `study_report.rs`.
+/// included): a compile-time contract for the callers in `output/stats.rs` and
+/// `study/report.rs`.
 #[cfg(test)]
 mod api_contract {
     use super::*;
