@@ -196,6 +196,9 @@ pub struct Reader<'t> {
     header_line: usize,
     /// A first data row read while finding the header (headerless tables).
     pending: Option<(usize, csv::StringRecord)>,
+    /// The record as the csv crate parsed it, and its cells trimmed: two buffers
+    /// reused row after row (the csv crate's own trimming allocates a record per row).
+    raw: csv::StringRecord,
     record: csv::StringRecord,
     /// Line counting: byte position scanned so far and the line it is on.
     scanned: usize,
@@ -225,7 +228,6 @@ impl<'t> Reader<'t> {
             .delimiter(delimiter)
             .has_headers(false)
             .flexible(true)
-            .trim(csv::Trim::All)
             .from_reader(text.as_bytes());
         let mut reader = Reader {
             path,
@@ -235,13 +237,15 @@ impl<'t> Reader<'t> {
             headers: Vec::new(),
             header_line: first_line,
             pending: None,
+            raw: csv::StringRecord::new(),
             record: csv::StringRecord::new(),
             scanned: 0,
             line: first_line,
         };
-        let (line, first) = reader.next_record()?.ok_or_else(|| TableError::Empty {
+        let line = reader.next_record()?.ok_or_else(|| TableError::Empty {
             path: path.to_path_buf(),
         })?;
+        let first = reader.record.clone();
         reader.header_line = line;
         if opts.no_header {
             reader.headers = (1..=first.len()).map(|i| i.to_string()).collect();
@@ -291,12 +295,13 @@ impl<'t> Reader<'t> {
         self.delimiter
     }
 
-    /// The next non-blank record and its 1-based line, whatever its width.
-    fn next_record(&mut self) -> Result<Option<(usize, csv::StringRecord)>, TableError> {
+    /// Reads the next non-blank record into `self.record` (cells trimmed) and returns
+    /// its 1-based line, whatever its width.
+    fn next_record(&mut self) -> Result<Option<usize>, TableError> {
         loop {
             let more = self
                 .csv
-                .read_record(&mut self.record)
+                .read_record(&mut self.raw)
                 .map_err(|e| TableError::Syntax {
                     path: self.path.to_path_buf(),
                     line: e.position().map(|p| self.line_at(p.byte())),
@@ -305,15 +310,23 @@ impl<'t> Reader<'t> {
             if !more {
                 return Ok(None);
             }
-            let pos = self.record.position().map(csv::Position::byte);
-            let line = match pos {
-                Some(byte) => self.line_at(byte),
-                None => self.line,
-            };
+            if self.raw.iter().any(|c| c.trim().len() != c.len()) {
+                self.record.clear();
+                for cell in self.raw.iter() {
+                    self.record.push_field(cell.trim());
+                }
+                self.record.set_position(self.raw.position().cloned());
+            } else {
+                std::mem::swap(&mut self.raw, &mut self.record);
+            }
             if self.record.iter().all(str::is_empty) {
                 continue; // a blank line, or a row of empty cells
             }
-            return Ok(Some((line, self.record.clone())));
+            let line = match self.record.position().map(csv::Position::byte) {
+                Some(byte) => self.line_at(byte),
+                None => self.line,
+            };
+            return Ok(Some(line));
         }
     }
 
@@ -337,26 +350,29 @@ impl<'t> Reader<'t> {
     }
 
     /// The next data row (line, cells), each with the header's number of fields;
-    /// `None` at the end.
-    pub fn next_row(&mut self) -> Result<Option<(usize, csv::StringRecord)>, TableError> {
-        let next = match self.pending.take() {
-            Some(row) => Some(row),
-            None => self.next_record()?,
+    /// `None` at the end. The cells are borrowed until the next call.
+    pub fn next_row(&mut self) -> Result<Option<(usize, &csv::StringRecord)>, TableError> {
+        let line = match self.pending.take() {
+            Some((line, rec)) => {
+                self.record = rec;
+                line
+            }
+            None => match self.next_record()? {
+                Some(line) => line,
+                None => return Ok(None),
+            },
         };
-        let Some((line, rec)) = next else {
-            return Ok(None);
-        };
-        if rec.len() != self.headers.len() {
+        if self.record.len() != self.headers.len() {
             return Err(TableError::FieldCount {
                 path: self.path.to_path_buf(),
                 line,
-                found: rec.len(),
+                found: self.record.len(),
                 expected: self.headers.len(),
                 header_line: self.header_line,
                 delimiter: Delimiter::Byte(self.delimiter),
             });
         }
-        Ok(Some((line, rec)))
+        Ok(Some((line, &self.record)))
     }
 }
 
