@@ -67,39 +67,75 @@ impl Step {
     }
 }
 
+/// Why a keyframed motion could not be built; indices count from 0.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum KeyframeError {
+    /// No keyframes were given.
     #[error("a keyframed motion needs at least one keyframe")]
     Empty,
+    /// A keyframe's time is not after the previous keyframe's (or is NaN).
     #[error(
         "keyframe {index}: time {t_s} s is not after the previous keyframe's {prev_s} s: \
          keyframe times must increase"
     )]
-    TimeNotIncreasing { index: usize, t_s: f64, prev_s: f64 },
+    TimeNotIncreasing {
+        /// The keyframe's index.
+        index: usize,
+        /// Its time, s.
+        t_s: f64,
+        /// The previous keyframe's time, s.
+        prev_s: f64,
+    },
+    /// The first keyframe's time is negative (or NaN).
     #[error("keyframe 0: time {t_s} s: the motion starts at 0; give times >= 0")]
-    NegativeTime { t_s: f64 },
+    NegativeTime {
+        /// The first keyframe's time, s.
+        t_s: f64,
+    },
+    /// A keyframe's orientation is not a rotation matrix.
     #[error(
         "keyframe {index}: not a rotation matrix (orthonormality error {error:e}): \
          give an orthonormal matrix with determinant +1, or a quaternion"
     )]
-    NotARotation { index: usize, error: f64 },
+    NotARotation {
+        /// The keyframe's index (with [`KeyframeBuilder`], the index of the step that
+        /// moves to it).
+        index: usize,
+        /// Largest deviation of `R^T R` from the identity and of `det R` from 1
+        /// (dimensionless; at most 1e-6 is accepted).
+        error: f64,
+    },
+    /// A shortest-arc move turns so close to 180 deg that its axis is ambiguous.
     #[error(
         "step {index} (`{label}`): the move turns {angle_deg:.3} deg, too close to 180 deg \
          for a shortest-arc slerp: add an intermediate keyframe or use `rotate_by`"
     )]
     AmbiguousHalfTurn {
+        /// The step's index.
         index: usize,
+        /// The step's label (empty if unnamed).
         label: String,
+        /// The move's angle, deg.
         angle_deg: f64,
     },
+    /// A step's duration is not finite and positive.
     #[error("step {index} (`{label}`): duration {duration_s} s: expected a finite duration > 0")]
     BadDuration {
+        /// The step's index.
         index: usize,
+        /// The step's label (empty if unnamed).
         label: String,
+        /// The duration given, s.
         duration_s: f64,
     },
+    /// A step's rotation vector has a NaN or infinite component.
     #[error("step {index} (`{label}`): a non-finite rotation vector")]
-    NonFinite { index: usize, label: String },
+    NonFinite {
+        /// The step's index.
+        index: usize,
+        /// The step's label (empty if unnamed).
+        label: String,
+    },
 }
 
 /// Head orientations at given times, joined by minimum-jerk slerps (see the module

@@ -40,7 +40,9 @@ use thiserror::Error;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Side {
+    /// The left ear is affected (`left`; `l` also parses).
     Left,
+    /// The right ear is affected (`right`; `r` also parses).
     Right,
 }
 
@@ -85,31 +87,55 @@ impl std::str::FromStr for Side {
     }
 }
 
+/// Why a maneuver could not be declared or built. `maneuver` is the maneuver's
+/// [`ManeuverKind::name`].
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ManeuverError {
+    /// A scene names a maneuver that does not exist.
     #[error("unknown maneuver `{name}`: expected one of {known}")]
-    UnknownManeuver { name: String, known: String },
-    #[error("unknown preset `{preset}` for {maneuver}: expected one of: {known}")]
-    UnknownPreset {
-        maneuver: &'static str,
-        preset: String,
+    UnknownManeuver {
+        /// The name as given.
+        name: String,
+        /// The known names, comma-separated.
         known: String,
     },
+    /// A preset that the maneuver does not have.
+    #[error("unknown preset `{preset}` for {maneuver}: expected one of: {known}")]
+    UnknownPreset {
+        /// The maneuver.
+        maneuver: &'static str,
+        /// The preset as given.
+        preset: String,
+        /// The maneuver's presets, comma-separated, or "(none for this maneuver)".
+        known: String,
+    },
+    /// The parameter keys do not fit the maneuver's params struct (an unknown key, a
+    /// wrong type).
     #[error("{maneuver} parameters: {message}")]
     Params {
+        /// The maneuver.
         maneuver: &'static str,
+        /// What the TOML decoder said.
         message: String,
     },
+    /// A parameter is out of its range.
     #[error("{maneuver}: `{param}` = {value}: expected {expected}")]
     InvalidParam {
+        /// The maneuver.
         maneuver: &'static str,
+        /// The parameter's key, e.g. `"hold_s"`.
         param: &'static str,
+        /// Its value, in the key's unit (deg or s).
         value: f64,
+        /// The accepted range, in words.
         expected: &'static str,
     },
+    /// The keyframes the parameters lead to are invalid.
     #[error("{maneuver}: {source}")]
     Keyframes {
+        /// The maneuver.
         maneuver: &'static str,
+        /// Why the keyframed motion failed.
         source: KeyframeError,
     },
 }
@@ -244,6 +270,8 @@ impl Default for DixHallpikeParams {
 }
 
 impl DixHallpikeParams {
+    /// The Dix-Hallpike test for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check {
             maneuver: "dix-hallpike",
@@ -336,6 +364,8 @@ impl EpleyParams {
         }
     }
 
+    /// The Epley maneuver for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check { maneuver: "epley" };
         c.angle("head_turn_deg", self.head_turn_deg, 90.0)?;
@@ -428,6 +458,8 @@ impl Default for SemontParams {
 }
 
 impl SemontParams {
+    /// The Semont maneuver for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check { maneuver: "semont" };
         c.angle("head_turn_deg", self.head_turn_deg, 90.0)?;
@@ -508,6 +540,8 @@ impl Default for BbqRollParams {
 }
 
 impl BbqRollParams {
+    /// The barbecue roll for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check {
             maneuver: "bbq-roll",
@@ -581,7 +615,7 @@ pub enum GufoniVariant {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GufoniParams {
-    /// Default geotropic.
+    /// Which form of horizontal-canal BPPV is treated. Default geotropic.
     pub variant: GufoniVariant,
     /// Head turn in the lateral position, deg. Default 45.
     pub head_turn_deg: f64,
@@ -613,6 +647,8 @@ impl Default for GufoniParams {
 }
 
 impl GufoniParams {
+    /// The Gufoni maneuver for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check { maneuver: "gufoni" };
         c.angle("head_turn_deg", self.head_turn_deg, 90.0)?;
@@ -680,7 +716,7 @@ pub enum ShamVariant {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ShamParams {
-    /// Default `lie-back`.
+    /// Which sham. Default `lie-back`.
     pub variant: ShamVariant,
     /// Neck extension when lying back, deg (lie-back). Default 0.
     pub neck_extension_deg: f64,
@@ -705,6 +741,8 @@ impl Default for ShamParams {
 }
 
 impl ShamParams {
+    /// The sham maneuver for the affected `side` (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
     pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
         let c = Check { maneuver: "sham" };
         c.angle("neck_extension_deg", self.neck_extension_deg, 60.0)?;
@@ -747,15 +785,22 @@ impl ShamParams {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ManeuverKind {
+    /// `dix-hallpike`: the diagnostic test ([`DixHallpikeParams`]).
     DixHallpike,
+    /// `epley`: posterior-canal repositioning ([`EpleyParams`]).
     Epley,
+    /// `semont`: the posterior-canal liberatory maneuver ([`SemontParams`]).
     Semont,
+    /// `bbq-roll`: the horizontal-canal barbecue roll ([`BbqRollParams`]).
     BbqRoll,
+    /// `gufoni`: the horizontal-canal Gufoni maneuver ([`GufoniParams`]).
     Gufoni,
+    /// `sham`: a control maneuver ([`ShamParams`]).
     Sham,
 }
 
 impl ManeuverKind {
+    /// All six maneuvers (in this order in the lists of known names).
     pub const ALL: [Self; 6] = [
         Self::DixHallpike,
         Self::Epley,
@@ -787,6 +832,7 @@ impl ManeuverKind {
             })
     }
 
+    /// The maneuver with its default parameters.
     pub fn default_params(self) -> ManeuverParams {
         match self {
             Self::DixHallpike => ManeuverParams::DixHallpike(Default::default()),
@@ -831,11 +877,17 @@ impl std::fmt::Display for ManeuverKind {
 /// The parameters of one maneuver.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ManeuverParams {
+    /// The Dix-Hallpike test's parameters.
     DixHallpike(DixHallpikeParams),
+    /// The Epley maneuver's parameters.
     Epley(EpleyParams),
+    /// The Semont maneuver's parameters.
     Semont(SemontParams),
+    /// The barbecue roll's parameters.
     BbqRoll(BbqRollParams),
+    /// The Gufoni maneuver's parameters.
     Gufoni(GufoniParams),
+    /// The sham maneuver's parameters.
     Sham(ShamParams),
 }
 
@@ -914,7 +966,9 @@ impl ManeuverParams {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(try_from = "RawManeuverSpec")]
 pub struct ManeuverSpec {
+    /// The affected ear.
     pub side: Side,
+    /// Which maneuver, with its parameters (checked: they build).
     pub params: ManeuverParams,
     /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
     pub pivot_offset_m: Vector,
@@ -987,6 +1041,7 @@ impl ManeuverSpec {
         Self::new(kind, side, preset, &table)
     }
 
+    /// The maneuver for [`Self::side`], about the pivot [`Self::pivot_offset_m`].
     pub fn build(&self) -> Result<KeyframeMotion, ManeuverError> {
         Ok(self
             .params

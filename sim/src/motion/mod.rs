@@ -30,17 +30,11 @@ pub trait HeadMotion: Send + Sync {
 }
 
 pub mod estimated;
-// Documented module by module (issue 14); these still have undocumented items.
-#[allow(missing_docs)]
 pub mod keyframes;
 pub mod kinematics;
-#[allow(missing_docs)]
 pub mod maneuvers;
-#[allow(missing_docs)]
 pub mod profiles;
-#[allow(missing_docs)]
 pub mod sampled;
-#[allow(missing_docs)]
 pub mod spec;
 
 pub use keyframes::{KeyframeError, KeyframeMotion, Step};

@@ -136,8 +136,11 @@ impl Default for ThesisStepParams {
 /// The rate of turn as a function of time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Profile {
+    /// A velocity step with a linear rise.
     Step(StepParams),
+    /// A constant angular acceleration.
     Ramp(RampParams),
+    /// A sinusoidal rate.
     Sinusoid(SinusoidParams),
     /// The thesis' profile w1: quintic rise to the rate over [`W1_RISE_S`].
     W1(ThesisStepParams),
@@ -156,22 +159,31 @@ pub(crate) enum ProfileShape {
     W2,
 }
 
+/// Why a profile motion could not be declared or built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProfileError {
+    /// The rotation axis is zero or not finite.
     #[error("profile axis {axis:?}: expected a finite, non-zero vector (head frame)")]
     BadAxis {
         /// The axis as given, head frame.
         axis: [f64; 3],
     },
+    /// A parameter (or the duration) is out of its range.
     #[error("profile `{param}` = {value}: expected {expected}")]
     InvalidParam {
+        /// The parameter's key, e.g. `"frequency_hz"`.
         param: &'static str,
+        /// Its value, in the key's unit.
         value: f64,
+        /// The accepted range, in words.
         expected: &'static str,
     },
+    /// The keys do not fit the shape's params struct (an unknown key, a wrong type).
     #[error("{shape} profile parameters: {message}")]
     Params {
+        /// The shape's scene-file name (`step`, `ramp`, `sinusoid`, `w1`, `w2`).
         shape: &'static str,
+        /// What the TOML decoder said.
         message: String,
     },
 }
@@ -255,12 +267,15 @@ impl Profile {
         }
     }
 
+    /// The rate of turn `w` at `t_s` (s), rad/s.
     pub fn rate_rad_s(&self, t_s: f64) -> f64 {
         self.eval(t_s).0
     }
+    /// The angular acceleration `w'` at `t_s` (s), rad/s^2.
     pub fn accel_rad_s2(&self, t_s: f64) -> f64 {
         self.eval(t_s).1
     }
+    /// The angle turned since t = 0, `theta = int_0^t w`, at `t_s` (s), rad.
     pub fn angle_rad(&self, t_s: f64) -> f64 {
         self.eval(t_s).2
     }

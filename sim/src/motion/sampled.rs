@@ -28,8 +28,10 @@ use thiserror::Error;
 /// Unit of angular-velocity values in a file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum AngularUnit {
+    /// Degrees per second: `deg/s` (`dps` also parses).
     #[serde(rename = "deg/s")]
     DegPerS,
+    /// Radians per second: `rad/s`.
     #[serde(rename = "rad/s")]
     RadPerS,
 }
@@ -61,49 +63,90 @@ impl std::str::FromStr for AngularUnit {
 /// The header an angular-velocity CSV must start with.
 pub(crate) const OMEGA_CSV_HEADER: [&str; 4] = ["t_s", "wx", "wy", "wz"];
 
+/// Why a sampled motion could not be read or built. `name` is the motion's name (for
+/// a CSV, its path).
 #[derive(Debug, Error)]
 pub enum SampledError {
+    /// The file could not be opened or read.
     #[error("{file}: cannot read: {error}")]
-    Io { file: String, error: std::io::Error },
+    Io {
+        /// The file's path.
+        file: String,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// A line of the CSV is malformed (header, field count, a number, a time).
     #[error("{file}, line {line}: {message}")]
     Line {
+        /// The file's path.
         file: String,
+        /// The line, from 1 (0 if the CSV reader gave no position).
         line: u64,
+        /// What is wrong and what to give instead.
         message: String,
     },
+    /// There are no samples.
     #[error("{name}: no samples: give at least one")]
-    Empty { name: String },
+    Empty {
+        /// The motion's name.
+        name: String,
+    },
+    /// A sample's time is not after the previous sample's (or is NaN).
     #[error(
         "{name}, sample {index}: time {t_s} s is not after the previous sample's \
          {prev_s} s: times must increase"
     )]
     TimeNotIncreasing {
+        /// The motion's name.
         name: String,
+        /// The sample's index, from 0.
         index: usize,
+        /// Its time, s.
         t_s: f64,
+        /// The previous sample's time, s.
         prev_s: f64,
     },
+    /// A sample's orientation is not a rotation matrix.
     #[error("{name}, sample {index}: not a rotation (orthonormality error {error:e})")]
     NotARotation {
+        /// The motion's name.
         name: String,
+        /// The sample's index, from 0.
         index: usize,
+        /// Largest deviation of `R^T R` from the identity and of `det R` from 1
+        /// (dimensionless; at most 1e-6 is accepted).
         error: f64,
     },
+    /// A sample's time, orientation, angular velocity or specific force is NaN or
+    /// infinite.
     #[error("{name}, sample {index}: a value is not finite")]
-    NonFinite { name: String, index: usize },
+    NonFinite {
+        /// The motion's name.
+        name: String,
+        /// The sample's index, from 0.
+        index: usize,
+    },
+    /// Time stamps and angular velocities differ in number.
     #[error("{name}: {t} time stamps but {omega} angular velocities")]
     LengthMismatch {
+        /// The motion's name.
         name: String,
+        /// The number of time stamps.
         t: usize,
+        /// The number of angular velocities.
         omega: usize,
     },
+    /// Head-motion estimates and calibrated samples differ in number.
     #[error(
         "{name}: {estimates} head-motion estimates but {samples} calibrated samples: give \
          one estimate per sample"
     )]
     EstimateCountMismatch {
+        /// The motion's name.
         name: String,
+        /// The number of estimates.
         estimates: usize,
+        /// The number of calibrated samples.
         samples: usize,
     },
 }

@@ -43,24 +43,39 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum MotionSpec {
+    /// `kind = "maneuver"`: a scripted repositioning maneuver.
     Maneuver(ManeuverSpec),
+    /// `kind = "profile"`: an analytic rate profile about a fixed head axis.
     Profile(ProfileSpec),
+    /// `kind = "keyframes"`: keyframed orientations.
     Keyframes(KeyframesSpec),
+    /// `kind = "omega-csv"`: head-frame angular velocity from a CSV file.
     OmegaCsv(OmegaCsvSpec),
 }
 
+/// Why a declared motion could not be built.
 #[derive(Debug, Error)]
 pub enum MotionSpecError {
+    /// The maneuver could not be built.
     #[error(transparent)]
     Maneuver(#[from] ManeuverError),
+    /// The profile could not be built.
     #[error(transparent)]
     Profile(#[from] ProfileError),
+    /// The keyframes do not make a motion.
     #[error("keyframes: {0}")]
     Keyframes(#[from] KeyframeError),
+    /// The angular-velocity CSV could not be read.
     #[error(transparent)]
     Sampled(#[from] SampledError),
+    /// One keyframe entry is malformed.
     #[error("keyframes: key {index}: {message}")]
-    Key { index: usize, message: String },
+    Key {
+        /// The entry's index in `keys`, from 0.
+        index: usize,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 impl MotionSpec {
@@ -83,9 +98,13 @@ impl MotionSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(try_from = "RawProfileSpec")]
 pub struct ProfileSpec {
+    /// Rotation axis, head frame (any non-zero length; normalised when built).
     pub axis: Vector,
+    /// The rate of turn over time.
     pub profile: Profile,
+    /// Length of the motion, s.
     pub duration_s: f64,
+    /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
     pub pivot_offset_m: Vector,
 }
 
@@ -129,23 +148,35 @@ impl ProfileSpec {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframesSpec {
+    /// The keyframes, times >= 0 and increasing (the motion holds the first
+    /// orientation until the first time).
     pub keys: Vec<KeyframeEntry>,
+    /// The motion's name in reports. Default `keyframes`.
     #[serde(default)]
     pub name: Option<String>,
+    /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
     #[serde(default, deserialize_with = "crate::math::toml_array::option_vector")]
     pub pivot_offset_m: Option<Vector>,
 }
 
+/// One keyframe of a scene file: a time and an orientation (head -> earth) given
+/// either as Euler angles `R = Rz(yaw) Ry(pitch) Rx(roll)` or as a quaternion.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframeEntry {
+    /// Time, s.
     pub t_s: f64,
+    /// Yaw, deg, + to the left (about +z up). Default 0.
     #[serde(default)]
     pub yaw_deg: Option<f64>,
+    /// Pitch, deg, + nose down. Default 0.
     #[serde(default)]
     pub pitch_deg: Option<f64>,
+    /// Roll, deg, + right ear down. Default 0.
     #[serde(default)]
     pub roll_deg: Option<f64>,
+    /// Orientation as a unit quaternion `[w, x, y, z]` (scalar first; norm within
+    /// 1e-3 of 1), instead of the angles.
     #[serde(default)]
     pub quat: Option<[f64; 4]>,
 }
@@ -193,7 +224,9 @@ impl KeyframesSpec {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OmegaCsvSpec {
+    /// The CSV file (header `t_s,wx,wy,wz`), relative to the scene file's folder.
     pub csv: PathBuf,
+    /// The unit of `wx`, `wy`, `wz`.
     pub unit: AngularUnit,
 }
 
