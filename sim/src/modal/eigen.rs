@@ -70,18 +70,37 @@ pub struct Modes {
 #[derive(Clone, Debug, PartialEq)]
 pub enum EigenError {
     /// `K` and `M` differ in size.
-    SizeMismatch { k: usize, m: usize },
+    SizeMismatch {
+        /// `K`'s size (rows = columns).
+        k: usize,
+        /// `M`'s size (rows = columns).
+        m: usize,
+    },
     /// More modes asked than DOFs exist.
-    TooManyModes { requested: usize, n_dofs: usize },
+    TooManyModes {
+        /// The modes asked for.
+        requested: usize,
+        /// The free DOFs (the matrix size).
+        n_dofs: usize,
+    },
     /// `K - sigma M` could not be factored.
-    SingularShift { shift_rad2_s2: f64 },
+    SingularShift {
+        /// The shift `sigma` (a value of `w^2`), (rad/s)^2.
+        shift_rad2_s2: f64,
+    },
     /// `K - sigma M` is not positive definite at a zero shift.
-    NotPositiveDefinite { shift_rad2_s2: f64 },
+    NotPositiveDefinite {
+        /// The shift `sigma` (a value of `w^2`), (rad/s)^2; 0 when this is raised.
+        shift_rad2_s2: f64,
+    },
     /// `M` is not positive definite (dense solver).
     MassNotPositiveDefinite,
     /// The requested modes did not reach the tolerance with the full Krylov space.
     NoConvergence {
+        /// The Krylov dimension reached (the matrix size).
         krylov_dim: usize,
+        /// The largest normwise backward error of the requested modes (as in
+        /// [`Modes::backward_errors`]), against `EigenOptions::tol`.
         worst_residual: f64,
     },
     /// The dense symmetric eigensolver failed.

@@ -12,20 +12,15 @@
 //! mode shapes back on all nodes. [`modes_2d`] / [`modes_3d`] run the whole chain.
 
 pub mod compare;
-// Documented module by module (issue 14); these still have undocumented items.
-#[allow(missing_docs)]
 pub mod eigen;
 pub mod fem;
 pub mod geometry;
 pub mod material;
 pub mod mesh;
-#[allow(missing_docs)]
 pub mod nnrpim;
-#[allow(missing_docs)]
 pub mod rpim;
 pub mod sparse;
 pub mod study;
-#[allow(missing_docs)]
 mod voronoi;
 
 pub use voronoi::VoronoiError;

@@ -110,6 +110,9 @@ impl Default for NnrpimParams {
 /// its elements only define the domain (and the material of each integration point).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Nnrpim {
+    /// Influence cells, radial and polynomial bases, integration, conditioning limit;
+    /// the default is the thesis' NNRPIMv1 (first-degree cells, p = 1.0001,
+    /// gamma = 1e-4, constant basis).
     pub params: NnrpimParams,
 }
 

@@ -112,9 +112,19 @@ impl RpimParams {
 pub enum RpimError {
     /// The moment matrix `G` at `point` is singular or its 1-norm condition estimate
     /// exceeds `RpimParams::max_condition` (`condition` is `inf` for an exactly zero pivot).
-    IllConditioned { point: Vec<f64>, condition: f64 },
+    IllConditioned {
+        /// The point's coordinates (2 or 3), m.
+        point: Vec<f64>,
+        /// The 1-norm condition estimate of `G` (`inf` for an exactly zero pivot).
+        condition: f64,
+    },
     /// Two support nodes of `point` coincide.
-    DuplicateNodes { point: Vec<f64>, nodes: [usize; 2] },
+    DuplicateNodes {
+        /// The point's coordinates (2 or 3), m.
+        point: Vec<f64>,
+        /// The two coinciding nodes' indices, smaller first.
+        nodes: [usize; 2],
+    },
     /// The multiquadric parameters are not finite, or `c < 0`.
     InvalidRbf {
         /// The shape parameter (dimensionless).
@@ -1183,6 +1193,8 @@ pub(crate) fn assemble_3d(
 /// 2D, the centroid of each tetrahedron in 3D), as in the thesis.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Rpim {
+    /// Support sizes, radial and polynomial bases, conditioning limit; the default is
+    /// the thesis' "RPIM 1" (16/27 nodes, c = 1.42, p = 1.03, constant basis).
     pub params: RpimParams,
 }
 

@@ -137,10 +137,18 @@ pub enum VoronoiError {
     /// Two nodes coincide.
     DuplicateNodes([usize; 2]),
     /// A node's restricted cell is empty (the node lies outside the meshed domain).
-    EmptyCell { node: usize },
+    EmptyCell {
+        /// The node's index.
+        node: usize,
+    },
     /// The pieces do not tile a background cell (numerical trouble); `rel_error` is the
     /// relative area/volume mismatch.
-    Tiling { cell: usize, rel_error: f64 },
+    Tiling {
+        /// The background cell's index.
+        cell: usize,
+        /// `|sum of pieces - cell| / cell` of the area (2D) or volume (3D).
+        rel_error: f64,
+    },
 }
 
 impl std::fmt::Display for VoronoiError {
