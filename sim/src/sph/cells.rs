@@ -29,8 +29,11 @@ pub enum CellError {
     /// A periodic axis is shorter than three kernel supports (`2 REACH + 1` cells):
     /// `2h` is too large for the period.
     PeriodTooShort {
+        /// The periodic axis (0 = x, 1 = y, 2 = z).
         axis: usize,
+        /// Its period (the box's length along it), m.
         period: f64,
+        /// The kernel support `2h`, m.
         support: f64,
     },
     /// The box is empty or not finite.

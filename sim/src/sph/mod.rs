@@ -5,16 +5,11 @@
 
 pub mod canal;
 pub mod cases;
-// Documented module by module (issue 14); these still have undocumented items.
-#[allow(missing_docs)]
 pub mod cells;
 mod kernel;
 pub mod poiseuille;
-#[allow(missing_docs)]
 pub mod settling;
-#[allow(missing_docs)]
 pub mod solver;
-#[allow(missing_docs)]
 pub mod torus;
 
 pub use solver::{SetupError, Sph, SphError, SphParams, SphStats};

@@ -126,6 +126,7 @@ pub struct SettlingLattice {
 /// The sphere after one step (passed to the `each` callback of [`Settling::run`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettlingState {
+    /// Time at the end of the step, s.
     pub t_s: f64,
     /// Settling speed `-v_z`, m/s.
     pub speed_m_s: f64,
@@ -142,6 +143,7 @@ pub struct SettlingState {
 /// One sample of the settling time series.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettlingSample {
+    /// Time, s.
     pub t_s: f64,
     /// Settling speed `-v_z`, m/s.
     pub speed_m_s: f64,
@@ -152,12 +154,15 @@ pub struct SettlingSample {
 /// A finished settling run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettlingRun {
+    /// The particle lattice and the reference values it was compared with.
     pub lattice: SettlingLattice,
+    /// Fluid particles.
     pub n_fluid: usize,
     /// Fixed wall particles (tube and caps).
     pub n_tube_walls: usize,
     /// The sphere's particles.
     pub n_sphere: usize,
+    /// Time steps taken.
     pub steps: usize,
     /// One sample per step.
     pub series: Vec<SettlingSample>,

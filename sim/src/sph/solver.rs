@@ -134,19 +134,32 @@ pub(crate) type BodyForce<'a, const D: usize> =
 pub enum SphError {
     /// The density error exceeded the limit.
     DensityError {
+        /// Time at the end of the step, s.
         t_s: f64,
+        /// Steps taken, this one included.
         step: usize,
+        /// Largest relative density error `|rho / rho0 - 1|` of the step.
         error: f64,
+        /// The limit, [`SphParams::max_density_error`].
         limit: f64,
     },
     /// A non-finite value appeared.
     NonFinite {
+        /// Time at the end of the failing step, s.
         t_s: f64,
+        /// Steps completed before it.
         step: usize,
+        /// The particle: a fluid index, or the number of fluid particles plus the wall
+        /// index for a rigid body's particle.
         particle: usize,
     },
     /// The time step fell below 1e-12 of the initial one.
-    StepCollapsed { t_s: f64, dt_s: f64 },
+    StepCollapsed {
+        /// Time when it collapsed, s.
+        t_s: f64,
+        /// The collapsed step, s.
+        dt_s: f64,
+    },
     /// The neighbour grid could not be built.
     Cells(CellError),
     /// The set-up cannot run.
@@ -406,6 +419,7 @@ impl<const D: usize> RigidBody<D> {
 /// Run counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SphStats {
+    /// Time steps taken.
     pub steps: usize,
     /// Largest relative density error seen, `|rho / rho0 - 1|`.
     pub max_density_error: f64,
@@ -416,6 +430,7 @@ pub struct SphStats {
 /// A weakly compressible SPH fluid with dummy-particle walls, fixed or moving at
 /// prescribed velocities, and optionally one rigid body made of some of them.
 pub struct Sph<const D: usize> {
+    /// Spacing, smoothing length, fluid, sound speed and limits of the run.
     pub params: SphParams,
     kernel: WendlandC2<D>,
     /// Fluid positions, m.
@@ -444,6 +459,7 @@ pub struct Sph<const D: usize> {
     pub mass: f64,
     /// Time, s.
     pub t_s: f64,
+    /// Counters of the run so far.
     pub stats: SphStats,
     rates_fresh: bool,
     rigid: Option<RigidBody<D>>,

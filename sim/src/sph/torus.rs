@@ -15,7 +15,9 @@ use std::f64::consts::PI;
 /// The torus: major radius `R` (of the centre line) and tube radius `a`, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Torus {
+    /// Major radius `R`, of the tube's centre line, m.
     pub major_radius_m: f64,
+    /// Tube (minor) radius `a`, m.
     pub tube_radius_m: f64,
 }
 
