@@ -88,27 +88,43 @@ impl Default for CupulaParams {
 /// A cupula parameter that cannot describe a canal.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum CupulaParamError {
+    /// A field that must be positive and finite is not.
     #[error("cupula parameter {name} = {value} {unit} must be a positive, finite number; {fix}")]
     NotPositive {
+        /// The field's name in [`CupulaParams`], e.g. `"duct_radius_m"`.
         name: &'static str,
+        /// The value given, in `unit`.
         value: f64,
+        /// The field's unit, e.g. `"m"` or `"Pa s"`.
         unit: &'static str,
+        /// What to give instead, with a typical human value.
         fix: &'static str,
     },
+    /// The duct is longer than the canal loop it is part of.
     #[error(
         "cupula duct_length_m = {duct_length_m} m is longer than its loop (2 pi loop_radius_m = {circumference_m} m); \
          use at most the circumference, e.g. (2/3) of it = {suggested_m:.4e} m"
     )]
     DuctLongerThanLoop {
+        /// The duct length given (`duct_length_m`), m.
         duct_length_m: f64,
+        /// The loop's circumference `2 pi loop_radius_m`, m.
         circumference_m: f64,
+        /// A valid duct length, [`DUCT_ARC_FRACTION`] of the circumference, m.
         suggested_m: f64,
     },
+    /// The time constants make the cupula critically damped or oscillating (`T_l <= 4 T_s`)
+    /// instead of overdamped.
     #[error(
         "cupula is not overdamped: long_time_constant_s = {long_s} s must exceed 4 x the short time constant \
          ({short_s:.4e} s); raise long_time_constant_s (4-13 s in humans) or lower short_time_constant_override_s"
     )]
-    NotOverdamped { short_s: f64, long_s: f64 },
+    NotOverdamped {
+        /// The short time constant `T_s = M / R` (override or Poiseuille value), s.
+        short_s: f64,
+        /// The long time constant `T_l = R / K` given (`long_time_constant_s`), s.
+        long_s: f64,
+    },
 }
 
 impl CupulaParams {

@@ -37,27 +37,38 @@ use crate::math::Vector;
 use std::f64::consts::PI;
 use std::fmt;
 
+/// Which inner ear: the labyrinth is modelled for both.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Ear {
+    /// The left ear (+y side of the head frame).
     Left,
+    /// The right ear (-y side of the head frame).
     Right,
 }
 
+/// Which of an ear's three semicircular canals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum CanalKind {
+    /// The anterior (superior) vertical canal; its non-ampullary end joins the common crus.
     Anterior,
+    /// The horizontal (lateral) canal; both its ends open into the utricle.
     Horizontal,
+    /// The posterior vertical canal; its non-ampullary end joins the common crus.
     Posterior,
 }
 
 /// One canal of one ear.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct CanalId {
+    /// The ear the canal belongs to.
     pub ear: Ear,
+    /// Which of the ear's three canals.
     pub kind: CanalKind,
 }
 
 impl CanalId {
+    /// All six canals: left ear then right, each anterior, horizontal, posterior (the
+    /// order of [`Labyrinth::canals`]).
     pub const ALL: [CanalId; 6] = [
         CanalId {
             ear: Ear::Left,
@@ -97,6 +108,7 @@ impl CanalId {
         }
     }
 
+    /// The canal whose [`CanalId::name`] is `s` (e.g. `"right-posterior"`), or `None`.
     pub fn parse(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|c| c.name() == s)
     }
@@ -195,7 +207,9 @@ impl CanalDimensions {
 /// One canal placed in the head: a circular arc.
 #[derive(Clone, Debug)]
 pub struct Canal {
+    /// Which canal this is.
     pub id: CanalId,
+    /// Its loop, duct and ampulla dimensions.
     pub dims: CanalDimensions,
     /// Centre of the loop, head frame, m (relative to the head's origin at the
     /// labyrinth of that ear).
@@ -237,6 +251,8 @@ impl Canal {
         }
     }
 
+    /// Arc length of the duct from the cupula (s = 0) to the non-ampullary end
+    /// (s = L), m: `major_radius_m * arc_deg` in radians.
     pub fn length_m(&self) -> f64 {
         self.dims.length_m()
     }
@@ -270,7 +286,10 @@ impl Canal {
 /// non-ampullary ends to the utricle.
 #[derive(Clone, Debug)]
 pub struct Crus {
+    /// The ear whose anterior and posterior canals it joins.
     pub ear: Ear,
+    /// Start at the junction: midpoint of the anterior and posterior canals'
+    /// non-ampullary ends, head frame, m.
     pub start_m: Vector,
     /// End at the utricle, head frame, m.
     pub end_m: Vector,
@@ -295,7 +314,9 @@ impl Crus {
 /// Both ears' canals and crura.
 #[derive(Clone, Debug)]
 pub struct Labyrinth {
+    /// The six canals, in [`CanalId::ALL`] order.
     pub canals: Vec<Canal>,
+    /// The two common crura, left ear then right.
     pub crura: Vec<Crus>,
 }
 
@@ -328,6 +349,7 @@ impl Labyrinth {
         Self { canals, crura }
     }
 
+    /// The canal `id` (all six exist).
     pub fn canal(&self, id: CanalId) -> &Canal {
         self.canals
             .iter()

@@ -32,8 +32,11 @@ use std::fmt;
 /// Pa; any consistent units work).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SecondOrderSystem {
+    /// Inertance `m`, multiplying `x''` (cupula: Pa s^2/m^3).
     pub m: f64,
+    /// Damping `r`, multiplying `x'` (cupula: Pa s/m^3).
     pub r: f64,
+    /// Stiffness `k`, multiplying `x` (cupula: Pa/m^3).
     pub k: f64,
 }
 

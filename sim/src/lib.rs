@@ -28,26 +28,18 @@
 
 pub mod constants;
 pub mod convergence;
-// Documented module by module (issue 14): the modules marked `allow(missing_docs)`
-// (here and in `motion`, `modal`, `sph`) still have undocumented public items.
-#[allow(missing_docs)]
 pub mod cupula;
-#[allow(missing_docs)]
 pub mod geometry;
-#[allow(missing_docs)]
 pub mod integrate;
 pub mod live;
 pub mod math;
 pub mod modal;
 pub mod motion;
 mod names;
-#[allow(missing_docs)]
 pub mod otoconia;
 pub mod scene;
-#[allow(missing_docs)]
 pub mod simulation;
 pub mod sph;
-#[allow(missing_docs)]
 pub mod summary;
 
 pub use names::UnknownName;

@@ -55,9 +55,11 @@ impl Default for OtoconiumParams {
 /// The endolymph as the particles see it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fluid {
-    /// kg/m^3.
+    /// Endolymph density, kg/m^3. Default 1000
+    /// ([`crate::constants::ENDOLYMPH_DENSITY_KG_M3`]).
     pub density_kg_m3: f64,
-    /// Pa s.
+    /// Endolymph dynamic viscosity, Pa s. Default 0.85e-3
+    /// ([`crate::constants::ENDOLYMPH_VISCOSITY_PA_S`]).
     pub viscosity_pa_s: f64,
 }
 
@@ -105,12 +107,25 @@ impl OtoconiumParams {
 /// Where an otoconium is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Location {
-    /// In a canal's duct or ampulla at arc length s from the cupula, m.
-    Canal { canal: CanalId, s_m: f64 },
-    /// In the common crus, s from the anterior-posterior junction, m.
-    Crus { ear: Ear, s_m: f64 },
+    /// In a canal's duct or ampulla.
+    Canal {
+        /// The canal.
+        canal: CanalId,
+        /// Arc length from the cupula (0) toward the non-ampullary end, m.
+        s_m: f64,
+    },
+    /// In a common crus.
+    Crus {
+        /// The ear whose crus it is.
+        ear: Ear,
+        /// Distance from the anterior-posterior junction toward the utricle, m.
+        s_m: f64,
+    },
     /// In the utricle: repositioned.
-    Utricle { ear: Ear },
+    Utricle {
+        /// The ear whose utricle it is.
+        ear: Ear,
+    },
 }
 
 impl Location {
@@ -136,6 +151,7 @@ impl Location {
     }
 }
 
+/// `left` or `right`, as in reports and CSV columns.
 pub fn ear_name(ear: Ear) -> &'static str {
     match ear {
         Ear::Left => "left",
@@ -147,25 +163,46 @@ pub fn ear_name(ear: Ear) -> &'static str {
 #[derive(Clone, Debug, PartialEq)]
 pub enum EventKind {
     /// Left the canals into the utricle: repositioned.
-    EnteredUtricle { ear: Ear },
+    EnteredUtricle {
+        /// The ear whose utricle it entered.
+        ear: Ear,
+    },
     /// Moved into a canal it was not in (through the common crus).
-    EnteredCanal { canal: CanalId },
+    EnteredCanal {
+        /// The canal it entered.
+        canal: CanalId,
+    },
     /// Moved into the common crus.
-    EnteredCrus { ear: Ear },
+    EnteredCrus {
+        /// The ear whose crus it entered.
+        ear: Ear,
+    },
     /// Reached the cupula and rests against it.
-    ReachedCupula { canal: CanalId },
-    /// Has moved less than the rest threshold for the rest time.
-    CameToRest { at: Location },
+    ReachedCupula {
+        /// The canal whose cupula it reached.
+        canal: CanalId,
+    },
+    /// Has moved slower than 1 um/s for 1 s.
+    CameToRest {
+        /// Where it rests.
+        at: Location,
+    },
 }
 
+/// Something that happened to one otoconium, and when.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
+    /// Simulation time, s.
     pub t_s: f64,
+    /// The otoconium's index in the setup's `otoconia`.
     pub otoconium: usize,
+    /// What happened.
     pub kind: EventKind,
 }
 
 impl Event {
+    /// One line for reports: `t = 12.34 s: otoconium 0 entered the right utricle
+    /// (repositioned)`.
     pub fn describe(&self) -> String {
         let what = match &self.kind {
             EventKind::EnteredUtricle { ear } => {

@@ -25,7 +25,9 @@ use std::fmt;
 /// One declared otoconium.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OtoconiumSpec {
+    /// Its radius and density.
     pub params: OtoconiumParams,
+    /// Where it is at t = 0 (for an attached one: its canal, whose cupula it loads).
     pub start: Location,
     /// Attached to the cupula of its canal (cupulolithiasis).
     pub attached: bool,
@@ -36,10 +38,16 @@ pub struct OtoconiumSpec {
 pub struct SimulationSetup {
     /// Canals whose cupula dynamics are simulated.
     pub canals: Vec<CanalId>,
+    /// Cupula-endolymph parameters, the same for every simulated canal.
     pub cupula: CupulaParams,
+    /// Canal, duct and ampulla dimensions of the labyrinth: where the otoconia move,
+    /// and each canal's lumen volume (the bound of a sane cupula state).
     pub dims: CanalDimensions,
+    /// The endolymph as the otoconia see it (density, viscosity).
     pub fluid: Fluid,
+    /// The otoconia; their index here is their id in outputs and events.
     pub otoconia: Vec<OtoconiumSpec>,
+    /// The time integrator of the cupula systems.
     pub integrator: IntegratorKind,
     /// Time step, s.
     pub dt_s: f64,
@@ -52,6 +60,8 @@ pub struct SimulationSetup {
 /// What a canal's cupula did.
 #[derive(Clone, Debug)]
 pub struct CanalTrace {
+    /// Which canal. The vectors below hold one value per output time
+    /// ([`SimOutput::t_s`]).
     pub canal: CanalId,
     /// Endolymph volume displaced past the cupula, m^3 (positive: ampullofugal).
     pub volume_m3: Vec<f64>,
@@ -70,9 +80,13 @@ pub struct CanalTrace {
 /// Where an otoconium went.
 #[derive(Clone, Debug)]
 pub struct OtoconiumTrace {
+    /// Its index in [`SimulationSetup::otoconia`].
     pub id: usize,
+    /// Its radius and density.
     pub params: OtoconiumParams,
+    /// Attached to the cupula (cupulolithiasis): it does not move.
     pub attached: bool,
+    /// Where it is at each output time ([`SimOutput::t_s`]).
     pub location: Vec<Location>,
     /// Head-frame position relative to its ear's vestibule, m.
     pub position_m: Vec<Vector>,
@@ -81,15 +95,24 @@ pub struct OtoconiumTrace {
 /// The result of a run.
 #[derive(Clone, Debug)]
 pub struct SimOutput {
+    /// Output times, s: 0, then every `output_every_s` (rounded to whole steps), and
+    /// the end.
     pub t_s: Vec<f64>,
+    /// One trace per simulated canal, in [`SimulationSetup::canals`] order.
     pub canals: Vec<CanalTrace>,
+    /// One trace per otoconium, in [`SimulationSetup::otoconia`] order.
     pub otoconia: Vec<OtoconiumTrace>,
+    /// What happened to the otoconia, step by step as it happened.
     pub events: Vec<Event>,
     /// Head angular speed at each output time, deg/s.
     pub head_speed_dps: Vec<f64>,
+    /// Integrator steps taken.
     pub steps: usize,
+    /// Time step, s.
     pub dt_s: f64,
+    /// The integrator's name (`exponential`, `tr-bdf2`, `rk4`).
     pub integrator: &'static str,
+    /// Wall-clock time of the run, s.
     pub wall_time_s: f64,
     /// Apex deflection per m^3 of volume displacement, 1/m^2 (`2 / (pi r_c^2)`).
     pub apex_per_volume_m_per_m3: f64,
@@ -101,12 +124,19 @@ pub struct SimOutput {
 /// Why a run stopped early or could not start.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimError {
-    /// The integrator produced a non-finite or impossible state.
+    /// The integrator produced a non-finite or impossible state (more volume displaced
+    /// than the canal's lumen holds).
     Unstable {
+        /// End of the step that failed, s.
         t_s: f64,
+        /// The canal whose cupula state failed.
         canal: CanalId,
+        /// The run's time step, s.
         dt_s: f64,
+        /// The integrator's name.
         integrator: &'static str,
+        /// The integrator's largest stable step for this cupula, s (`None` for the
+        /// L-stable methods).
         stable_limit_s: Option<f64>,
     },
     /// The cupula parameters cannot describe a canal.

@@ -21,19 +21,27 @@ pub struct PositionalResponse {
     pub duration_s: f64,
     /// Largest excitation in that window, pL (signed: + excites).
     pub peak_pl: f64,
+    /// When the peak occurred, s.
     pub peak_t_s: f64,
     /// Equivalent head velocity at the peak, deg/s.
     pub peak_equivalent_dps: f64,
 }
 
+/// One canal's response to a run. Excitation is the displaced endolymph volume times
+/// the canal's excitation sign (+ excites its afferents), in pL (1 pL = 1e-15 m^3).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CanalSummary {
+    /// The canal's name, e.g. `right-posterior` ([`crate::geometry::CanalId::name`]).
     pub canal: String,
     /// Largest |excitation| over the run, signed, pL.
     pub peak_pl: f64,
+    /// When that peak occurred, s.
     pub peak_t_s: f64,
     /// Cupula apex deflection at that peak, um.
     pub peak_apex_um: f64,
+    /// Equivalent head velocity at that peak (the nystagmus-strength proxy of
+    /// [`crate::simulation::CanalTrace::equivalent_velocity_dps`]), deg/s, signed like
+    /// the excitation.
     pub peak_equivalent_dps: f64,
     /// The strongest response of the otoconia's share of the excitation above
     /// threshold while the head was still (what positional nystagmus comes from);
@@ -43,31 +51,53 @@ pub struct CanalSummary {
     pub otoconia_peak_pl: f64,
 }
 
+/// Where one otoconium started and ended, and what happened to it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct OtoconiumSummary {
+    /// Its index in the setup's otoconia.
     pub id: usize,
+    /// Its radius, um.
     pub radius_um: f64,
+    /// Attached to the cupula (cupulolithiasis) rather than loose.
     pub attached: bool,
+    /// Where it was at t = 0, in words (`right-posterior canal, 0.50 mm from the cupula`).
     pub start: String,
+    /// Where it was at the end, in words.
     pub final_location: String,
+    /// It ended in the utricle.
     pub repositioned: bool,
+    /// Its events, one line each ([`crate::otoconia::Event::describe`]).
     pub events: Vec<String>,
 }
 
+/// What a run means for a clinician (see the module documentation); the host writes it
+/// as a canal run's `summary.json`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Summary {
+    /// Simulated time, s.
     pub duration_s: f64,
+    /// Integrator steps taken.
     pub steps: usize,
+    /// Time step, s.
     pub dt_s: f64,
+    /// The integrator's name (`exponential`, `tr-bdf2`, `rk4`).
     pub integrator: String,
+    /// Wall-clock time of the run, s.
     pub wall_time_s: f64,
     /// Simulated time per wall time.
     pub real_time_factor: f64,
+    /// The |excitation| above which a positional response counts, pL (scene default
+    /// 30, about the perception threshold per Squires et al. 2004).
     pub threshold_pl: f64,
+    /// One summary per simulated canal, in the run's order.
     pub canals: Vec<CanalSummary>,
+    /// One summary per otoconium, by id.
     pub otoconia: Vec<OtoconiumSummary>,
 }
 
+/// Summarises a run: peaks per canal, the positional response of the otoconia's share
+/// of the excitation above `threshold_pl` (pL) while the head turns slower than
+/// 2 deg/s, and each otoconium's fate.
 pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
     let t = &out.t_s;
     let still: Vec<bool> = out.head_speed_dps.iter().map(|w| *w < STILL_DPS).collect();
