@@ -15,6 +15,7 @@ use super::nnrpim::{InfluenceCell, Nnrpim, NnrpimParams};
 use super::rpim::{PolyBasis, Rpim, RpimParams};
 use super::ModalError;
 use crate::scene::ModalSpec;
+use crate::UnknownName;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -48,15 +49,11 @@ pub enum StudyError {
         size_um: f64,
     },
     /// An unknown geometry.
-    #[error("[modal] geometry = \"{0}\": use cupula-2d, cupula-3d or cantilever-2d")]
-    Geometry(String),
+    #[error("[modal] geometry = \"{}\": use {}", .0.given, .0.choices)]
+    Geometry(UnknownName),
     /// An unknown method.
-    #[error(
-        "[modal] methods: `{0}` is not a method; use fem, fem-sri, fem-anp, rpim (constant \
-         basis, \"RPIM 1\"), rpim-linear, rpim-quadratic, nnrpim-v1 (first-degree natural \
-         neighbours; also `nnrpim`) or nnrpim-v2 (second degree)"
-    )]
-    Method(String),
+    #[error("[modal] methods: {0}")]
+    Method(UnknownName),
     /// Assembling or solving failed.
     #[error("{method} on M{level}: {source}")]
     Solve {
@@ -293,7 +290,13 @@ pub fn build_mesh(
             let nx = 10 * (1 << level);
             StudyMesh::D2(mesh::rectangle(CANTILEVER_L_M, CANTILEVER_H_M, nx, nx / 10))
         }
-        other => return Err(StudyError::Geometry(other.to_string())),
+        other => {
+            return Err(StudyError::Geometry(UnknownName {
+                what: "a geometry",
+                given: other.into(),
+                choices: "cupula-2d, cupula-3d or cantilever-2d",
+            }))
+        }
     };
     Ok((mesh, mats))
 }
@@ -331,7 +334,15 @@ pub fn method(name: &str) -> Result<Box<dyn Discretization>, StudyError> {
         "rpim-quadratic" => rpim(PolyBasis::Quadratic),
         "nnrpim" | "nnrpim-v1" => nnrpim(InfluenceCell::First),
         "nnrpim-v2" => nnrpim(InfluenceCell::Second),
-        other => return Err(StudyError::Method(other.to_string())),
+        other => {
+            return Err(StudyError::Method(UnknownName {
+                what: "a method",
+                given: other.into(),
+                choices: "fem, fem-sri, fem-anp, rpim (constant basis, \"RPIM 1\"), \
+                          rpim-linear, rpim-quadratic, nnrpim-v1 (first-degree natural \
+                          neighbours; also `nnrpim`) or nnrpim-v2 (second degree)",
+            }))
+        }
     })
 }
 
@@ -598,5 +609,35 @@ fn cupula_mode_note(share: &[f64], r: &ModalRun) -> String {
                 share.len(), r.method, r.mesh, k + 1, r.frequencies_hz[k], share.len()
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_geometries_and_methods_say_what_to_use() {
+        let spec: ModalSpec = toml::from_str("geometry = \"sphere\"").unwrap();
+        let e = build_mesh(&spec, 1).unwrap_err();
+        assert!(
+            matches!(&e, StudyError::Geometry(n) if n.given == "sphere"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "[modal] geometry = \"sphere\": use cupula-2d, cupula-3d or cantilever-2d"
+        );
+        let e = method("bem").err().unwrap();
+        assert!(
+            matches!(&e, StudyError::Method(n) if n.given == "bem"),
+            "{e:?}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("[modal] methods: `bem` is not a method: use fem, fem-sri, fem-anp")
+                && msg.ends_with("nnrpim-v2 (second degree)"),
+            "{msg}"
+        );
     }
 }
