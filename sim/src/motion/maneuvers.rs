@@ -111,12 +111,12 @@ pub enum ManeuverError {
     },
     /// The parameter keys do not fit the maneuver's params struct (an unknown key, a
     /// wrong type).
-    #[error("{maneuver} parameters: {message}")]
+    #[error("{maneuver} parameters: {}", .source.message())]
     Params {
         /// The maneuver.
         maneuver: &'static str,
-        /// What the TOML decoder said.
-        message: String,
+        /// Why the keys did not decode into the params struct.
+        source: toml::de::Error,
     },
     /// A parameter is out of its range.
     #[error("{maneuver}: `{param}` = {value}: expected {expected}")]
@@ -923,9 +923,9 @@ impl ManeuverParams {
             return Ok(*self);
         }
         let kind = self.kind();
-        let err = |message: String| ManeuverError::Params {
+        let err = |source: toml::de::Error| ManeuverError::Params {
             maneuver: kind.name(),
-            message,
+            source,
         };
         let mut base = match self {
             Self::DixHallpike(p) => toml::Table::try_from(p),
@@ -935,19 +935,20 @@ impl ManeuverParams {
             Self::Gufoni(p) => toml::Table::try_from(p),
             Self::Sham(p) => toml::Table::try_from(p),
         }
-        .map_err(|e| err(e.to_string()))?;
+        // Writing a params struct as a table does not fail (numbers, arrays, names);
+        // should it, its message reads like a decoding error's.
+        .map_err(|e| err(<toml::de::Error as serde::de::Error>::custom(e)))?;
         for (k, v) in table {
             base.insert(k.clone(), v.clone());
         }
         let v = toml::Value::Table(base);
-        let e = |e: toml::de::Error| err(e.message().to_string());
         Ok(match kind {
-            ManeuverKind::DixHallpike => Self::DixHallpike(v.try_into().map_err(e)?),
-            ManeuverKind::Epley => Self::Epley(v.try_into().map_err(e)?),
-            ManeuverKind::Semont => Self::Semont(v.try_into().map_err(e)?),
-            ManeuverKind::BbqRoll => Self::BbqRoll(v.try_into().map_err(e)?),
-            ManeuverKind::Gufoni => Self::Gufoni(v.try_into().map_err(e)?),
-            ManeuverKind::Sham => Self::Sham(v.try_into().map_err(e)?),
+            ManeuverKind::DixHallpike => Self::DixHallpike(v.try_into().map_err(err)?),
+            ManeuverKind::Epley => Self::Epley(v.try_into().map_err(err)?),
+            ManeuverKind::Semont => Self::Semont(v.try_into().map_err(err)?),
+            ManeuverKind::BbqRoll => Self::BbqRoll(v.try_into().map_err(err)?),
+            ManeuverKind::Gufoni => Self::Gufoni(v.try_into().map_err(err)?),
+            ManeuverKind::Sham => Self::Sham(v.try_into().map_err(err)?),
         })
     }
 }
@@ -1095,6 +1096,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("swing_s") && e.contains("> 0"), "{e}");
+    }
+
+    #[test]
+    fn keys_that_do_not_decode_are_typed_params_errors() {
+        let pairs = [("hold".to_string(), "5".to_string())];
+        let e =
+            ManeuverSpec::from_pairs(ManeuverKind::Epley, Side::Right, None, &pairs).unwrap_err();
+        assert!(
+            matches!(&e, ManeuverError::Params { maneuver: "epley", source }
+                if source.message().starts_with("unknown field `hold`")),
+            "{e:?}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("epley parameters: unknown field `hold`, expected one of"),
+            "{msg}"
+        );
     }
 
     #[test]

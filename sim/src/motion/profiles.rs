@@ -179,12 +179,12 @@ pub enum ProfileError {
         expected: &'static str,
     },
     /// The keys do not fit the shape's params struct (an unknown key, a wrong type).
-    #[error("{shape} profile parameters: {message}")]
+    #[error("{shape} profile parameters: {}", .source.message())]
     Params {
         /// The shape's scene-file name (`step`, `ramp`, `sinusoid`, `w1`, `w2`).
         shape: &'static str,
-        /// What the TOML decoder said.
-        message: String,
+        /// Why the keys did not decode into the params struct.
+        source: toml::de::Error,
     },
 }
 
@@ -335,10 +335,7 @@ impl Profile {
     ) -> Result<Self, ProfileError> {
         let v = toml::Value::Table(table.clone());
         let err = |shape: &'static str| {
-            move |e: toml::de::Error| ProfileError::Params {
-                shape,
-                message: e.message().to_string(),
-            }
+            move |source: toml::de::Error| ProfileError::Params { shape, source }
         };
         let p = match shape {
             ProfileShape::Step => Profile::Step(v.try_into().map_err(err("step"))?),

@@ -76,14 +76,14 @@ pub enum SampledError {
         error: std::io::Error,
     },
     /// A line of the CSV is malformed (header, field count, a number, a time).
-    #[error("{file}, line {line}: {message}")]
+    #[error("{file}, line {line}: {problem}")]
     Line {
         /// The file's path.
         file: String,
         /// The line, from 1 (0 if the CSV reader gave no position).
         line: u64,
-        /// What is wrong and what to give instead.
-        message: String,
+        /// What is wrong, and what to give instead.
+        problem: LineProblem,
     },
     /// There are no samples.
     #[error("{name}: no samples: give at least one")]
@@ -149,6 +149,56 @@ pub enum SampledError {
         /// The number of calibrated samples.
         samples: usize,
     },
+}
+
+/// What is wrong with one line of an angular-velocity CSV (see the module
+/// documentation for the format).
+#[derive(Debug, Error)]
+pub enum LineProblem {
+    /// The first line holds numbers: the header is missing.
+    #[error(
+        "found numbers (`{found}`) where the header belongs: start the file with the \
+         header `{}`",
+        OMEGA_CSV_HEADER.join(",")
+    )]
+    MissingHeader {
+        /// The first line's fields, comma-joined.
+        found: String,
+    },
+    /// The header is not `t_s,wx,wy,wz`.
+    #[error(
+        "header `{found}`: expected `{}` (time s, then the head-frame angular velocity)",
+        OMEGA_CSV_HEADER.join(",")
+    )]
+    WrongHeader {
+        /// The header's fields, comma-joined.
+        found: String,
+    },
+    /// A record does not have four fields.
+    #[error("expected 4 fields (t_s, wx, wy, wz), found {found}")]
+    FieldCount {
+        /// The fields found.
+        found: usize,
+    },
+    /// A field is not a finite number.
+    #[error("field `{field}`: `{text}` is not a finite number")]
+    NotANumber {
+        /// The field's column (`t_s`, `wx`, `wy` or `wz`).
+        field: &'static str,
+        /// The field as written.
+        text: String,
+    },
+    /// A time is not after the previous line's.
+    #[error("time {t_s} s is not after the previous sample's {prev_s} s: times must increase")]
+    TimeNotIncreasing {
+        /// The line's time, s.
+        t_s: f64,
+        /// The previous sample's time, s.
+        prev_s: f64,
+    },
+    /// The CSV reader failed on the line (e.g. text that is not UTF-8).
+    #[error("{0}")]
+    Csv(csv::Error),
 }
 
 /// One sample of a head motion.
@@ -302,19 +352,22 @@ impl SampledMotion {
         file: &str,
         unit: AngularUnit,
     ) -> Result<Self, SampledError> {
-        let line_err = |line: u64, message: String| SampledError::Line {
+        let line_err = |line: u64, problem: LineProblem| SampledError::Line {
             file: file.into(),
             line,
-            message,
+            problem,
         };
         let csv_err = |e: csv::Error| {
             let line = e.position().map_or(0, |p| p.line());
+            if !e.is_io_error() {
+                return line_err(line, LineProblem::Csv(e));
+            }
             match e.into_kind() {
                 csv::ErrorKind::Io(error) => SampledError::Io {
                     file: file.into(),
                     error,
                 },
-                kind => line_err(line, format!("{kind:?}")),
+                _ => unreachable!("is_io_error() is true only for ErrorKind::Io"),
             }
         };
         let mut rdr = csv::ReaderBuilder::new()
@@ -335,17 +388,9 @@ impl SampledMotion {
             return Err(line_err(
                 header_line,
                 if numeric {
-                    format!(
-                        "found numbers (`{found}`) where the header belongs: start the file \
-                         with the header `{}`",
-                        OMEGA_CSV_HEADER.join(",")
-                    )
+                    LineProblem::MissingHeader { found }
                 } else {
-                    format!(
-                        "header `{found}`: expected `{}` (time s, then the head-frame \
-                         angular velocity)",
-                        OMEGA_CSV_HEADER.join(",")
-                    )
+                    LineProblem::WrongHeader { found }
                 },
             ));
         }
@@ -354,10 +399,7 @@ impl SampledMotion {
             let rec = rec.map_err(csv_err)?;
             let line = rec.position().map_or(0, |p| p.line());
             if rec.len() != 4 {
-                return Err(line_err(
-                    line,
-                    format!("expected 4 fields (t_s, wx, wy, wz), found {}", rec.len()),
-                ));
+                return Err(line_err(line, LineProblem::FieldCount { found: rec.len() }));
             }
             let mut v = [0.0; 4];
             for (i, field) in rec.iter().enumerate() {
@@ -368,10 +410,10 @@ impl SampledMotion {
                     .ok_or_else(|| {
                         line_err(
                             line,
-                            format!(
-                                "field `{}`: `{field}` is not a finite number",
-                                OMEGA_CSV_HEADER[i]
-                            ),
+                            LineProblem::NotANumber {
+                                field: OMEGA_CSV_HEADER[i],
+                                text: field.into(),
+                            },
                         )
                     })?;
             }
@@ -379,11 +421,10 @@ impl SampledMotion {
                 if v[0] <= prev {
                     return Err(line_err(
                         line,
-                        format!(
-                            "time {} s is not after the previous sample's {prev} s: \
-                             times must increase",
-                            v[0]
-                        ),
+                        LineProblem::TimeNotIncreasing {
+                            t_s: v[0],
+                            prev_s: prev,
+                        },
                     ));
                 }
             }
@@ -504,5 +545,31 @@ mod tests {
             let e = read(text).unwrap_err().to_string();
             assert!(e.starts_with(want), "{text:?}: {e}");
         }
+    }
+
+    #[test]
+    fn line_problems_are_typed() {
+        let e = read("t_s,wx,wy,wz\n0,0,0,0\n0.1,0,x,0\n").unwrap_err();
+        assert!(
+            matches!(&e, SampledError::Line { line: 3, problem: LineProblem::NotANumber { field: "wy", text }, .. }
+                if text == "x"),
+            "{e:?}"
+        );
+        // Text that is not UTF-8 is the CSV reader's error, with its position.
+        let bytes: &[u8] = b"t_s,wx,wy,wz\n0,0,\xff,0\n";
+        let e =
+            SampledMotion::from_omega_reader(bytes, "omega.csv", AngularUnit::DegPerS).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                SampledError::Line {
+                    line: 2,
+                    problem: LineProblem::Csv(_),
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("invalid utf-8"), "{e}");
     }
 }

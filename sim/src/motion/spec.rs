@@ -68,13 +68,19 @@ pub enum MotionSpecError {
     /// The angular-velocity CSV could not be read.
     #[error(transparent)]
     Sampled(#[from] SampledError),
-    /// One keyframe entry is malformed.
-    #[error("keyframes: key {index}: {message}")]
-    Key {
+    /// A keyframe entry gives both Euler angles and a quaternion.
+    #[error("keyframes: key {index}: give either yaw_deg/pitch_deg/roll_deg or quat, not both")]
+    KeyAnglesAndQuat {
         /// The entry's index in `keys`, from 0.
         index: usize,
-        /// What is wrong with it.
-        message: String,
+    },
+    /// A keyframe entry's quaternion is not of unit norm (within 1e-3) or not finite.
+    #[error("keyframes: key {index}: quat {quat:?} is not a unit quaternion [w, x, y, z]")]
+    KeyNotUnitQuat {
+        /// The entry's index in `keys`, from 0.
+        index: usize,
+        /// The quaternion as given, `[w, x, y, z]`.
+        quat: [f64; 4],
     },
 }
 
@@ -187,19 +193,11 @@ impl KeyframesSpec {
         for (index, k) in self.keys.iter().enumerate() {
             let euler = k.yaw_deg.is_some() || k.pitch_deg.is_some() || k.roll_deg.is_some();
             let rotation = match (k.quat, euler) {
-                (Some(_), true) => {
-                    return Err(MotionSpecError::Key {
-                        index,
-                        message: "give either yaw_deg/pitch_deg/roll_deg or quat, not both".into(),
-                    })
-                }
+                (Some(_), true) => return Err(MotionSpecError::KeyAnglesAndQuat { index }),
                 (Some(q), false) => {
                     let n = (q.iter().map(|c| c * c).sum::<f64>()).sqrt();
                     if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
-                        return Err(MotionSpecError::Key {
-                            index,
-                            message: format!("quat {q:?} is not a unit quaternion [w, x, y, z]"),
-                        });
+                        return Err(MotionSpecError::KeyNotUnitQuat { index, quat: q });
                     }
                     quat_wxyz(q[0], q[1], q[2], q[3]).to_rotation_matrix()
                 }
@@ -272,6 +270,35 @@ mod tests {
             );
         }
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn bad_keyframe_orientations_are_typed() {
+        let build = |keys: &str| {
+            parse(&format!("[motion]\nkind = \"keyframes\"\nkeys = [{keys}]"))
+                .unwrap()
+                .build(Path::new("."))
+                .err()
+                .unwrap()
+        };
+        let e = build("{ t_s = 0 }, { t_s = 1, yaw_deg = 10, quat = [1, 0, 0, 0] }");
+        assert!(
+            matches!(e, MotionSpecError::KeyAnglesAndQuat { index: 1 }),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "keyframes: key 1: give either yaw_deg/pitch_deg/roll_deg or quat, not both"
+        );
+        let e = build("{ t_s = 0, quat = [2, 0, 0, 0] }");
+        assert!(
+            matches!(e, MotionSpecError::KeyNotUnitQuat { index: 0, quat } if quat[0] == 2.0),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "keyframes: key 0: quat [2.0, 0.0, 0.0, 0.0] is not a unit quaternion [w, x, y, z]"
+        );
     }
 
     #[test]

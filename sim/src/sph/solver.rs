@@ -200,10 +200,17 @@ pub enum SetupError {
         mass_kg: f64,
     },
     /// A rigid body's force, centre or velocity is not finite.
-    #[error("the rigid body's force, centre and velocity must be finite: {body}")]
+    #[error(
+        "the rigid body's force, centre and velocity must be finite: force {force_n:?} N, \
+         centre {centre_m:?} m, velocity {v_m_s:?} m/s"
+    )]
     RigidBodyNotFinite {
-        /// The body, as `{:?}` prints it.
-        body: String,
+        /// The external force, N (N/m in 2D), one value per axis.
+        force_n: Vec<f64>,
+        /// The centre, m, one value per axis.
+        centre_m: Vec<f64>,
+        /// The velocity, m/s, one value per axis.
+        v_m_s: Vec<f64>,
     },
     /// The canal's dimensions do not describe a canal with an ampulla.
     #[error(
@@ -560,7 +567,9 @@ impl<const D: usize> Sph<D> {
         let finite = |v: &[f64; D]| v.iter().all(|c| c.is_finite());
         if !(finite(&body.external_force_n) && finite(&body.centre_m) && finite(&body.v_m_s)) {
             return Err(SphError::Setup(SetupError::RigidBodyNotFinite {
-                body: format!("{body:?}"),
+                force_n: body.external_force_n.to_vec(),
+                centre_m: body.centre_m.to_vec(),
+                v_m_s: body.v_m_s.to_vec(),
             }));
         }
         for w in body.walls.clone() {
