@@ -43,24 +43,45 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum MotionSpec {
+    /// `kind = "maneuver"`: a scripted repositioning maneuver.
     Maneuver(ManeuverSpec),
+    /// `kind = "profile"`: an analytic rate profile about a fixed head axis.
     Profile(ProfileSpec),
+    /// `kind = "keyframes"`: keyframed orientations.
     Keyframes(KeyframesSpec),
+    /// `kind = "omega-csv"`: head-frame angular velocity from a CSV file.
     OmegaCsv(OmegaCsvSpec),
 }
 
+/// Why a declared motion could not be built.
 #[derive(Debug, Error)]
 pub enum MotionSpecError {
+    /// The maneuver could not be built.
     #[error(transparent)]
     Maneuver(#[from] ManeuverError),
+    /// The profile could not be built.
     #[error(transparent)]
     Profile(#[from] ProfileError),
+    /// The keyframes do not make a motion.
     #[error("keyframes: {0}")]
     Keyframes(#[from] KeyframeError),
+    /// The angular-velocity CSV could not be read.
     #[error(transparent)]
     Sampled(#[from] SampledError),
-    #[error("keyframes: key {index}: {message}")]
-    Key { index: usize, message: String },
+    /// A keyframe entry gives both Euler angles and a quaternion.
+    #[error("keyframes: key {index}: give either yaw_deg/pitch_deg/roll_deg or quat, not both")]
+    KeyAnglesAndQuat {
+        /// The entry's index in `keys`, from 0.
+        index: usize,
+    },
+    /// A keyframe entry's quaternion is not of unit norm (within 1e-3) or not finite.
+    #[error("keyframes: key {index}: quat {quat:?} is not a unit quaternion [w, x, y, z]")]
+    KeyNotUnitQuat {
+        /// The entry's index in `keys`, from 0.
+        index: usize,
+        /// The quaternion as given, `[w, x, y, z]`.
+        quat: [f64; 4],
+    },
 }
 
 impl MotionSpec {
@@ -83,9 +104,13 @@ impl MotionSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(try_from = "RawProfileSpec")]
 pub struct ProfileSpec {
+    /// Rotation axis, head frame (any non-zero length; normalised when built).
     pub axis: Vector,
+    /// The rate of turn over time.
     pub profile: Profile,
+    /// Length of the motion, s.
     pub duration_s: f64,
+    /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
     pub pivot_offset_m: Vector,
 }
 
@@ -129,23 +154,35 @@ impl ProfileSpec {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframesSpec {
+    /// The keyframes, times >= 0 and increasing (the motion holds the first
+    /// orientation until the first time).
     pub keys: Vec<KeyframeEntry>,
+    /// The motion's name in reports. Default `keyframes`.
     #[serde(default)]
     pub name: Option<String>,
+    /// Labyrinth position relative to the earth-fixed pivot, head frame, m. Default 0.
     #[serde(default, deserialize_with = "crate::math::toml_array::option_vector")]
     pub pivot_offset_m: Option<Vector>,
 }
 
+/// One keyframe of a scene file: a time and an orientation (head -> earth) given
+/// either as Euler angles `R = Rz(yaw) Ry(pitch) Rx(roll)` or as a quaternion.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframeEntry {
+    /// Time, s.
     pub t_s: f64,
+    /// Yaw, deg, + to the left (about +z up). Default 0.
     #[serde(default)]
     pub yaw_deg: Option<f64>,
+    /// Pitch, deg, + nose down. Default 0.
     #[serde(default)]
     pub pitch_deg: Option<f64>,
+    /// Roll, deg, + right ear down. Default 0.
     #[serde(default)]
     pub roll_deg: Option<f64>,
+    /// Orientation as a unit quaternion `[w, x, y, z]` (scalar first; norm within
+    /// 1e-3 of 1), instead of the angles.
     #[serde(default)]
     pub quat: Option<[f64; 4]>,
 }
@@ -156,19 +193,11 @@ impl KeyframesSpec {
         for (index, k) in self.keys.iter().enumerate() {
             let euler = k.yaw_deg.is_some() || k.pitch_deg.is_some() || k.roll_deg.is_some();
             let rotation = match (k.quat, euler) {
-                (Some(_), true) => {
-                    return Err(MotionSpecError::Key {
-                        index,
-                        message: "give either yaw_deg/pitch_deg/roll_deg or quat, not both".into(),
-                    })
-                }
+                (Some(_), true) => return Err(MotionSpecError::KeyAnglesAndQuat { index }),
                 (Some(q), false) => {
                     let n = (q.iter().map(|c| c * c).sum::<f64>()).sqrt();
                     if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
-                        return Err(MotionSpecError::Key {
-                            index,
-                            message: format!("quat {q:?} is not a unit quaternion [w, x, y, z]"),
-                        });
+                        return Err(MotionSpecError::KeyNotUnitQuat { index, quat: q });
                     }
                     quat_wxyz(q[0], q[1], q[2], q[3]).to_rotation_matrix()
                 }
@@ -193,7 +222,9 @@ impl KeyframesSpec {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OmegaCsvSpec {
+    /// The CSV file (header `t_s,wx,wy,wz`), relative to the scene file's folder.
     pub csv: PathBuf,
+    /// The unit of `wx`, `wy`, `wz`.
     pub unit: AngularUnit,
 }
 
@@ -239,6 +270,35 @@ mod tests {
             );
         }
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn bad_keyframe_orientations_are_typed() {
+        let build = |keys: &str| {
+            parse(&format!("[motion]\nkind = \"keyframes\"\nkeys = [{keys}]"))
+                .unwrap()
+                .build(Path::new("."))
+                .err()
+                .unwrap()
+        };
+        let e = build("{ t_s = 0 }, { t_s = 1, yaw_deg = 10, quat = [1, 0, 0, 0] }");
+        assert!(
+            matches!(e, MotionSpecError::KeyAnglesAndQuat { index: 1 }),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "keyframes: key 1: give either yaw_deg/pitch_deg/roll_deg or quat, not both"
+        );
+        let e = build("{ t_s = 0, quat = [2, 0, 0, 0] }");
+        assert!(
+            matches!(e, MotionSpecError::KeyNotUnitQuat { index: 0, quat } if quat[0] == 2.0),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "keyframes: key 0: quat [2.0, 0.0, 0.0, 0.0] is not a unit quaternion [w, x, y, z]"
+        );
     }
 
     #[test]
