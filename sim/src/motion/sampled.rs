@@ -359,15 +359,12 @@ impl SampledMotion {
         };
         let csv_err = |e: csv::Error| {
             let line = e.position().map_or(0, |p| p.line());
-            if !e.is_io_error() {
-                return line_err(line, LineProblem::Csv(e));
-            }
-            match e.into_kind() {
-                csv::ErrorKind::Io(error) => SampledError::Io {
+            match e.kind() {
+                csv::ErrorKind::Io(io) => SampledError::Io {
                     file: file.into(),
-                    error,
+                    error: std::io::Error::new(io.kind(), io.to_string()),
                 },
-                _ => unreachable!("is_io_error() is true only for ErrorKind::Io"),
+                _ => line_err(line, LineProblem::Csv(e)),
             }
         };
         let mut rdr = csv::ReaderBuilder::new()
