@@ -14,13 +14,14 @@
 use crate::recording::{Recording, RecordingMeta};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use std::fmt;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use vestib_firmware::{AccUnit, GyroUnit, STANDARD_GRAVITY_MPS2};
 use vestib_sim::math::{quat_from_rotation, wxyz, Vector};
 use vestib_sim::motion::kinematics::{self, KeyframeTrajectory, KinematicSample, Posture};
-use vestib_sim::motion::{HeadMotion, KeyframeMotion, ManeuverKind, ManeuverSpec, Side};
+use vestib_sim::motion::{
+    HeadMotion, KeyframeMotion, ManeuverError, ManeuverKind, ManeuverSpec, Side,
+};
 
 /// The maneuvers `vestib synth maneuver` knows; [`Maneuver::help`] describes each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -145,9 +146,8 @@ impl Maneuver {
             return Ok(None);
         };
         let side = opts.side.unwrap_or(Side::Right);
-        let spec = ManeuverSpec::from_pairs(kind, side, opts.preset.as_deref(), &opts.params)
-            .map_err(|e| SynthError(e.to_string()))?;
-        let m = spec.build().map_err(|e| SynthError(e.to_string()))?;
+        let spec = ManeuverSpec::from_pairs(kind, side, opts.preset.as_deref(), &opts.params)?;
+        let m = spec.build()?;
         Ok(Some(m.with_pivot_offset(Vector::new(
             0.0,
             0.0,
@@ -351,16 +351,82 @@ pub struct Synthetic {
     pub errors: DrawnErrors,
 }
 
-#[derive(Debug)]
-pub struct SynthError(pub String);
-
-impl fmt::Display for SynthError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Why a synthetic recording could not be made, or a truth file read back.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// A sample rate outside (0, 10000] Hz.
+    #[error("--rate-hz {rate_hz} is out of range: use a rate in (0, 10000] Hz")]
+    Rate {
+        /// The rate given, Hz.
+        rate_hz: f64,
+    },
+    /// Clinical-maneuver options given for a test movement.
+    #[error(
+        "--side, --hold-s, --transition-s, --preset and --param apply to the clinical \
+         maneuvers ({}), not to {}",
+        ManeuverKind::ALL.map(|k| k.name()).join(", "),
+        maneuver.name()
+    )]
+    NotClinical {
+        /// The test movement.
+        maneuver: Maneuver,
+    },
+    /// The clinical maneuver's preset or parameters were refused (the message names
+    /// the maneuver and the parameter).
+    #[error(transparent)]
+    Maneuver(#[from] ManeuverError),
+    /// A noise level that no normal distribution has.
+    #[error(transparent)]
+    Noise(#[from] rand_distr::NormalError),
+    /// An output unit the sensor model cannot produce.
+    #[error("synthetic output in {unit:?} is not supported: use --acc-unit V or g")]
+    Unit {
+        /// The unit asked for.
+        unit: AccUnit,
+    },
+    /// A truth file that cannot be opened or is not valid CSV.
+    #[error("{}: {source}", path.display())]
+    TruthCsv {
+        /// The truth file.
+        path: PathBuf,
+        /// The CSV reader's error.
+        #[source]
+        source: csv::Error,
+    },
+    /// A field of a truth file that is not a number.
+    #[error(
+        "{}, line {line}, column {column}: `{text}` is not a number: {source}\n  hint: a \
+         truth file holds only numbers, as `vestib synth` writes it",
+        path.display()
+    )]
+    TruthNumber {
+        /// The truth file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column (field) number.
+        column: usize,
+        /// The field.
+        text: String,
+        /// Why the field is not a number.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// A row of a truth file without the 19 fields [`write_truth`] writes.
+    #[error(
+        "{}, line {line}: expected 19 fields, found {found}\n  hint: a truth file has the \
+         19 columns `vestib synth` writes (t_s, pitch_deg, ..., f_z_mps2)",
+        path.display()
+    )]
+    TruthFields {
+        /// The truth file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// Fields in the row.
+        found: usize,
+    },
 }
-
-impl std::error::Error for SynthError {}
 
 /// Generates the recording of `maneuver` (clinical maneuvers with their defaults, right
 /// side) as `sensor` sees it.
@@ -385,20 +451,14 @@ pub fn synthesize_with(
     pivot_radius_m: f64,
 ) -> Result<Synthetic, SynthError> {
     if !(sensor.rate_hz > 0.0 && sensor.rate_hz <= 10_000.0) {
-        return Err(SynthError(format!(
-            "--rate-hz {} is out of range: use a rate in (0, 10000] Hz",
-            sensor.rate_hz
-        )));
+        return Err(SynthError::Rate {
+            rate_hz: sensor.rate_hz,
+        });
     }
     let source = match maneuver.trajectory(pivot_radius_m) {
         Some(traj) => {
             if !opts.is_empty() {
-                return Err(SynthError(format!(
-                    "--side, --hold-s, --transition-s, --preset and --param apply to the \
-                     clinical maneuvers ({}), not to {}",
-                    ManeuverKind::ALL.map(|k| k.name()).join(", "),
-                    maneuver.name()
-                )));
+                return Err(SynthError::NotClinical { maneuver });
             }
             Source::Euler(traj)
         }
@@ -426,9 +486,8 @@ pub fn synthesize_with(
         draw(sensor.gain_error),
         draw(sensor.gain_error),
     ];
-    let noise = Normal::new(0.0, sensor.noise_g.max(0.0)).map_err(|e| SynthError(e.to_string()))?;
-    let gnoise =
-        Normal::new(0.0, sensor.gyro_noise_dps.max(0.0)).map_err(|e| SynthError(e.to_string()))?;
+    let noise = Normal::new(0.0, sensor.noise_g.max(0.0))?;
+    let gnoise = Normal::new(0.0, sensor.gyro_noise_dps.max(0.0))?;
     let n = (source.duration_s() * sensor.rate_hz).floor() as usize + 1;
     let g0 = STANDARD_GRAVITY_MPS2 as f64;
     let (unit_scale, unit_offset, rails) = match sensor.acc_unit {
@@ -438,11 +497,7 @@ pub fn synthesize_with(
             Some((0.0, 2.0 * sensor.zero_g_v)),
         ),
         AccUnit::G => (1.0, 0.0, None),
-        other => {
-            return Err(SynthError(format!(
-                "synthetic output in {other:?} is not supported: use --acc-unit V or g"
-            )))
-        }
+        unit => return Err(SynthError::Unit { unit }),
     };
     let mut rec = Recording {
         meta: RecordingMeta {
@@ -553,22 +608,36 @@ pub fn write_truth(path: &Path, truth: &[TruthRow]) -> std::io::Result<()> {
 }
 
 /// Reads a truth CSV written by [`write_truth`] (for tests and comparisons).
-pub fn read_truth(path: &Path) -> Result<Vec<TruthRow>, String> {
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read_truth(path: &Path) -> Result<Vec<TruthRow>, SynthError> {
+    let csv_err = |source| SynthError::TruthCsv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut rdr = csv::Reader::from_path(path).map_err(csv_err)?;
     let mut out = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let rec = rec.map_err(csv_err)?;
+        let line = i + 2;
         let v: Vec<f64> = rec
             .iter()
-            .map(|s| s.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}, line {}: {e}", path.display(), i + 2))?;
+            .enumerate()
+            .map(|(k, text)| {
+                text.parse::<f64>()
+                    .map_err(|source| SynthError::TruthNumber {
+                        path: path.to_path_buf(),
+                        line,
+                        column: k + 1,
+                        text: text.to_string(),
+                        source,
+                    })
+            })
+            .collect::<Result<_, _>>()?;
         if v.len() != 19 {
-            return Err(format!(
-                "{}, line {}: expected 19 fields",
-                path.display(),
-                i + 2
-            ));
+            return Err(SynthError::TruthFields {
+                path: path.to_path_buf(),
+                line,
+                found: v.len(),
+            });
         }
         out.push(TruthRow {
             t_s: v[0],

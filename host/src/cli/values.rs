@@ -49,7 +49,7 @@ pub(super) fn parse_integrator(s: &str) -> Result<vestib_sim::integrate::Integra
 
 /// A field delimiter: one ASCII character, `tab` or `space` (`vestib::table::delimiter`).
 pub(super) fn parse_delimiter(s: &str) -> Result<u8, String> {
-    vestib::table::Delimiter::parse_option(s)
+    vestib::table::Delimiter::parse_option(s).map_err(|e| e.to_string())
 }
 
 /// Three numbers separated by commas, `X,Y,Z` (`vestib::table::cells::numbers`).

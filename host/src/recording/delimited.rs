@@ -54,13 +54,12 @@ impl ColumnSpec {
     }
 
     /// Parses the `COL,COL,COL` of `--acc` and `--gyro` (x, y, z in that order).
-    pub fn parse_three(s: &str) -> Result<[Self; 3], String> {
+    pub fn parse_three(s: &str) -> Result<[Self; 3], ColumnSpecError> {
         let parts: Vec<&str> = s.split(LIST_SEPARATOR).collect();
         if parts.len() != 3 || parts.iter().any(|p| p.trim().is_empty()) {
-            return Err(format!(
-                "expected three columns (x,y,z) separated by commas, such as `2,3,4` or \
-                 `ax,ay,az`, found `{s}`"
-            ));
+            return Err(ColumnSpecError::NotThree {
+                given: s.to_string(),
+            });
         }
         Ok([
             Self::parse(parts[0]),
@@ -68,6 +67,21 @@ impl ColumnSpec {
             Self::parse(parts[2]),
         ])
     }
+}
+
+/// Why the text of `--acc` or `--gyro` names no three columns (the flag is the
+/// caller's to add).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ColumnSpecError {
+    /// Not three non-empty names or numbers separated by commas.
+    #[error(
+        "expected three columns (x,y,z) separated by commas, such as `2,3,4` or \
+         `ax,ay,az`, found `{given}`"
+    )]
+    NotThree {
+        /// The text given.
+        given: String,
+    },
 }
 
 impl FromStr for ColumnSpec {

@@ -6,7 +6,7 @@ mod delimited;
 mod vestib_csv;
 mod wav;
 
-pub use delimited::{read_delimited, ColumnSpec, DelimitedOptions};
+pub use delimited::{read_delimited, ColumnSpec, ColumnSpecError, DelimitedOptions};
 pub use vestib_csv::{read_vestib_csv, write_vestib_csv, VESTIB_FORMAT_TAG};
 pub use wav::{read_wav, write_wav, WavSidecar};
 

@@ -36,6 +36,27 @@ pub enum DelimiterError {
     NotAscii(u8),
 }
 
+/// Why the text of `--delimiter` names no delimiter vestib can use (the flag is the
+/// caller's to add).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DelimiterOptionError {
+    /// Neither one ASCII character nor `tab` or `space`.
+    #[error("`{given}`: expected one ASCII character, `tab` or `space`")]
+    Unknown {
+        /// The text given.
+        given: String,
+    },
+    /// One character that cannot separate fields (a line end or the quote).
+    #[error("`{given}`: {source}")]
+    Unusable {
+        /// The text given.
+        given: String,
+        /// Why the character cannot be used.
+        #[source]
+        source: DelimiterError,
+    },
+}
+
 impl Delimiter {
     /// The delimiter of `--delimiter`: `b' '` is runs of white space.
     pub fn from_byte(b: u8) -> Result<Self, DelimiterError> {
@@ -49,20 +70,23 @@ impl Delimiter {
 
     /// Parses the text of `--delimiter`: one ASCII character, `tab` (or `\t`) or
     /// `space`, as the byte [`Delimiter::from_byte`] takes.
-    pub fn parse_option(s: &str) -> Result<u8, String> {
+    pub fn parse_option(s: &str) -> Result<u8, DelimiterOptionError> {
         let b = match s {
             "tab" | "\\t" => b'\t',
             "space" | " " => b' ',
             _ if s.len() == 1 && s.is_ascii() => s.as_bytes()[0],
             _ => {
-                return Err(format!(
-                    "`{s}`: expected one ASCII character, `tab` or `space`"
-                ))
+                return Err(DelimiterOptionError::Unknown {
+                    given: s.to_string(),
+                })
             }
         };
         Self::from_byte(b)
             .map(|_| b)
-            .map_err(|e| format!("`{s}`: {e}"))
+            .map_err(|source| DelimiterOptionError::Unusable {
+                given: s.to_string(),
+                source,
+            })
     }
 
     /// Splits `line` into `out` (cleared first), without allocating once `out` is big
