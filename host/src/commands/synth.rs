@@ -74,7 +74,7 @@ pub struct SynthCohort {
 /// Generate the cohort, writing each participant's epochs as it comes.
 pub fn cohort(a: &SynthCohort) -> CmdResult {
     let s = &a.settings;
-    s.validate()?;
+    s.validate().map_err(|e| e.to_string())?;
     let mut writer = CohortWriter::new(&a.out_dir, s.epoch_s, a.gzip).map_err(|e| e.to_string())?;
     cohort::generate(s, |p| writer.add(p)).map_err(|e| e.to_string())?;
     let truth = writer.finish().map_err(|e| e.to_string())?;

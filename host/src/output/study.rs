@@ -236,7 +236,7 @@ fn logit_section(
         Ok(f) => f,
         Err(e) => {
             md.push_str(&format!("**Logistic regression: not estimable.** {e}\n\n"));
-            return Ok(json!({"error": e}));
+            return Ok(json!({"error": e.to_string()}));
         }
     };
     let f = &fit.fit;
@@ -306,7 +306,7 @@ fn chi2_section(
             crate::study::stats::Crosstab,
             crate::study::stats::ChiSquareTests,
         ),
-        String,
+        crate::study::analysis::AnalysisError,
     >,
 ) -> Result<serde_json::Value, OutputError> {
     let (ct, r) = match chi2 {
@@ -315,7 +315,7 @@ fn chi2_section(
             md.push_str(&format!(
                 "Chi-square of sport impact by dizziness not computed: {e}\n\n"
             ));
-            return Ok(json!({"error": e}));
+            return Ok(json!({"error": e.to_string()}));
         }
     };
     md.push_str("```\n");

@@ -120,7 +120,7 @@ pub struct LogitFit {
     /// The regression.
     pub fit: Logit,
     /// The goodness-of-fit test, or why it was not computed.
-    pub hosmer_lemeshow: Result<HosmerLemeshow, String>,
+    pub hosmer_lemeshow: Result<HosmerLemeshow, stats::StatsError>,
 }
 
 /// The logit of `y` (0/1 or two labels, `event` = 1) on the `xs` columns with its
@@ -146,8 +146,7 @@ pub fn fit_logit(
     let fit = stats::logit(&yv, &cols, &names, stats::LogitOptions::default())
         .map_err(stats_err(format!("logistic regression of `{y}`")))?;
     let y_used: Vec<f64> = fit.used_rows.iter().map(|&i| yv[i]).collect();
-    let hosmer_lemeshow =
-        stats::hosmer_lemeshow(&y_used, &fit.fitted, hl_groups).map_err(|e| e.to_string());
+    let hosmer_lemeshow = stats::hosmer_lemeshow(&y_used, &fit.fitted, hl_groups);
     Ok(LogitFit {
         fit,
         hosmer_lemeshow,

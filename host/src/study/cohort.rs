@@ -59,17 +59,30 @@ pub struct CohortSettings {
     pub epoch_s: u32,
 }
 
+/// Why [`CohortSettings`] cannot make a cohort; the message names the flag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CohortError {
+    /// No participants.
+    #[error("--n 0: the cohort needs at least one participant")]
+    NoParticipants,
+    /// An epoch length other than 60 s or 5 s.
+    #[error("--epoch-s {epoch_s}: use 60 (one count per minute) or 5 (the thesis' epochs)")]
+    EpochLength {
+        /// The epoch length given, s.
+        epoch_s: u32,
+    },
+}
+
 impl CohortSettings {
     /// Checks the settings: at least one participant, 60 s or 5 s epochs.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), CohortError> {
         if self.n == 0 {
-            return Err("--n 0: the cohort needs at least one participant".into());
+            return Err(CohortError::NoParticipants);
         }
         if self.epoch_s != 5 && self.epoch_s != 60 {
-            return Err(format!(
-                "--epoch-s {}: use 60 (one count per minute) or 5 (the thesis' epochs)",
-                self.epoch_s
-            ));
+            return Err(CohortError::EpochLength {
+                epoch_s: self.epoch_s,
+            });
         }
         Ok(())
     }

@@ -9,7 +9,7 @@
 use crate::recording::{self, ReadError, ReadOptions};
 use crate::study::devices::{self, cwa::CwaError, DeviceFileError, EpochRecording};
 use std::path::{Path, PathBuf};
-use vestib_firmware::activity::{ActivityCounter, CountsParams};
+use vestib_firmware::activity::{ActivityCounter, CountsParams, CountsParamsError};
 use vestib_firmware::frame::AxisOrder;
 use vestib_firmware::{AccUnit, STANDARD_GRAVITY_MPS2};
 
@@ -79,13 +79,32 @@ pub enum CountsError {
         path: PathBuf,
     },
     /// The count algorithm runs at whole rates of 30-100 Hz and epochs of 1-3600 s.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Counter {
         /// The file.
         path: PathBuf,
-        /// The firmware's reason.
-        message: String,
+        /// Why the samples cannot be counted.
+        #[source]
+        source: CounterError,
     },
+}
+
+/// Why [`counts`] cannot count samples (no file is named: [`CountsError::Counter`]
+/// adds it).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum CounterError {
+    /// A sample rate that is not a whole number of Hz.
+    #[error(
+        "sample rate {rate_hz} Hz is not a whole number of Hz: the ActiGraph count \
+         algorithm takes 30-100 Hz in steps of 10, or 32, 64, 128, 256 Hz"
+    )]
+    FractionalRate {
+        /// The rate, Hz.
+        rate_hz: f64,
+    },
+    /// A rate or an epoch length the firmware's count algorithm does not take.
+    #[error(transparent)]
+    Params(#[from] CountsParamsError),
 }
 
 /// Reads a raw file for counting. ActiGraph files give ActiLife's axis order
@@ -199,19 +218,18 @@ fn actilife_raw_rate(path: &Path) -> Option<f64> {
 
 /// Counts of every complete epoch (the incomplete last one is dropped, as agcounts and
 /// ActiLife do).
-pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, String> {
+pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, CounterError> {
     let rate = raw.rate_hz.round();
     if (raw.rate_hz - rate).abs() > 1e-6 || !(1.0..=u16::MAX as f64).contains(&rate) {
-        return Err(format!(
-            "sample rate {} Hz is not a whole number of Hz",
-            raw.rate_hz
-        ));
+        return Err(CounterError::FractionalRate {
+            rate_hz: raw.rate_hz,
+        });
     }
     let params = CountsParams {
         sample_rate_hz: rate as u16,
         epoch_s,
     };
-    let mut counter = ActivityCounter::new(params).map_err(|e| e.to_string())?;
+    let mut counter = ActivityCounter::new(params)?;
     let mut out = Vec::new();
     counter.push_slice(&raw.samples_g, |e| out.push(e.counts));
     // The 32-128 Hz resampler still holds 0.5 s, which may complete a last epoch.
@@ -235,9 +253,9 @@ pub struct CountsRun {
 /// The counting pipeline: read, reorder the axes, count.
 pub fn count_file(path: &Path, settings: &CountsSettings) -> Result<CountsRun, CountsError> {
     let raw = read_raw(path, settings.axis_order, &settings.read)?;
-    let epochs = counts(&raw, settings.epoch_s).map_err(|message| CountsError::Counter {
+    let epochs = counts(&raw, settings.epoch_s).map_err(|source| CountsError::Counter {
         path: path.to_path_buf(),
-        message,
+        source,
     })?;
     Ok(CountsRun {
         path: path.to_path_buf(),

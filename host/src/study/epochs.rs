@@ -19,8 +19,8 @@ use crate::study::devices::{self, DeviceFileError, EpochRecording};
 use chrono::{NaiveDate, TimeZone};
 use std::path::{Path, PathBuf};
 use vestib_firmware::epochs::{
-    BoutParams, Choi2011, ChoiParams, CutPoints, Epoch, EpochAggregator, Intensity, MvpaBouts,
-    NonWearDetector, Segment, Troiano2008, TroianoParams,
+    AggregateError, BoutParams, Choi2011, ChoiParams, CutPoints, Epoch, EpochAggregator, Intensity,
+    MvpaBouts, NonWearDetector, Segment, Troiano2008, TroianoParams,
 };
 
 /// Which non-wear rule.
@@ -128,8 +128,8 @@ fn local_dates(clock_s: &[f64], tz: Option<chrono_tz::Tz>) -> Vec<NaiveDate> {
 }
 
 /// Minutes of a recording with wear, intensity and bouts.
-pub fn minutes(rec: &EpochRecording, p: &StudyParams) -> Result<Vec<Minute>, String> {
-    let mut agg = EpochAggregator::new(rec.epoch_s, 60).map_err(|e| e.to_string())?;
+pub fn minutes(rec: &EpochRecording, p: &StudyParams) -> Result<Vec<Minute>, AggregateError> {
+    let mut agg = EpochAggregator::new(rec.epoch_s, 60)?;
     let mut mins: Vec<(f64, vestib_firmware::epochs::Aggregated)> = Vec::new();
     let mut start = None;
     for i in 0..rec.axis1.len() {
@@ -309,22 +309,17 @@ pub fn participant_name(path: &Path) -> String {
 /// Cut points from text: `troiano` ([`CutPoints::TROIANO_2008`]) or the light,
 /// moderate and vigorous lower bounds in counts/min (`100,2020,5999`; commas or white
 /// space between them).
-pub fn parse_cutpoints(text: &str) -> Result<CutPoints, String> {
+pub fn parse_cutpoints(text: &str) -> Result<CutPoints, CutPointsError> {
     if text.trim().eq_ignore_ascii_case("troiano") {
         return Ok(CutPoints::TROIANO_2008);
     }
+    let given = || text.trim().to_string();
     let v: Vec<u32> = text
         .split(|c: char| c == ',' || c.is_whitespace())
         .filter(|p| !p.is_empty())
         .map(|p| p.parse::<u32>())
         .collect::<Result<_, _>>()
-        .map_err(|_| {
-            format!(
-                "`{}`: expected `troiano`, or light,moderate,vigorous lower bounds in \
-                 counts/min (e.g. 100,2020,5999)",
-                text.trim()
-            )
-        })?;
+        .map_err(|_| CutPointsError::NotNumbers { given: given() })?;
     match v.as_slice() {
         &[light_min, moderate_min, vigorous_min]
             if light_min < moderate_min && moderate_min < vigorous_min =>
@@ -335,11 +330,28 @@ pub fn parse_cutpoints(text: &str) -> Result<CutPoints, String> {
                 vigorous_min,
             })
         }
-        _ => Err(format!(
-            "`{}`: need three increasing numbers: light, moderate, vigorous lower bounds",
-            text.trim()
-        )),
+        _ => Err(CutPointsError::NotThreeIncreasing { given: given() }),
     }
+}
+
+/// Why text names no cut points (the flag is the caller's to add).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CutPointsError {
+    /// Neither `troiano` nor whole numbers.
+    #[error(
+        "`{given}`: expected `troiano`, or light,moderate,vigorous lower bounds in \
+         counts/min (e.g. 100,2020,5999)"
+    )]
+    NotNumbers {
+        /// The text given, trimmed.
+        given: String,
+    },
+    /// Numbers, but not three increasing ones.
+    #[error("`{given}`: need three increasing numbers: light, moderate, vigorous lower bounds")]
+    NotThreeIncreasing {
+        /// The text given, trimmed.
+        given: String,
+    },
 }
 
 /// Why a participant's file could not be analysed.
@@ -353,12 +365,17 @@ pub enum EpochsError {
     Counts(#[from] CountsError),
     /// The epochs cannot be aggregated to minutes (an epoch length that does not divide
     /// 60 s).
-    #[error("{}: {message}", path.display())]
+    #[error(
+        "{}: {source}\n  hint: minutes need epochs whose length divides 60 s (e.g. 1, 5, \
+         10, 15, 30 or 60 s); export the file again with such epochs",
+        path.display()
+    )]
     Epochs {
         /// The file.
         path: PathBuf,
         /// Why.
-        message: String,
+        #[source]
+        source: AggregateError,
     },
 }
 
@@ -389,9 +406,9 @@ pub fn analyse_file(path: &Path, p: &StudyParams) -> Result<FileResult, EpochsEr
             .iter()
             .map(|w| format!("{}: {w}", path.display())),
     );
-    let mins = minutes(&rec, p).map_err(|message| EpochsError::Epochs {
+    let mins = minutes(&rec, p).map_err(|source| EpochsError::Epochs {
         path: path.to_path_buf(),
-        message,
+        source,
     })?;
     let name = participant_name(path);
     let (days, participant) = summarize(&name, path, &mins, p);

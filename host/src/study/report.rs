@@ -152,7 +152,7 @@ pub struct DhiSection {
 }
 
 /// Everything the report shows.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Report {
     /// The joined participants.
     pub joined: Joined,
@@ -165,9 +165,10 @@ pub struct Report {
     /// Spearman's rho of the DHI score with each intensity.
     pub spearman: Vec<SpearmanPair>,
     /// The logistic regression of dizziness on the intensities, or why not.
-    pub logit: Result<LogitFit, String>,
-    /// Chi-square of sport impact by dizziness, when there is a sport-impact column.
-    pub chi2: Option<Result<(Crosstab, ChiSquareTests), String>>,
+    pub logit: Result<LogitFit, AnalysisError>,
+    /// Chi-square of sport impact by dizziness, when there is a sport-impact column,
+    /// or why not.
+    pub chi2: Option<Result<(Crosstab, ChiSquareTests), AnalysisError>>,
     /// (light, DHI) and (vigorous, DHI) points of the thesis' Fig. 1.
     pub figure: [Vec<(f64, f64)>; 2],
 }
@@ -179,10 +180,10 @@ pub fn analyse(s: &StudySettings) -> Result<Report, StudyError> {
     let table = Table::parse(Path::new("analysis.csv"), &analysis_csv)?;
     let xs: Vec<String> = INTENSITIES.iter().map(|(c, _)| c.to_string()).collect();
     let spearman = analysis::spearman_pairs(&table, &xs, "dhi_total", s.permutations, s.seed)?;
-    let logit = analysis::fit_logit(&table, &xs, "dizziness", None, 10).map_err(|e| e.to_string());
-    let chi2 = joined.has_impact.then(|| {
-        analysis::crosstab_tests(&table, "sport_impact", "dizziness").map_err(|e| e.to_string())
-    });
+    let logit = analysis::fit_logit(&table, &xs, "dizziness", None, 10);
+    let chi2 = joined
+        .has_impact
+        .then(|| analysis::crosstab_tests(&table, "sport_impact", "dizziness"));
     let points = |k: usize| {
         joined
             .rows

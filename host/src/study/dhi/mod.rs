@@ -50,7 +50,7 @@ pub use items::{
     subscale_of, Subscale, EMOTIONAL_ITEMS, FUNCTIONAL_ITEMS, ITEM_SUBSCALE, MAX_ITEM_POINTS,
     MAX_TOTAL, N_ITEMS, PHYSICAL_ITEMS,
 };
-pub use scale::{Scale, SCALE_CHOICES};
+pub use scale::{AnswerError, Scale, SCALE_CHOICES};
 pub use score::{score_answers, summary, DhiScore, DhiSummary, SCORE_COLUMNS};
 
 use std::path::PathBuf;

@@ -66,7 +66,7 @@ impl Scale {
     /// completes "answer `x` ..." (e.g. `is out of range for the pt5 scale (0-4)`).
     ///
     /// Numbers may be written as decimals when whole (`2.0`, `2,0`).
-    pub fn parse_answer(self, text: &str) -> Result<Option<u8>, String> {
+    pub fn parse_answer(self, text: &str) -> Result<Option<u8>, AnswerError> {
         let t = text.trim();
         if is_missing(t) {
             return Ok(None);
@@ -83,31 +83,14 @@ impl Scale {
             Self::Pt5 => Self::Original,
         };
         if other.points_from_word(&word).is_some() {
-            return Err(match self {
-                Self::Original => "is an answer of the 5-point pt5 scale, not of the \
-                                   original yes/sometimes/no scale; score the file with \
-                                   the pt5 scale"
-                    .to_string(),
-                Self::Pt5 => "is an answer of the original yes/sometimes/no scale, not of \
-                              the 5-point pt5 scale; score the file with the original \
-                              scale or recode the answers as 0-4"
-                    .to_string(),
-            });
+            return Err(AnswerError::OtherScale { scale: self });
         }
-        Err(format!(
-            "is not an answer on the {} scale (expected {})",
-            self.name(),
-            self.accepted_text()
-        ))
+        Err(AnswerError::NotAnAnswer { scale: self })
     }
 
-    fn points_from_number(self, v: f64) -> Result<u8, String> {
+    fn points_from_number(self, v: f64) -> Result<u8, AnswerError> {
         if v.fract() != 0.0 {
-            return Err(format!(
-                "is not a whole number; the {} scale has the answers {}",
-                self.name(),
-                self.points_text()
-            ));
+            return Err(AnswerError::NotWhole { scale: self });
         }
         if (0.0..=f64::from(MAX_ITEM_POINTS)).contains(&v) {
             let p = v as u8;
@@ -115,16 +98,9 @@ impl Scale {
                 return Ok(p);
             }
             // 1 or 3 on the original scale.
-            return Err(format!(
-                "is not an answer on the original scale (0, 2 or 4); {p} occurs only on \
-                 the 5-point pt5 scale"
-            ));
+            return Err(AnswerError::OnlyPt5 { points: p });
         }
-        Err(format!(
-            "is out of range for the {} scale ({})",
-            self.name(),
-            self.points_text()
-        ))
+        Err(AnswerError::OutOfRange { scale: self })
     }
 
     /// Points of a [`fold`]ed word answer.
@@ -156,6 +132,63 @@ impl Scale {
             ],
         };
         table.iter().find(|(w, _)| *w == word).map(|&(_, p)| p)
+    }
+}
+
+/// Why a written answer has no points on a scale. The message completes "answer `x`
+/// ..." (the DHI reader puts the item, the answer and the line before it), e.g. `is out
+/// of range for the pt5 scale (0-4)`, and says what to do where there is a choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum AnswerError {
+    /// A word of the other scale: the file was scored with the wrong one.
+    #[error("{}", other_scale_text(*scale))]
+    OtherScale {
+        /// The scale the file is scored with.
+        scale: Scale,
+    },
+    /// Neither a number nor a word of either scale.
+    #[error("is not an answer on the {scale} scale (expected {})", scale.accepted_text())]
+    NotAnAnswer {
+        /// The scale the file is scored with.
+        scale: Scale,
+    },
+    /// A number with a fraction.
+    #[error(
+        "is not a whole number; the {scale} scale has the answers {}",
+        scale.points_text()
+    )]
+    NotWhole {
+        /// The scale the file is scored with.
+        scale: Scale,
+    },
+    /// 1 or 3 on the original scale (0, 2 or 4): points only the pt5 scale has.
+    #[error(
+        "is not an answer on the original scale (0, 2 or 4); {points} occurs only on the \
+         5-point pt5 scale"
+    )]
+    OnlyPt5 {
+        /// The points written.
+        points: u8,
+    },
+    /// A number below 0 or above the scale's top.
+    #[error("is out of range for the {scale} scale ({})", scale.points_text())]
+    OutOfRange {
+        /// The scale the file is scored with.
+        scale: Scale,
+    },
+}
+
+/// [`AnswerError::OtherScale`]'s message: which scale the word is of, and what to do.
+fn other_scale_text(scale: Scale) -> &'static str {
+    match scale {
+        Scale::Original => {
+            "is an answer of the 5-point pt5 scale, not of the original yes/sometimes/no \
+             scale; score the file with the pt5 scale"
+        }
+        Scale::Pt5 => {
+            "is an answer of the original yes/sometimes/no scale, not of the 5-point pt5 \
+             scale; score the file with the original scale or recode the answers as 0-4"
+        }
     }
 }
 
@@ -246,8 +279,9 @@ mod tests {
         for text in ["", "NA", "n/a", "NaN", ".", "-"] {
             assert_eq!(s.parse_answer(text), Ok(None), "{text:?}");
         }
+        let why = |text: &str| s.parse_answer(text).map_err(|e| e.to_string());
         assert_eq!(
-            s.parse_answer("3"),
+            why("3"),
             Err(
                 "is not an answer on the original scale (0, 2 or 4); 3 occurs only on \
                  the 5-point pt5 scale"
@@ -255,19 +289,17 @@ mod tests {
             )
         );
         assert_eq!(
-            s.parse_answer("6"),
+            why("6"),
             Err("is out of range for the original scale (0, 2 or 4)".to_string())
         );
         assert_eq!(
-            s.parse_answer("-2"),
+            why("-2"),
             Err("is out of range for the original scale (0, 2 or 4)".to_string())
         );
-        assert!(s
-            .parse_answer("Raramente")
+        assert!(why("Raramente")
             .unwrap_err()
             .contains("score the file with the pt5 scale"));
-        assert!(s
-            .parse_answer("maybe")
+        assert!(why("maybe")
             .unwrap_err()
             .starts_with("is not an answer on the original scale (expected 0, 2 or 4"));
     }
@@ -297,16 +329,16 @@ mod tests {
         ] {
             assert_eq!(s.parse_answer(text), Ok(Some(p)), "{text}");
         }
+        let why = |text: &str| s.parse_answer(text).map_err(|e| e.to_string());
         assert_eq!(
-            s.parse_answer("5"),
+            why("5"),
             Err("is out of range for the pt5 scale (0-4)".to_string())
         );
         assert_eq!(
-            s.parse_answer("2.5"),
+            why("2.5"),
             Err("is not a whole number; the pt5 scale has the answers 0-4".to_string())
         );
-        assert!(s
-            .parse_answer("yes")
+        assert!(why("yes")
             .unwrap_err()
             .contains("original yes/sometimes/no scale"));
         assert!(s.parse_answer("inf").is_err());
