@@ -972,8 +972,10 @@ fn write_truth(path: &PathBuf, src: &Samples, rows: &[TruthRow]) -> CmdResult {
             r.connection
         );
     }
-    std::fs::write(path, o)
-        .map_err(|e| SerialError::Output(format!("--truth {}: {e}", path.display())))
+    std::fs::write(path, o).map_err(|source| SerialError::Truth {
+        path: path.clone(),
+        source,
+    })
 }
 
 /// The report as text.

@@ -2,8 +2,8 @@
 //! fusion with a gyroscope, accelerometer tilt without, as `vestib motion --method
 //! auto` chooses) -> with a scene, the canals stepped to the sample's time.
 
-use super::{Layout, WireSample};
-use crate::motion::{calibration_for, CalibrationOverrides};
+use super::{Layout, SerialError, WireSample};
+use crate::motion::{calibration_for, CalibrationOverrides, MotionError};
 use crate::recording::{Recording, RecordingMeta};
 use std::path::{Path, PathBuf};
 use vestib_firmware::motion::{MahonyParams, TiltParams};
@@ -21,7 +21,7 @@ pub fn calibration(
     port: &str,
     layout: Layout,
     overrides: &CalibrationOverrides,
-) -> Result<Calibration, String> {
+) -> Result<Calibration, MotionError> {
     let rec = Recording {
         source: PathBuf::from(port),
         meta: RecordingMeta {
@@ -37,7 +37,7 @@ pub fn calibration(
         gyro_unit: None,
         ..overrides.clone()
     };
-    calibration_for(&rec, &overrides).map_err(|e| e.to_string())
+    calibration_for(&rec, &overrides)
 }
 
 /// The head now, from the latest sample.
@@ -70,7 +70,7 @@ impl LiveHead {
         layout: Layout,
         overrides: &CalibrationOverrides,
         canals: Option<LiveCanals>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, MotionError> {
         let calibration = calibration(port, layout, overrides)?;
         let estimator: Box<dyn HeadMotionEstimator> = match layout.gyro_unit {
             Some(_) => Box::new(MahonyFusion::new(MahonyParams::default())),
@@ -138,8 +138,11 @@ impl LiveHead {
 }
 
 /// The scene's canals for `--scene`.
-pub fn load_scene(path: &Path) -> Result<LiveCanals, String> {
-    LiveCanals::from_scene_file(path).map_err(|e| format!("--scene {}: {e}", path.display()))
+pub fn load_scene(path: &Path) -> Result<LiveCanals, SerialError> {
+    LiveCanals::from_scene_file(path).map_err(|source| SerialError::Scene {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 #[cfg(test)]
@@ -195,7 +198,8 @@ mod tests {
             gyro_unit: None,
         };
         let e = calibration("/dev/ttyUSB0", layout, &CalibrationOverrides::default())
-            .expect_err("volts");
+            .expect_err("volts")
+            .to_string();
         assert!(e.contains("--acc-offset"), "{e}");
         let flags = CalibrationOverrides {
             acc_offset: Some([1.5; 3]),

@@ -155,12 +155,37 @@ pub enum SerialError {
     /// Writing to the port failed.
     #[error("writing: {0}")]
     Write(std::io::Error),
-    /// A file vestib writes (the recording, the truth) failed; the message names it.
-    #[error("{0}")]
-    Output(String),
-    /// The live pipeline cannot start (a scene, units that cannot be calibrated).
-    #[error("{0}")]
-    Session(String),
+    /// The `--record` file cannot be created.
+    #[error(
+        "--record {}: cannot create the file: {source}\n  hint: check that the folder \
+         exists and that you may write there",
+        path.display()
+    )]
+    Record {
+        /// The recording.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The `--truth` file cannot be written.
+    #[error("--truth {}: {source}", path.display())]
+    Truth {
+        /// The truth file.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The `--scene` of the live pipeline cannot be read.
+    #[error("--scene {}: {source}", path.display())]
+    Scene {
+        /// The scene file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: vestib_sim::scene::SceneError,
+    },
 }
 
 /// Set by the Ctrl-C / SIGTERM handler of [`install_sigint`].

@@ -9,7 +9,7 @@
 //! (`FLUSH_EVERY`): a killed process loses at most the last second and never leaves a
 //! half-written line behind.
 
-use super::{Layout, WireSample};
+use super::{Layout, SerialError, WireSample};
 use crate::recording::VESTIB_FORMAT_TAG;
 use std::fmt::Write as _;
 use std::fs::File;
@@ -44,9 +44,11 @@ pub struct Recorder {
 
 impl Recorder {
     /// Creates (truncates) `path`; nothing is written before the first sample.
-    pub fn create(path: &Path, meta: Meta) -> Result<Self, String> {
-        let file = File::create(path)
-            .map_err(|e| format!("--record {}: cannot create the file: {e}", path.display()))?;
+    pub fn create(path: &Path, meta: Meta) -> Result<Self, SerialError> {
+        let file = File::create(path).map_err(|source| SerialError::Record {
+            path: path.to_path_buf(),
+            source,
+        })?;
         for (k, v) in &meta {
             debug_assert!(!k.is_empty() && !v.contains(['\n', '\r']), "{k}: {v}");
         }

@@ -208,18 +208,12 @@ fn recording_meta(a: &StreamSettings) -> Meta {
 
 impl<'a> Session<'a> {
     fn new(a: &'a StreamSettings) -> Result<Self, SerialError> {
-        let scene = a
-            .scene
-            .as_deref()
-            .map(load_scene)
-            .transpose()
-            .map_err(SerialError::Session)?;
+        let scene = a.scene.as_deref().map(load_scene).transpose()?;
         let recorder = a
             .record
             .as_deref()
             .map(|p| Recorder::create(p, recording_meta(a)))
-            .transpose()
-            .map_err(SerialError::Output)?;
+            .transpose()?;
         let csv_units = CsvUnits {
             acc: a.acc_unit.unwrap_or(AccUnit::G),
             gyro: a.gyro_unit.unwrap_or(GyroUnit::DegPerS),
@@ -305,7 +299,7 @@ impl<'a> Session<'a> {
             match LiveHead::new(&self.a.port, s.layout(), &self.flags, self.scene.take()) {
                 Ok(h) => self.head = Some(h),
                 Err(e) => {
-                    self.fatal = Some(e);
+                    self.fatal = Some(e.to_string());
                     return;
                 }
             }
