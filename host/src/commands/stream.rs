@@ -22,7 +22,7 @@ pub fn run(a: &StreamSettings) -> CmdResult {
         }
     }
     match outcome.error {
-        Some(e) => Err(e),
+        Some(e) => Err(e.to_string()),
         None => Ok(()),
     }
 }

@@ -168,6 +168,27 @@ pub enum SerialError {
         #[source]
         source: std::io::Error,
     },
+    /// Writing the `--record` file failed while streaming.
+    #[error("--record {}: {source}", path.display())]
+    RecordWrite {
+        /// The recording.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The stream's units cannot be calibrated (volts or counts without an offset and
+    /// a sensitivity, a bad placement); the message names the flags to pass.
+    #[error(transparent)]
+    Calibration(#[from] crate::motion::MotionError),
+    /// The port went away and did not come back within `--reconnect-timeout-s`.
+    #[error("{port} went away and did not come back within {timeout_s} s")]
+    PortGone {
+        /// The port.
+        port: String,
+        /// How long vestib waited, s.
+        timeout_s: f64,
+    },
     /// The `--truth` file cannot be written.
     #[error("--truth {}: {source}", path.display())]
     Truth {

@@ -45,7 +45,7 @@ pub struct StreamSettings {
 }
 
 /// How a stream ended: the counters, why it stopped, and an error if it stopped on one.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct StreamOutcome {
     /// The final counters.
     pub report: StreamReport,
@@ -54,7 +54,7 @@ pub struct StreamOutcome {
     /// The recording written and its samples, with `--record`.
     pub recording: Option<(PathBuf, u64)>,
     /// What went wrong, when it ended on an error (the report is still valid).
-    pub error: Option<String>,
+    pub error: Option<SerialError>,
     /// Whether the view was drawn on a terminal (the report then starts on a new line).
     pub on_terminal: bool,
 }
@@ -170,7 +170,7 @@ struct Session<'a> {
     /// The port was reopened and has delivered nothing yet.
     reopened: bool,
     notice: Option<String>,
-    fatal: Option<String>,
+    fatal: Option<SerialError>,
 }
 
 fn open(port: &str, baud: u32) -> serialport::Result<Box<dyn SerialPort>> {
@@ -299,7 +299,7 @@ impl<'a> Session<'a> {
             match LiveHead::new(&self.a.port, s.layout(), &self.flags, self.scene.take()) {
                 Ok(h) => self.head = Some(h),
                 Err(e) => {
-                    self.fatal = Some(e.to_string());
+                    self.fatal = Some(e.into());
                     return;
                 }
             }
@@ -388,7 +388,10 @@ impl<'a> Session<'a> {
     fn tick(&mut self) {
         if let Some(r) = self.recorder.as_mut() {
             if let Err(e) = r.tick() {
-                self.fatal = Some(format!("--record {}: {e}", r.path().display()));
+                self.fatal = Some(SerialError::RecordWrite {
+                    path: r.path().to_path_buf(),
+                    source: e,
+                });
             }
         }
         let now = Instant::now();
@@ -531,19 +534,20 @@ pub fn run(a: &StreamSettings) -> Result<StreamOutcome, SerialError> {
 fn finish(s: &mut Session, stop: StopReason) -> StreamOutcome {
     s.tick();
     let flushed = match s.recorder.as_mut() {
-        Some(r) => r
-            .flush()
-            .map_err(|e| format!("--record {}: {e}", r.path().display())),
+        Some(r) => r.flush().map_err(|source| SerialError::RecordWrite {
+            path: r.path().to_path_buf(),
+            source,
+        }),
         None => Ok(()),
     };
     let a = s.a;
     let error = match (&stop, s.fatal.take(), flushed) {
         (StopReason::Failed, Some(f), _) => Some(f),
         (_, _, Err(e)) => Some(e),
-        (StopReason::PortGone, _, _) => Some(format!(
-            "{} went away and did not come back within {} s",
-            a.port, a.reconnect_timeout_s
-        )),
+        (StopReason::PortGone, _, _) => Some(SerialError::PortGone {
+            port: a.port.clone(),
+            timeout_s: a.reconnect_timeout_s,
+        }),
         _ => None,
     };
     StreamOutcome {
