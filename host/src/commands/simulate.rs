@@ -29,7 +29,8 @@ pub struct Simulate {
 
 /// The scene, parsed once, to the run of its kind.
 pub fn run(a: &Simulate) -> CmdResult {
-    let dir = |name: &str| a.out.clone().unwrap_or_else(|| default_dir(&a.scene, name));
+    // Modal and SPH scenes write to `<name>-out` in the current directory.
+    let dir = |name: &str| a.out.clone().unwrap_or_else(|| PathBuf::from(name));
     match SceneFile::from_file(&a.scene).map_err(|e| e.to_string())? {
         SceneFile::Sph(s) => sph_scene(&s, &dir(&format!("{}-out", s.head.name)), a),
         SceneFile::Modal(m) => modal_scene(&m, &dir(&format!("{}-out", m.head.name)), a.json),
@@ -56,11 +57,6 @@ pub fn run(a: &Simulate) -> CmdResult {
             )
         }
     }
-}
-
-/// The folder of a modal or SPH scene: `<name>-out` in the current directory.
-fn default_dir(_scene: &Path, name: &str) -> PathBuf {
-    PathBuf::from(name)
 }
 
 /// Writes a canal run's files into `dir` and prints its summary (text or JSON).
