@@ -31,6 +31,55 @@ pub fn parse_clock(s: &str) -> Option<f64> {
     Some(t.and_utc().timestamp() as f64)
 }
 
+/// Device-clock seconds since 1970 of an ISO 8601 date and time,
+/// `YYYY-MM-DDTHH:MM:SS[.fff]` (or a space for the `T`), with the zone it names, if
+/// any (`Z`, `+01:00`, `-0500`) as seconds east of UTC. The wall time is kept as
+/// written: that is the device's clock; the zone is reported beside it.
+pub fn parse_iso_clock(s: &str) -> Option<(f64, Option<i32>)> {
+    let s = s.trim();
+    let (wall, zone) = split_zone(s);
+    let t = [
+        "%Y-%m-%dT%H:%M:%S%.f",
+        "%Y-%m-%d %H:%M:%S%.f",
+        "%Y-%m-%dT%H:%M",
+    ]
+    .iter()
+    .find_map(|f| NaiveDateTime::parse_from_str(wall, f).ok())?;
+    let utc = t.and_utc();
+    let secs = utc.timestamp() as f64 + f64::from(utc.timestamp_subsec_nanos()) * 1e-9;
+    Some((secs, zone))
+}
+
+/// An ISO 8601 time split into its wall time and its zone (seconds east of UTC).
+fn split_zone(s: &str) -> (&str, Option<i32>) {
+    if let Some(w) = s.strip_suffix('Z').or_else(|| s.strip_suffix('z')) {
+        return (w, Some(0));
+    }
+    // A zone is a sign after the time part: look past the date's own hyphens.
+    let Some(t_at) = s.find(['T', ' ']) else {
+        return (s, None);
+    };
+    let Some(k) = s[t_at..].rfind(['+', '-']).map(|k| k + t_at) else {
+        return (s, None);
+    };
+    let digits: String = s[k + 1..].chars().filter(|c| *c != ':').collect();
+    let (hh, mm) = match digits.len() {
+        2 => (digits.parse::<i32>().ok(), Some(0)),
+        4 => (
+            digits[..2].parse::<i32>().ok(),
+            digits[2..].parse::<i32>().ok(),
+        ),
+        _ => return (s, None),
+    };
+    match (hh, mm) {
+        (Some(h), Some(m)) if h <= 14 && m < 60 => {
+            let sign = if s.as_bytes()[k] == b'-' { -1 } else { 1 };
+            (&s[..k], Some(sign * (h * 3600 + m * 60)))
+        }
+        _ => (s, None),
+    }
+}
+
 /// Days since 1970-01-01 of a proleptic Gregorian date; `None` for a date that does
 /// not exist (month 13, February 30).
 pub fn days_since_1970(year: i64, month: i64, day: i64) -> Option<i64> {
@@ -63,6 +112,25 @@ mod tests {
         assert_eq!(format_clock(f64::NAN), "NaN");
         assert_eq!(parse_clock(" 2023-06-13 08:34:00 "), Some(1_686_645_240.0));
         assert_eq!(parse_clock("2023-06-13"), None);
+    }
+
+    #[test]
+    fn iso_8601_times_keep_the_wall_clock_and_report_the_zone() {
+        let t = 1_340_794_440.0; // 2012-06-27 10:54:00
+        assert_eq!(parse_iso_clock("2012-06-27T10:54:00Z"), Some((t, Some(0))));
+        assert_eq!(parse_iso_clock("2012-06-27T10:54:00"), Some((t, None)));
+        assert_eq!(parse_iso_clock("2012-06-27 10:54:00"), Some((t, None)));
+        assert_eq!(parse_iso_clock("2012-06-27T10:54"), Some((t, None)));
+        assert_eq!(
+            parse_iso_clock("2012-06-27T10:54:00.250+01:00"),
+            Some((t + 0.25, Some(3600)))
+        );
+        assert_eq!(
+            parse_iso_clock("2012-06-27T10:54:00.1234567-0500"),
+            Some((t + 0.1234567, Some(-18_000)))
+        );
+        assert_eq!(parse_iso_clock("2012-06-27"), None);
+        assert_eq!(parse_iso_clock("27/06/2012 10:54:00"), None);
     }
 
     #[test]

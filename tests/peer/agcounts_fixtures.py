@@ -32,8 +32,11 @@ sample that agcounts sets to 0) show in a complete epoch.
 If `pygt3x` can read `/work/shared/data/actigraph/example.gt3x` (100 Hz), its 5-s
 counts (input converted to float64; pygt3x returns float32, whose values k/256 are
 exact in float64) go into `tests/fixtures/agcounts/example_gt3x_5s.json`, together
-with ActiLife's counts from `example5sec.agd` and whether they agree. The gt3x itself
-is not copied into the repo.
+with ActiLife's counts from `example5sec.agd` and whether they agree. The same samples
+printed with 3 decimals, as ActiLife's RAW CSV export prints them, and read back give
+`tests/fixtures/agcounts/example_rawcsv_3dp_5s.json` (agcounts on a RAW CSV export; the
+Rust test writes that CSV from vestib's own GT3X reader). The gt3x itself is not copied
+into the repo.
 
 Versions used
 -------------
@@ -44,6 +47,7 @@ How to rerun
     python3 -m venv /tmp/agvenv
     /tmp/agvenv/bin/pip install agcounts==0.2.6 pygt3x==0.7.1
     /tmp/agvenv/bin/python tests/peer/agcounts_fixtures.py   # from the repo root
+    /tmp/agvenv/bin/python tests/peer/agcounts_fixtures.py --rawcsv-only   # only example_rawcsv_3dp_5s.json
 """
 
 import json
@@ -64,6 +68,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "..", "fixtures", "agcounts")
 GT3X = "/work/shared/data/actigraph/example.gt3x"
 AGD = "/work/shared/data/actigraph/example5sec.agd"
+# `--rawcsv-only`: write only the RAW CSV fixture made from the real gt3x
+# (example_rawcsv_3dp_5s.json), leaving the synthetic ones and example_gt3x_5s.json as
+# they are.
+RAWCSV_ONLY = "--rawcsv-only" in sys.argv
 
 
 def synthetic(rate: int) -> np.ndarray:
@@ -98,6 +106,13 @@ def synthetic(rate: int) -> np.ndarray:
 
 def main() -> int:
     os.makedirs(OUT, exist_ok=True)
+    if not RAWCSV_ONLY:
+        synthetic_fixtures()
+    gt3x_fixtures()
+    return 0
+
+
+def synthetic_fixtures() -> None:
     counts = {"agcounts_version": "0.2.6", "scale_g_per_unit": 1.0 / SCALE, "rates": {}}
     for rate in RATES:
         ints = synthetic(rate)
@@ -140,6 +155,8 @@ def main() -> int:
         json.dump(counts, f, separators=(",", ":"))
         f.write("\n")
 
+
+def gt3x_fixtures() -> None:
     try:
         from pygt3x.reader import FileReader
 
@@ -159,13 +176,28 @@ def main() -> int:
             "actilife_agd_axis123": agd,
             "agcounts_equals_actilife": c == agd_xyz,
         }
-        with open(os.path.join(OUT, "example_gt3x_5s.json"), "w") as f:
-            json.dump(out, f, separators=(",", ":"))
-            f.write("\n")
+        if not RAWCSV_ONLY:
+            with open(os.path.join(OUT, "example_gt3x_5s.json"), "w") as f:
+                json.dump(out, f, separators=(",", ":"))
+                f.write("\n")
         print(f"gt3x: {len(c)} epochs, agcounts == ActiLife: {c == agd_xyz}")
+        # The same samples as ActiLife's RAW CSV export prints them (3 decimals, '%.3f':
+        # correctly rounded, as Rust's `{:.3}`), read back as float64.
+        raw3 = np.array([[float("%.3f" % v) for v in row] for row in raw])
+        c3 = get_counts(raw3, freq=100, epoch=5).astype(int).tolist()
+        out3 = {
+            "source": "example.gt3x via pygt3x 0.7.1, X,Y,Z printed '%.3f' and read back as float64 (ActiLife RAW CSV precision), 100 Hz",
+            "epoch_s": 5,
+            "samples": int(raw3.shape[0]),
+            "agcounts_xyz": c3,
+            "epochs_differing_from_full_precision": sum(a != b for a, b in zip(c3, c)),
+        }
+        with open(os.path.join(OUT, "example_rawcsv_3dp_5s.json"), "w") as f:
+            json.dump(out3, f, separators=(",", ":"))
+            f.write("\n")
+        print(f"RAW CSV (3 decimals): {out3['epochs_differing_from_full_precision']} epochs differ from full precision")
     except Exception as err:  # noqa: BLE001 - optional fixture
         print(f"gt3x fixture skipped: {err}", file=sys.stderr)
-    return 0
 
 
 if __name__ == "__main__":

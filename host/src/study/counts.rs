@@ -72,6 +72,12 @@ pub enum CountsError {
         /// The unit it is in.
         unit: AccUnit,
     },
+    /// An ActiLife epoch export given to be counted.
+    #[error("{}: this is an ActiLife epoch export: its counts are already made\n  hint: read it with `vestib epochs {}`", path.display(), path.display())]
+    EpochExport {
+        /// The file.
+        path: PathBuf,
+    },
     /// No rate in the file and none given.
     #[error("{}: the sample rate is not known; pass --rate-hz", path.display())]
     NoRate {
@@ -123,7 +129,15 @@ pub fn read_raw(
     let (mut raw, default_order) = match ext.as_str() {
         "cwa" => (read_cwa(path)?, AxisOrder::XYZ),
         "gt3x" => (read_gt3x(path)?, AxisOrder::ACTILIFE),
-        _ => (read_raw_csv(path, read)?, AxisOrder::XYZ),
+        _ => match actilife_export(path) {
+            Some(ActiLifeExport::Raw) => (read_actilife_raw(path, read)?, AxisOrder::ACTILIFE),
+            Some(ActiLifeExport::Epochs) => {
+                return Err(CountsError::EpochExport {
+                    path: path.to_path_buf(),
+                })
+            }
+            None => (read_raw_csv(path, read)?, AxisOrder::XYZ),
+        },
     };
     let order = axis_order.unwrap_or(default_order);
     for v in &mut raw.samples_g {
@@ -160,17 +174,52 @@ fn read_gt3x(path: &Path) -> Result<RawForCounts, CountsError> {
     })
 }
 
-/// A raw CSV (ActiLife RAW CSV export or any delimited file) in g or m/s^2.
-fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
-    // ActiLife RAW CSV: line 1 says "... ActiLife v6.13.4 ... at 30 Hz ..." and the
-    // values are in g; take the rate from there unless the user gave one.
-    let mut read = read.clone();
-    if let Some(hz) = actilife_raw_rate(path) {
-        let d = &mut read.delimited;
-        d.rate_hz = d.rate_hz.or(Some(hz));
-        d.acc_unit = d.acc_unit.or(Some(AccUnit::G));
+/// Which ActiLife export a text file is, from its first ten lines.
+enum ActiLifeExport {
+    /// RAW to CSV: acceleration in g.
+    Raw,
+    /// Epoch counts.
+    Epochs,
+}
+
+/// The ActiLife export `path` is, if it is one (read from its first 4 KiB).
+fn actilife_export(path: &Path) -> Option<ActiLifeExport> {
+    use std::io::Read;
+    let mut head = Vec::with_capacity(4096);
+    std::fs::File::open(path)
+        .ok()?
+        .take(4096)
+        .read_to_end(&mut head)
+        .ok()?;
+    let text = String::from_utf8_lossy(&head);
+    if !devices::actilife_raw::is_actilife_export(&text) {
+        return None;
     }
-    let rec = recording::read_samples(path, &read)?;
+    Some(if devices::actilife_raw::is_raw_export(&text) {
+        ActiLifeExport::Raw
+    } else {
+        ActiLifeExport::Epochs
+    })
+}
+
+/// An ActiLife RAW CSV export: its header's start, rate and serial; X, Y, Z in g.
+fn read_actilife_raw(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
+    let r = devices::actilife_raw::read_actilife_raw(path, read.delimited.rate_hz)?;
+    let n = r.acc_g.len();
+    Ok(RawForCounts {
+        rate_hz: r.sample_rate_hz,
+        start_s: r.start_unix_s,
+        samples_g: r.acc_g,
+        axis_names: AxisOrder::XYZ.names().map(String::from),
+        timezone: None,
+        filled: vec![false; n],
+        warnings: named(path, r.warnings),
+    })
+}
+
+/// Any other delimited raw file, in g or m/s^2.
+fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
+    let rec = recording::read_samples(path, read)?;
     let unit = read.delimited.acc_unit.or(rec.meta.acc_unit);
     let scale = match unit {
         Some(AccUnit::G) | None => 1.0,
@@ -198,22 +247,6 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
         filled: vec![false; rec.acc.len()],
         warnings: rec.warnings(),
     })
-}
-
-/// The sample rate stated on line 1 of an ActiLife RAW CSV export (`... at 30 Hz ...`).
-fn actilife_raw_rate(path: &Path) -> Option<f64> {
-    use std::io::BufRead;
-    let f = std::fs::File::open(path).ok()?;
-    let mut line = String::new();
-    std::io::BufReader::new(f).read_line(&mut line).ok()?;
-    if !line.contains("ActiLife") && !line.contains("ActiGraph") {
-        return None;
-    }
-    let words: Vec<&str> = line.split_whitespace().collect();
-    words
-        .windows(3)
-        .find(|w| w[0] == "at" && w[2].starts_with("Hz"))
-        .and_then(|w| w[1].parse().ok())
 }
 
 /// Counts of every complete epoch (the incomplete last one is dropped, as agcounts and
@@ -341,12 +374,12 @@ mod tests {
             );
         }
         std::fs::write(&p, text).unwrap();
-        assert_eq!(actilife_raw_rate(&p), Some(30.0));
         let raw = read_raw(&p, None, &ReadOptions::default()).unwrap();
         assert_eq!(raw.rate_hz, 30.0);
         assert_eq!(raw.samples_g.len(), 600);
         let c = counts(&raw, 10).unwrap();
         assert_eq!(c.len(), 2);
-        assert!(c[0][0] > 0 && c[0][1] == 0, "{c:?}");
+        // ActiLife's Axis1 is the Y column (constant here), Axis2 the X column.
+        assert!(c[0][0] == 0 && c[0][1] > 0, "{c:?}");
     }
 }

@@ -9,23 +9,12 @@
 //! rows may start with Date, Time; the count columns are Axis1, Axis2, Axis3 and,
 //! for modes 61 and 12 as listed by other readers, Steps comes fourth in mode 61.
 
-use super::{DeviceFileError, EpochRecording, Location};
+use super::actilife_header::{
+    at, bad, parse_hms, read_header, split_preamble, Header, HEADER_LINES,
+};
+use super::{DeviceFileError, EpochRecording};
 use crate::table::{self, Options, TableError};
 use std::path::Path;
-
-const HEADER_LINES: usize = 10;
-
-/// Header keys kept in `settings` with their values.
-const HEADER_KEYS: [&str; 8] = [
-    "Serial Number",
-    "Start Time",
-    "Start Date",
-    "Epoch Period (hh:mm:ss)",
-    "Download Time",
-    "Download Date",
-    "Current Memory Address",
-    "Current Battery Voltage",
-];
 
 /// Reads an ActiLife epoch CSV file into an [`EpochRecording`] (no time zone: the
 /// export does not state one). Header key/value lines go to `settings`.
@@ -42,9 +31,10 @@ pub fn read_epoch_csv(path: &Path) -> Result<EpochRecording, DeviceFileError> {
 /// errors. The ten header lines, then the rows through the one table reader.
 pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, DeviceFileError> {
     let text = text.trim_start_matches('\u{feff}');
-    let (preamble, body_offset) = split_preamble(path, text)?;
+    let (preamble, body_offset) = split_preamble(path, text, "epoch")?;
     let mut rec = EpochRecording::default();
-    let header = read_header(path, &preamble, &mut rec)?;
+    let header = read_header(path, &preamble)?;
+    epoch_settings(path, &header, &mut rec)?;
     let mut reader = rows_reader(path, &text[body_offset..])?;
     let layout = match &mut reader {
         Some(r) => column_layout(path, r, header.mode, &mut rec)?,
@@ -57,117 +47,47 @@ pub fn read_epoch_csv_text(path: &Path, text: &str) -> Result<EpochRecording, De
     Ok(rec)
 }
 
-/// The ten header lines (CR and byte-order mark removed) and the byte offset of the
-/// line after them.
-fn split_preamble<'t>(
+/// The header's serial, settings and epoch length into `rec`; an epoch export needs
+/// an epoch period above 0.
+fn epoch_settings(
     path: &Path,
-    text: &'t str,
-) -> Result<(Vec<&'t str>, usize), DeviceFileError> {
-    let mut lines = Vec::with_capacity(HEADER_LINES);
-    let mut offset = 0;
-    for line in text.split_inclusive('\n').take(HEADER_LINES) {
-        offset += line.len();
-        lines.push(line.trim_end_matches(['\n', '\r']));
-    }
-    if lines.len() < HEADER_LINES || !lines[0].contains("ActiGraph") {
-        return Err(DeviceFileError::new(
-            path,
-            "expected ActiLife's 10 header lines starting '------------ Data File Created By ActiGraph'",
-        )
-        .at(at(1))
-        .hint("export the epoch file from ActiLife with its header, or read the data with the generic CSV reader"));
-    }
-    Ok((lines, offset))
-}
-
-/// What the header lines say.
-struct Header {
-    date_format: String,
-    order: DateOrder,
-    /// Start Date + Start Time, device-clock seconds since 1970.
-    start_s: Option<f64>,
-    /// `Mode = N` of the battery line.
-    mode: Option<u32>,
-}
-
-/// Reads the header's key/value lines into `rec` (serial, epoch length, settings).
-fn read_header(
-    path: &Path,
-    lines: &[&str],
+    header: &Header,
     rec: &mut EpochRecording,
-) -> Result<Header, DeviceFileError> {
-    let date_format = lines[0]
-        .split("date format")
-        .nth(1)
-        .and_then(|s| s.split_whitespace().next())
-        .unwrap_or("M/d/yyyy")
-        .to_owned();
-    let order = DateOrder::from_format(&date_format).ok_or_else(|| {
-        DeviceFileError::new(path, format!("unknown date format '{date_format}'"))
-            .at(at(1))
-            .hint("expected a format such as M/d/yyyy or dd/MM/yyyy")
-    })?;
-    let mut start_date = None;
-    let mut start_time = None;
-    let mut mode = None;
-    for (i, line) in lines[1..HEADER_LINES - 1].iter().enumerate() {
-        let line_no = i + 2;
-        let value_after = |key: &str| {
-            line.strip_prefix(key)
-                .map(|v| v.trim().trim_start_matches(':').trim())
-        };
-        if let Some(v) = value_after("Serial Number") {
-            rec.serial = Some(v.to_owned()).filter(|v| !v.is_empty());
-        } else if let Some(v) = value_after("Start Time") {
-            start_time =
-                Some(parse_hms(v).ok_or_else(|| bad(path, line_no, "Start Time", v, "HH:MM:SS"))?);
-        } else if let Some(v) = value_after("Start Date") {
-            start_date = Some(
-                order
-                    .parse(v)
-                    .ok_or_else(|| bad(path, line_no, "Start Date", v, &date_format))?,
-            );
-        } else if let Some(v) = value_after("Epoch Period (hh:mm:ss)") {
-            let s = parse_hms(v)
-                .filter(|s| *s > 0)
-                .ok_or_else(|| bad(path, line_no, "Epoch Period", v, "hh:mm:ss > 0"))?;
-            rec.epoch_s = s;
-        } else if let Some(v) = value_after("Current Battery Voltage") {
-            mode = v
-                .split("Mode =")
-                .nth(1)
-                .and_then(|m| m.trim().parse::<u32>().ok());
+) -> Result<(), DeviceFileError> {
+    rec.serial = header.serial.clone();
+    rec.settings = header.settings.clone();
+    match header.epoch {
+        Some((s, _)) if s > 0 => rec.epoch_s = s,
+        Some((_, line)) if header.rate_hz.is_some() => {
+            return Err(DeviceFileError::new(
+                path,
+                "Epoch Period 00:00:00 and a sample rate on line 1: this is ActiLife's RAW CSV export (acceleration samples), not epoch counts",
+            )
+            .at(at(line))
+            .hint(format!(
+                "count it first: vestib counts {} --epoch-s 60 --out counts.csv, then vestib epochs counts.csv",
+                path.display()
+            )))
         }
-        let key = HEADER_KEYS.iter().find(|k| line.starts_with(**k));
-        match key {
-            Some(k) => rec
+        Some((_, line)) => {
+            let v = rec
                 .settings
-                .push(((*k).to_owned(), value_after(k).unwrap_or("").to_owned())),
-            None => rec.settings.push((line.trim().to_owned(), String::new())),
+                .iter()
+                .find(|(k, _)| k == "Epoch Period (hh:mm:ss)")
+                .map_or("", |(_, v)| v.as_str());
+            return Err(bad(path, line, "Epoch Period", v, "hh:mm:ss > 0"));
+        }
+        None => {
+            return Err(
+                DeviceFileError::new(path, "no 'Epoch Period (hh:mm:ss)' header line")
+                    .at(at(5))
+                    .hint(
+                        "the epoch length is needed to place epochs in time; re-export from ActiLife",
+                    ),
+            )
         }
     }
-    if let Some(m) = mode {
-        rec.settings.push(("Mode".to_owned(), m.to_string()));
-    }
-    if rec.epoch_s == 0 {
-        return Err(
-            DeviceFileError::new(path, "no 'Epoch Period (hh:mm:ss)' header line")
-                .at(at(5))
-                .hint(
-                    "the epoch length is needed to place epochs in time; re-export from ActiLife",
-                ),
-        );
-    }
-    let start_s = match (start_date, start_time) {
-        (Some(d), Some(t)) => Some(d as f64 * 86_400.0 + t as f64),
-        _ => None,
-    };
-    Ok(Header {
-        date_format,
-        order,
-        start_s,
-        mode,
-    })
+    Ok(())
 }
 
 /// The rows after the header: with a column-header line when the first field of the
@@ -335,11 +255,6 @@ fn finish(rec: &mut EpochRecording, layout: &Layout, header_start: Option<f64>) 
     }
 }
 
-/// A line of the file.
-fn at(line: usize) -> Location {
-    Location::Line { entry: None, line }
-}
-
 /// The table reader's error (wrong number of fields, quoting) as this reader's.
 fn table_error(path: &Path, e: TableError) -> DeviceFileError {
     match e {
@@ -378,60 +293,6 @@ struct Layout {
     /// Axis1, Axis2, Axis3 column indices.
     axes: [Option<usize>; 3],
     steps: Option<usize>,
-}
-
-fn bad(path: &Path, line: usize, what: &str, value: &str, expected: &str) -> DeviceFileError {
-    DeviceFileError::new(path, format!("{what} '{value}': expected {expected}"))
-        .at(Location::Line { entry: None, line })
-}
-
-/// `HH:MM:SS` (or `HH:MM`) to seconds.
-fn parse_hms(text: &str) -> Option<u32> {
-    let mut parts = text.trim().split(':').map(|p| p.trim().parse::<u32>().ok());
-    let h = parts.next()??;
-    let m = parts.next()??;
-    let s = parts.next().unwrap_or(Some(0))?;
-    (parts.next().is_none() && m < 60 && s < 60).then_some(h * 3600 + m * 60 + s)
-}
-
-/// Order of day, month and year fields in a .NET date format such as `M/d/yyyy`.
-#[derive(Clone, Copy)]
-struct DateOrder([u8; 3]);
-
-impl DateOrder {
-    fn from_format(format: &str) -> Option<Self> {
-        let mut order = Vec::new();
-        for c in format.chars() {
-            let k = match c {
-                'd' => b'd',
-                'M' => b'M',
-                'y' => b'y',
-                _ => continue,
-            };
-            if order.last() != Some(&k) {
-                order.push(k);
-            }
-        }
-        let mut sorted = order.clone();
-        sorted.sort_unstable();
-        (sorted == [b'M', b'd', b'y']).then(|| Self([order[0], order[1], order[2]]))
-    }
-
-    /// Days since 1970-01-01 of a date in this order.
-    fn parse(self, text: &str) -> Option<i64> {
-        let nums: Vec<i64> = text
-            .split(|c: char| !c.is_ascii_digit())
-            .filter(|p| !p.is_empty())
-            .map(|p| p.parse().ok())
-            .collect::<Option<_>>()?;
-        if nums.len() != 3 {
-            return None;
-        }
-        let get = |k: u8| nums[self.0.iter().position(|c| *c == k).unwrap()];
-        let (y, m, d) = (get(b'y'), get(b'M'), get(b'd'));
-        let y = if y < 100 { 2000 + y } else { y };
-        crate::clock::days_since_1970(y, m, d)
-    }
 }
 
 #[cfg(test)]

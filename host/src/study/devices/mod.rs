@@ -15,6 +15,8 @@
 //! Also ActiLife's epoch CSV export ([`read_epoch_csv`]), Axivity's `.cwa` raw files
 //! ([`cwa`]) and vestib's own counts CSV ([`counts_csv`]).
 
+mod actilife_header;
+pub mod actilife_raw;
 mod agd;
 pub mod counts_csv;
 pub mod cwa;
