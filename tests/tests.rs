@@ -17,3 +17,4 @@ mod motion_ground_truth;
 mod serial_stream;
 mod sph_scenes;
 mod study_pipeline;
+mod units_plausibility;

@@ -155,8 +155,10 @@ pub fn scene_motion(scene: &Scene) -> Result<(Box<dyn HeadMotion>, Vec<String>),
                 placement: r.placement.clone(),
                 ..Default::default()
             };
-            let motion = motion::sampled_motion(&rec, method, &overrides, None)?.0;
-            Ok((Box::new(motion), rec.warnings()))
+            let (motion, run) = motion::sampled_motion(&rec, method, &overrides, None)?;
+            let mut warnings = rec.warnings();
+            warnings.extend(run.warnings);
+            Ok((Box::new(motion), warnings))
         }
     }
 }

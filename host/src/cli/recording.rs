@@ -37,6 +37,11 @@ pub struct InputArgs {
     /// (runs of whitespace). Default: detected.
     #[arg(long, value_name = "CHAR", value_parser = parse_delimiter)]
     pub delimiter: Option<u8>,
+    /// Keep the declared units even when the data do not fit them (at rest an
+    /// accelerometer reads 1 g; a gyroscope turns as far as gravity tilts): the mismatch
+    /// becomes a warning instead of an error.
+    #[arg(long)]
+    pub force_unit: bool,
 }
 
 /// The calibration flags over a recording's or a stream's own metadata (shared by
@@ -66,6 +71,7 @@ impl CalibrationArgs {
             acc_offset: self.acc_offset,
             acc_sensitivity: self.acc_sensitivity,
             placement: self.placement.clone(),
+            force_unit: input.force_unit,
         }
     }
 }
@@ -198,6 +204,7 @@ pub fn read_options(a: &InputArgs) -> Result<vestib::recording::ReadOptions, Str
             rate_hz: a.rate_hz,
             delimiter: a.delimiter,
         },
+        force_unit: a.force_unit,
     })
 }
 

@@ -27,6 +27,9 @@ pub struct Motion {
 pub fn run(a: &Motion) -> CmdResult {
     let rec = read_recording(&a.file, &a.read)?;
     let run = motion::estimate(&rec, &a.motion).map_err(|e| e.to_string())?;
+    for w in &run.warnings {
+        eprintln!("warning: {w}");
+    }
     let out = a
         .out
         .clone()

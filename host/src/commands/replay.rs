@@ -26,6 +26,9 @@ pub struct ReplayCmd {
 pub fn run(a: &ReplayCmd) -> CmdResult {
     let rec = read_recording(&a.file, &a.read)?;
     let r = replay(&rec, &a.settings).map_err(|e| e.to_string())?;
+    for w in &r.motion.warnings {
+        eprintln!("warning: {w}");
+    }
     let dir = a
         .out
         .clone()

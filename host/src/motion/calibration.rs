@@ -8,6 +8,8 @@ use vestib_firmware::calibrate::{AxisCalibration, SixPositionCalibrator, SixPosi
 use vestib_firmware::frame::{RemapError, AXIS_NAMES};
 use vestib_firmware::{AccUnit, AxisRemap, Calibration, GyroUnit, STANDARD_GRAVITY_MPS2};
 
+pub use super::units_check::check_units;
+
 /// Overrides of a recording's own calibration metadata (from the command line).
 #[derive(Clone, Debug, Default)]
 pub struct CalibrationOverrides {
@@ -21,6 +23,8 @@ pub struct CalibrationOverrides {
     pub acc_sensitivity: Option<[f64; 3]>,
     /// Sensor axes onto the head frame, `+x,-z,+y` style.
     pub placement: Option<String>,
+    /// Keep declared units the data do not fit, with a warning (`--force-unit`).
+    pub force_unit: bool,
 }
 
 /// Why a recording cannot be calibrated or run through an estimator: the recording,
@@ -117,6 +121,42 @@ pub enum MotionError {
         /// Its unit.
         unit: AccUnit,
     },
+    /// At rest the accelerometer does not read 1 g in its declared unit.
+    #[error("{}", acc_unit_message(source_path, *declared, *at_rest_g, *fits))]
+    AccUnitMismatch {
+        /// The recording.
+        source_path: PathBuf,
+        /// The unit declared (flag or file).
+        declared: AccUnit,
+        /// The median magnitude of the stillest windows in that unit, g.
+        at_rest_g: f64,
+        /// The unit the raw values fit, when one does.
+        fits: Option<AccUnit>,
+    },
+    /// The gyroscope's angles are 57 times off the accelerometer's tilts, or its peak
+    /// speed is beyond any head's, in the declared unit.
+    #[error(
+        "{}: the gyroscope does not fit its declared unit {declared}: {}; the data fit \
+         {fits}: pass --gyro-unit {fits}\n  hint: --force-unit keeps {declared} with a warning",
+        source_path.display(),
+        match turned_per_tilt {
+            Some(r) => format!("between still postures it turns {r:.3} times the tilt the accelerometer shows (about 1 or more when right), peak {peak_deg_s:.0} deg/s"),
+            None => format!("its peak speed is {peak_deg_s:.0} deg/s"),
+        }
+    )]
+    GyroUnitMismatch {
+        /// The recording.
+        source_path: PathBuf,
+        /// The unit declared (flag or file).
+        declared: GyroUnit,
+        /// The unit the data fit.
+        fits: GyroUnit,
+        /// Integrated angle over tilt between still postures (median), when there are
+        /// such postures.
+        turned_per_tilt: Option<f64>,
+        /// Peak angular speed in the declared unit, deg/s.
+        peak_deg_s: f64,
+    },
     /// The estimates do not make a head motion (no samples, times that go back).
     #[error(transparent)]
     Sampled(#[from] vestib_sim::motion::SampledError),
@@ -128,6 +168,26 @@ pub enum MotionError {
         /// The firmware's reason.
         message: String,
     },
+}
+
+/// The message of [`MotionError::AccUnitMismatch`].
+fn acc_unit_message(
+    path: &std::path::Path,
+    declared: AccUnit,
+    at_rest_g: f64,
+    fits: Option<AccUnit>,
+) -> String {
+    let what = match fits {
+        Some(f @ (AccUnit::Volts | AccUnit::AdcCounts)) => format!(
+            "the data fit {f}: pass --acc-unit {f} with --acc-offset and --acc-sensitivity (or run `vestib calibrate`)"
+        ),
+        Some(f) => format!("the data fit {f}: pass --acc-unit {f}"),
+        None => "check --acc-unit, and --acc-offset/--acc-sensitivity for volts or counts".to_string(),
+    };
+    format!(
+        "{}: at rest the accelerometer reads {at_rest_g:.3} g in its declared unit {declared}, not about 1 g; {what}\n  hint: --force-unit keeps {declared} with a warning",
+        path.display()
+    )
 }
 
 /// The accelerometer unit: the one given, else the recording's.

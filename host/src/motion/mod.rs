@@ -5,6 +5,7 @@
 pub mod calibration;
 pub mod sampled;
 pub mod summary;
+mod units_check;
 
 pub use calibration::{calibration_for, CalibrationOverrides, MotionError};
 pub use sampled::sampled_motion;
@@ -72,6 +73,7 @@ pub struct MotionSettings {
 /// overrides), the estimator's parameters, and every sample through both.
 pub fn estimate(rec: &Recording, s: &MotionSettings) -> Result<MotionRun, MotionError> {
     let calibration = calibration_for(rec, &s.calibration)?;
+    let unit_warnings = checked_units(rec, &calibration, &s.calibration)?;
     let pivot = s.pivot_radius_m.or(rec.meta.pivot_radius_m).unwrap_or(0.20);
     for (flag, value) in [
         ("--pivot-radius-m", pivot),
@@ -93,7 +95,22 @@ pub fn estimate(rec: &Recording, s: &MotionSettings) -> Result<MotionRun, Motion
         },
         mahony: MahonyParams::default(),
     };
-    run_motion(rec, &cfg)
+    let mut run = run_motion(rec, &cfg)?;
+    run.warnings = unit_warnings;
+    Ok(run)
+}
+
+/// [`check_units`](calibration::check_units) of a recording with its calibration:
+/// the declared units against the data.
+pub fn checked_units(
+    rec: &Recording,
+    calibration: &vestib_firmware::Calibration,
+    o: &CalibrationOverrides,
+) -> Result<Vec<String>, MotionError> {
+    match o.acc_unit.or(rec.meta.acc_unit) {
+        Some(unit) => calibration::check_units(rec, calibration, unit, o.force_unit),
+        None => Ok(Vec::new()),
+    }
 }
 
 /// The estimates of a recording, one per sample, and what was noticed on the way.
@@ -104,6 +121,8 @@ pub struct MotionRun {
     pub has_gyro: bool,
     /// Gyro magnitude per sample (rad/s, calibrated), when present.
     pub gyro_norm_rad_s: Option<Vec<f32>>,
+    /// What the run kept going past (a unit forced with `--force-unit`).
+    pub warnings: Vec<String>,
 }
 
 /// Runs calibration and the chosen estimator over every sample.
@@ -166,6 +185,7 @@ pub fn run_motion(rec: &Recording, cfg: &MotionConfig) -> Result<MotionRun, Moti
         estimates,
         has_gyro,
         gyro_norm_rad_s: gyro_norm,
+        warnings: Vec::new(),
     })
 }
 

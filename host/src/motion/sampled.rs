@@ -22,6 +22,7 @@ pub fn sampled_motion(
     lowpass_hz: Option<f32>,
 ) -> Result<(SampledMotion, MotionRun), MotionError> {
     let calibration = calibration_for(rec, overrides)?;
+    let unit_warnings = super::checked_units(rec, &calibration, overrides)?;
     let pivot = rec.meta.pivot_radius_m.unwrap_or(0.2) as f32;
     let cfg = MotionConfig {
         method,
@@ -34,7 +35,8 @@ pub fn sampled_motion(
         },
         mahony: MahonyParams::default(),
     };
-    let run = run_motion(rec, &cfg)?;
+    let mut run = run_motion(rec, &cfg)?;
+    run.warnings = unit_warnings;
     let samples: Vec<ImuSample> = (0..run.estimates.len())
         .map(|i| {
             cfg.calibration.apply(

@@ -244,7 +244,10 @@ pub fn check_timing(t_s: &[f64], lines: Option<&[usize]>) -> Vec<TimingIssue> {
 /// Options that apply to every reader (from the command line).
 #[derive(Clone, Debug, Default)]
 pub struct ReadOptions {
+    /// Columns, units, rate and delimiter of a delimited file.
     pub delimited: DelimitedOptions,
+    /// Keep declared units the data do not fit, with a warning (`--force-unit`).
+    pub force_unit: bool,
 }
 
 /// [`read_recording`], and an error when the file holds no sample.

@@ -238,6 +238,8 @@ struct MetaReader<'a> {
     meta: RecordingMeta,
     /// Line of each known key seen, to report duplicates.
     seen: [Option<usize>; KNOWN_KEYS.len()],
+    /// The file's own `acc_unit`, when a flag overrides it.
+    file_acc_unit: Option<AccUnit>,
 }
 
 impl<'a> MetaReader<'a> {
@@ -247,6 +249,7 @@ impl<'a> MetaReader<'a> {
             opts,
             meta: RecordingMeta::default(),
             seen: [None; KNOWN_KEYS.len()],
+            file_acc_unit: None,
         }
     }
 
@@ -275,6 +278,9 @@ impl<'a> MetaReader<'a> {
             _ => false,
         };
         if overridden {
+            if key == "acc_unit" {
+                self.file_acc_unit = value.parse().ok();
+            }
             return Ok(());
         }
         apply_meta(&mut self.meta, key, value)
@@ -287,6 +293,13 @@ impl<'a> MetaReader<'a> {
             meta.rate_hz = Some(r);
         }
         if let Some(u) = self.opts.acc_unit {
+            // The file's offset, sensitivity and full scale are in the file's unit: a
+            // flag that changes the unit leaves them behind.
+            if self.file_acc_unit != Some(u) {
+                meta.acc_offset = None;
+                meta.acc_sensitivity = None;
+                meta.acc_full_scale = None;
+            }
             meta.acc_unit = Some(u);
         }
         if let Some(u) = self.opts.gyro_unit {

@@ -78,6 +78,12 @@ pub enum CountsError {
         /// The file.
         path: PathBuf,
     },
+    /// The data do not fit the declared unit.
+    #[error(transparent)]
+    Units {
+        /// Which unit the data fit.
+        source: crate::motion::MotionError,
+    },
     /// No rate in the file and none given.
     #[error("{}: the sample rate is not known; pass --rate-hz", path.display())]
     NoRate {
@@ -231,6 +237,14 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
             })
         }
     };
+    // Counts need g: the data must read 1 g at rest in the unit they are taken in.
+    let declared = unit.unwrap_or(AccUnit::G);
+    let cal = vestib_firmware::Calibration::for_unit(declared);
+    let mut warnings = rec.warnings();
+    warnings.extend(
+        crate::motion::calibration::check_units(&rec, &cal, declared, read.force_unit)
+            .map_err(|source| CountsError::Units { source })?,
+    );
     let rate_hz = rec
         .meta
         .rate_hz
@@ -245,7 +259,7 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
         axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
         filled: vec![false; rec.acc.len()],
-        warnings: rec.warnings(),
+        warnings,
     })
 }
 
