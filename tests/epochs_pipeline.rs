@@ -94,3 +94,73 @@ fn epochs_command_on_actilife_agd_and_on_vestib_counts() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("IANA"));
 }
+
+/// Non-wear on axis 1 by default (as ActiLife's Troiano and "Choi Default"), on the
+/// vector magnitude with `--nonwear-axis vm`; the choice is written to settings.json.
+#[test]
+fn nonwear_reads_axis1_by_default_and_the_vector_magnitude_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // One day of 60 s epochs: 120 minutes with axis 1 at zero but axes 2 and 3 moving
+    // (a hip device on its side), the rest light activity on every axis.
+    let mut text = String::from("timestamp,axis1,axis2,axis3,vm,filled_samples\n");
+    for i in 0..1440 {
+        let (h, m) = (i / 60, i % 60);
+        let (a1, a2) = if (600..720).contains(&i) {
+            (0, 300)
+        } else {
+            (400, 300)
+        };
+        let vm = ((a1 * a1 + a2 * a2 + 200 * 200) as f64).sqrt();
+        text += &format!("2024-03-04 {h:02}:{m:02}:00,{a1},{a2},200,{vm:.2},0\n");
+    }
+    let f = d.join("P1.csv");
+    std::fs::write(&f, text).unwrap();
+    let wear = |args: &[&str], out: &str| {
+        let mut all = vec![
+            "epochs",
+            f.to_str().unwrap(),
+            "--out-dir",
+            out,
+            "--min-days",
+            "1",
+        ];
+        all.extend_from_slice(args);
+        let o = run_vestib(d, &all);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let days = std::fs::read_to_string(d.join(out).join("days.csv")).unwrap();
+        let header: Vec<&str> = days.lines().next().unwrap().split(',').collect();
+        let col = header.iter().position(|c| *c == "wear_minutes").unwrap();
+        let row: Vec<&str> = days.lines().nth(1).unwrap().split(',').collect();
+        let settings: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("settings.json")).unwrap(),
+        )
+        .unwrap();
+        (
+            row[col].parse::<usize>().unwrap(),
+            settings,
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    for rule in ["troiano", "choi"] {
+        let (w, s, stdout) = wear(&["--nonwear", rule], &format!("{rule}-axis1"));
+        assert_eq!(w, 1440 - 120, "{rule} on axis 1 finds the 120 zero minutes");
+        assert_eq!(
+            (s["nonwear_rule"].as_str(), s["nonwear_axis"].as_str()),
+            (Some(rule), Some("axis1"))
+        );
+        assert!(
+            stdout.contains(&format!("non-wear by {rule} on axis1")),
+            "{stdout}"
+        );
+        let (w, s, _) = wear(
+            &["--nonwear", rule, "--nonwear-axis", "vm"],
+            &format!("{rule}-vm"),
+        );
+        assert_eq!(
+            w, 1440,
+            "{rule} on the vector magnitude sees the other axes move"
+        );
+        assert_eq!(s["nonwear_axis"], "vm");
+    }
+}

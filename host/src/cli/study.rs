@@ -121,6 +121,10 @@ pub struct EpochsArgs {
     /// Non-wear rule: troiano or choi.
     #[arg(long, default_value = "troiano", value_parser = parse_from_str::<vestib::study::epochs::NonWearRule>)]
     pub nonwear: vestib::study::epochs::NonWearRule,
+    /// The counts the non-wear rule looks at: axis1 (ActiLife's default, for Troiano and
+    /// Choi alike) or vm (the vector magnitude, ActiLife's Choi option).
+    #[arg(long, default_value = "axis1", value_parser = parse_from_str::<vestib::study::epochs::NonWearAxis>)]
+    pub nonwear_axis: vestib::study::epochs::NonWearAxis,
     /// Hours of wear for a valid day (thesis 8; NHANES 10).
     #[arg(long, default_value_t = 8.0)]
     pub min_wear_h: f64,
@@ -303,6 +307,7 @@ impl EpochsArgs {
             files: self.files.clone(),
             params: vestib::study::epochs::StudyParams {
                 nonwear: self.nonwear,
+                nonwear_axis: self.nonwear_axis,
                 cutpoints,
                 min_wear_h: self.min_wear_h,
                 min_days: self.min_days,

@@ -4,7 +4,7 @@
 use super::{progress, CmdResult};
 use rayon::prelude::*;
 use std::path::PathBuf;
-use vestib::output::epochs::{plot_week, write_minutes_csv, write_rows_csv};
+use vestib::output::epochs::{plot_week, write_minutes_csv, write_rows_csv, write_settings_json};
 use vestib::study::epochs::{analyse_file, Day, FileResult, Participant, StudyParams};
 
 /// What `vestib epochs` was asked.
@@ -53,6 +53,7 @@ pub fn run(a: &Epochs) -> CmdResult {
     }
     write_rows_csv(&a.out_dir.join("days.csv"), &days).map_err(|e| e.to_string())?;
     write_rows_csv(&a.out_dir.join("participants.csv"), &people).map_err(|e| e.to_string())?;
+    write_settings_json(&a.out_dir.join("settings.json"), &a.params).map_err(|e| e.to_string())?;
     report(a, &people, days.len(), failed);
     if failed > 0 && people.is_empty() {
         return Err("no file could be read".into());
@@ -79,17 +80,18 @@ fn report(a: &Epochs, people: &[Participant], days: usize, failed: usize) {
     let p = &a.params;
     let valid = people.iter().filter(|p| p.valid).count();
     println!(
-        "{} participants ({} valid: >= {} days with >= {} h of wear, non-wear by {:?}), {} days; {} files failed",
+        "{} participants ({} valid: >= {} days with >= {} h of wear, non-wear by {} on {}), {} days; {} files failed",
         people.len(),
         valid,
         p.min_days,
         p.min_wear_h,
         p.nonwear,
+        p.nonwear_axis,
         days,
         failed
     );
     println!(
-        "wrote {}/days.csv and participants.csv",
+        "wrote {}/days.csv, participants.csv and settings.json",
         a.out_dir.display()
     );
 }

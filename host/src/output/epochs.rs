@@ -4,10 +4,35 @@
 use super::plot::{self, Panel, Series};
 use super::OutputError;
 use crate::clock::format_clock;
-use crate::study::epochs::Minute;
+use crate::study::epochs::{Minute, StudyParams};
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
+
+/// The settings the tables were made with (`settings.json` beside them): the non-wear
+/// rule and the counts it looked at, the cut points, validity and time zone.
+pub fn settings_json(p: &StudyParams) -> serde_json::Value {
+    serde_json::json!({
+        "vestib_version": env!("CARGO_PKG_VERSION"),
+        "nonwear_rule": p.nonwear.name(),
+        "nonwear_axis": p.nonwear_axis.name(),
+        "cutpoints_counts_per_min": {
+            "light": p.cutpoints.light_min,
+            "moderate": p.cutpoints.moderate_min,
+            "vigorous": p.cutpoints.vigorous_min,
+        },
+        "min_wear_h": p.min_wear_h,
+        "min_days": p.min_days,
+        "timezone": p.timezone.map(|z| z.name().to_string()),
+        "filled_as_nonwear": p.filled_as_nonwear,
+    })
+}
+
+/// [`settings_json`] written to `path`.
+pub fn write_settings_json(path: &Path, p: &StudyParams) -> Result<(), OutputError> {
+    let text = serde_json::to_string_pretty(&settings_json(p)).unwrap_or_default();
+    std::fs::write(path, text + "\n").map_err(OutputError::write(path))
+}
 
 /// Rows as CSV with a header from their field names (`days.csv`, `participants.csv`).
 pub fn write_rows_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {

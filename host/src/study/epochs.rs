@@ -26,19 +26,33 @@ use vestib_firmware::epochs::{
 /// Which non-wear rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NonWearRule {
-    /// Troiano et al. 2008 / NCI: >= 60 min of zeros on axis 1, 2 min spikes <= 100.
+    /// Troiano et al. 2008 / NCI: >= 60 min of zeros, 2 min spikes <= 100.
     Troiano,
-    /// Choi et al. 2011: >= 90 min of zeros on the vector magnitude, 2 min spikes with
-    /// 30 min zero windows.
+    /// Choi et al. 2011: >= 90 min of zeros, 2 min spikes with 30 min zero windows.
     Choi,
 }
 
 crate::named!(NonWearRule, "non-wear rule", { Troiano => "troiano", Choi => "choi" });
 
+/// Which counts a non-wear rule looks at.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NonWearAxis {
+    /// Axis 1 (ActiLife's default for both Troiano and "Choi Default").
+    #[default]
+    Axis1,
+    /// The vector magnitude of the three axes (ActiLife's Choi "use vector magnitude").
+    Vm,
+}
+
+crate::named!(NonWearAxis, "non-wear axis", { Axis1 => "axis1", Vm => "vm" });
+
 /// Settings of the study pipeline.
 #[derive(Clone, Debug)]
 pub struct StudyParams {
+    /// The non-wear rule.
     pub nonwear: NonWearRule,
+    /// The counts the rule looks at (axis 1 by default, as ActiLife).
+    pub nonwear_axis: NonWearAxis,
     pub cutpoints: CutPoints,
     /// A day is valid with at least this many hours of wear. Thesis 8, NHANES 10.
     pub min_wear_h: f64,
@@ -150,9 +164,9 @@ pub fn minutes(rec: &EpochRecording, p: &StudyParams) -> Result<Vec<Minute>, Agg
     // Non-wear on the rule's signal.
     let signal: Vec<u32> = mins
         .iter()
-        .map(|(_, m)| match p.nonwear {
-            NonWearRule::Troiano => m.epoch.counts[0],
-            NonWearRule::Choi => m.epoch.vector_magnitude().round() as u32,
+        .map(|(_, m)| match p.nonwear_axis {
+            NonWearAxis::Axis1 => m.epoch.counts[0],
+            NonWearAxis::Vm => m.epoch.vector_magnitude().round() as u32,
         })
         .collect();
     let mut detector: Box<dyn NonWearDetector> = match p.nonwear {
@@ -468,6 +482,7 @@ mod tests {
     fn params(tz: Option<&str>) -> StudyParams {
         StudyParams {
             nonwear: NonWearRule::Troiano,
+            nonwear_axis: NonWearAxis::Axis1,
             cutpoints: CutPoints::default(),
             min_wear_h: 8.0,
             min_days: 5,
