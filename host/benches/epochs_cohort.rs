@@ -56,6 +56,7 @@ fn week(seed: u64) -> EpochRecording {
 fn main() {
     let p = StudyParams {
         nonwear: NonWearRule::Troiano,
+        nonwear_axis: vestib::study::epochs::NonWearAxis::Axis1,
         cutpoints: CutPoints::default(),
         min_wear_h: 8.0,
         min_days: 5,
