@@ -264,13 +264,20 @@ fn frames_with_damage_every_intact_sample_once_in_order() {
     assert!(u(&r, "crc_errors") > 0);
     // A flipped or dropped byte spoils at most two packets (a stray 0x00 splits one),
     // and a lost delimiter joins two records into one bad packet.
+    // Stray text lines between frames are counted as stray, not as bad frames (all
+    // but the few a flipped byte spoiled).
     let stray = u(&e, "stray_lines");
+    let seen_stray = u(&r, "stray");
     assert!(
-        bad >= (damaged as u64 + stray) / 2,
+        stray > 0 && seen_stray <= stray && seen_stray * 10 >= stray * 9,
+        "{seen_stray} of {stray} stray lines"
+    );
+    assert!(
+        bad + seen_stray >= (damaged as u64 + stray) / 2,
         "{bad} bad for {damaged} damaged"
     );
     assert!(
-        bad <= damaged as u64 + stray + u(&e, "bytes_corrupted"),
+        bad <= damaged as u64 + (stray - seen_stray) + u(&e, "bytes_corrupted"),
         "{bad} bad for {damaged} damaged"
     );
     assert!(u(&e, "repeats") > 100);

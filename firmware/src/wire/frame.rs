@@ -193,6 +193,9 @@ pub enum FrameError {
         /// The decoded length, bytes.
         len: usize,
     },
+    /// A line of text (printable ASCII with a letter, at least 4 bytes) between two
+    /// delimiters: a device's boot message or log line, not a damaged frame.
+    Text,
     /// `acc_unit` above 3 or `gyro_unit` above 2.
     UnknownUnit,
 }
@@ -218,6 +221,7 @@ impl fmt::Display for FrameError {
                 "frame is {len} bytes, expected {FRAME_LEN_ACC} (no gyro) or {FRAME_LEN_IMU}"
             ),
             Self::UnknownUnit => write!(f, "unknown acc_unit or gyro_unit code"),
+            Self::Text => write!(f, "a line of text, not a frame"),
         }
     }
 }
@@ -329,8 +333,8 @@ pub const fn seq_gap(prev: u32, next: u32) -> u32 {
 }
 
 /// What a [`FrameDecoder`] has seen. Counters wrap. Every non-empty packet (bytes
-/// between two delimiters) adds exactly one to `frames_ok`, `crc_errors`,
-/// `cobs_errors`, `too_long` or `other_errors`.
+/// between two delimiters) adds exactly one to `frames_ok`, `text_lines`,
+/// `crc_errors`, `cobs_errors`, `too_long` or `other_errors`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
     /// Frames decoded.
@@ -343,6 +347,8 @@ pub struct FrameStats {
     pub too_long: u32,
     /// Packets with a bad magic, version, length or unit.
     pub other_errors: u32,
+    /// Packets that were a line of text ([`FrameError::Text`]): not counted as errors.
+    pub text_lines: u32,
     /// Bytes pushed, delimiters included.
     pub bytes: u64,
 }
@@ -356,9 +362,11 @@ impl FrameStats {
             .wrapping_add(self.other_errors)
     }
 
-    /// All non-empty packets: good frames plus errors.
+    /// All non-empty packets: good frames, text lines and errors.
     pub const fn packets(&self) -> u32 {
-        self.frames_ok.wrapping_add(self.errors())
+        self.frames_ok
+            .wrapping_add(self.text_lines)
+            .wrapping_add(self.errors())
     }
 }
 
@@ -394,6 +402,10 @@ pub struct FrameDecoder {
     buf: heapless::Vec<u8, MAX_PACKET_LEN>,
     /// The current packet overflowed `buf`; drop bytes up to the next delimiter.
     overflow: bool,
+    /// Every byte of the current packet so far is printable ASCII or white space.
+    text: bool,
+    /// The current packet has an ASCII letter.
+    letter: bool,
     stats: FrameStats,
 }
 
@@ -408,12 +420,15 @@ impl FrameDecoder {
         Self {
             buf: heapless::Vec::new(),
             overflow: false,
+            text: true,
+            letter: false,
             stats: FrameStats {
                 frames_ok: 0,
                 crc_errors: 0,
                 cobs_errors: 0,
                 too_long: 0,
                 other_errors: 0,
+                text_lines: 0,
                 bytes: 0,
             },
         }
@@ -426,13 +441,20 @@ impl FrameDecoder {
     pub fn push(&mut self, byte: u8) -> Option<Result<SampleFrame, FrameError>> {
         self.stats.bytes = self.stats.bytes.wrapping_add(1);
         if byte != cobs::DELIMITER {
+            self.text &= matches!(byte, 0x20..=0x7e | b'\t' | b'\r' | b'\n');
+            self.letter |= byte.is_ascii_alphabetic();
             if !self.overflow && self.buf.push(byte).is_err() {
                 self.overflow = true;
                 self.buf.clear();
             }
             return None;
         }
-        let result = if self.overflow {
+        let is_text = self.text && self.letter && (self.overflow || self.buf.len() >= 4);
+        self.text = true;
+        self.letter = false;
+        let result = if is_text {
+            Err(FrameError::Text)
+        } else if self.overflow {
             Err(FrameError::TooLong)
         } else if self.buf.is_empty() {
             return None;
@@ -450,6 +472,7 @@ impl FrameDecoder {
             Err(FrameError::BadCrc { .. }) => &mut s.crc_errors,
             Err(FrameError::BadCobs) => &mut s.cobs_errors,
             Err(FrameError::TooLong) => &mut s.too_long,
+            Err(FrameError::Text) => &mut s.text_lines,
             Err(_) => &mut s.other_errors,
         };
         *counter = counter.wrapping_add(1);
@@ -460,6 +483,8 @@ impl FrameDecoder {
     pub fn reset(&mut self) {
         self.buf.clear();
         self.overflow = false;
+        self.text = true;
+        self.letter = false;
     }
 
     /// Bytes of the current, not yet delimited packet that are held (0 while an
@@ -737,8 +762,9 @@ mod tests {
 
     #[test]
     fn too_long_is_reported_once_and_the_next_frame_decodes() {
+        // Binary junk (0xC2 is not ASCII, so none of it is a text line).
         let f = frame(2, true);
-        let mut bytes = std::vec![0x42u8; 1000];
+        let mut bytes = std::vec![0xC2u8; 1000];
         bytes.push(0);
         bytes.extend(wire(&f));
         let mut d = FrameDecoder::new();
@@ -747,13 +773,36 @@ mod tests {
         assert_eq!(got[0], (1000, Err(FrameError::TooLong)));
         assert!(got[1].1.as_ref().unwrap().bit_eq(&f));
         assert_eq!(d.stats().too_long, 1);
-        // Exactly at capacity is still a packet (not valid COBS: 0x42 runs past its end).
-        let mut bytes = std::vec![0x42u8; MAX_PACKET_LEN];
+        // Exactly at capacity is still a packet (not valid COBS: 0xC2 runs past its end).
+        let mut bytes = std::vec![0xC2u8; MAX_PACKET_LEN];
         bytes.push(0);
         assert_eq!(results(&bytes).0, std::vec![Err(FrameError::BadCobs)]);
-        let mut bytes = std::vec![0x42u8; MAX_PACKET_LEN + 1];
+        let mut bytes = std::vec![0xC2u8; MAX_PACKET_LEN + 1];
         bytes.push(0);
         assert_eq!(results(&bytes).0, std::vec![Err(FrameError::TooLong)]);
+    }
+
+    #[test]
+    fn text_lines_between_delimiters_are_text_not_errors() {
+        let f = frame(3, true);
+        let mut bytes = b"boot: IMU v2.1 ready\r\n".to_vec();
+        bytes.push(0);
+        bytes.extend(wire(&f));
+        bytes.extend_from_slice(
+            b"a much longer log line that runs past the decoder's capacity of 45 bytes\n",
+        );
+        bytes.push(0);
+        let mut d = FrameDecoder::new();
+        let got = feed(&mut d, &bytes);
+        assert_eq!(got.len(), 3);
+        assert_eq!(got[0].1, Err(FrameError::Text));
+        assert!(got[1].1.as_ref().unwrap().bit_eq(&f));
+        assert_eq!(got[2].1, Err(FrameError::Text));
+        let s = d.stats();
+        assert_eq!(
+            (s.text_lines, s.errors(), s.frames_ok, s.packets()),
+            (2, 0, 1, 3)
+        );
     }
 
     #[test]

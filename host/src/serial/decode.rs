@@ -126,7 +126,7 @@ impl StreamDecoder {
                     samples: s.frames_ok as u64,
                     corrupted: (s.crc_errors + s.cobs_errors + s.other_errors) as u64,
                     crc_errors: s.crc_errors as u64,
-                    stray: 0,
+                    stray: s.text_lines as u64,
                     headers: 0,
                     too_long: s.too_long as u64,
                 }
