@@ -550,3 +550,34 @@ fn dhi_command_scores_and_reports_bad_answers() {
     let e = fails(p, &["dhi", "dhi.csv", "--bands", "low:0-10,high:12-100"]);
     assert!(e.contains("11"), "{e}");
 }
+
+/// `stats describe` without `--x` describes every numeric column (as SPSS's
+/// Descriptives on all scale variables); the other tests still need `--x`.
+#[test]
+fn stats_describe_without_columns_takes_every_numeric_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("d.csv");
+    std::fs::write(
+        &f,
+        "id,age,group,bmi\nP1,30,a,22.5\nP2,40,b,NA\nP3,50,a,27.5\n",
+    )
+    .unwrap();
+    let fs = f.to_str().unwrap();
+    let out = ok(dir.path(), &["stats", "describe", fs, "--json"]);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let vars = v["variables"].as_array().unwrap();
+    let names: Vec<&str> = vars.iter().filter_map(|c| c["name"].as_str()).collect();
+    assert_eq!(names, ["age", "bmi"], "{out}");
+    assert_eq!(
+        vars[0]["descriptives"]["mean"].as_f64(),
+        Some(40.0),
+        "{out}"
+    );
+    assert_eq!(vars[1]["descriptives"]["n"].as_u64(), Some(2), "{out}");
+    let e = fails(dir.path(), &["stats", "spearman", fs, "--y", "age"]);
+    assert!(e.contains("--x"), "{e}");
+    let text = dir.path().join("t.csv");
+    std::fs::write(&text, "id,group\nP1,a\nP2,b\n").unwrap();
+    let e = fails(dir.path(), &["stats", "describe", text.to_str().unwrap()]);
+    assert!(e.contains("no column holds numbers"), "{e}");
+}

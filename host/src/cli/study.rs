@@ -27,8 +27,9 @@ pub struct StatsArgs {
     /// The data: a CSV file with a header line (comma, semicolon or tab).
     pub file: PathBuf,
     /// Column(s): predictors (logit), variables to correlate with --y (spearman), rows
-    /// of the crosstab (chi2), variables to describe (describe). Comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
+    /// of the crosstab (chi2), variables to describe (describe; default every numeric
+    /// column). Comma-separated.
+    #[arg(long, value_delimiter = ',')]
     pub x: Vec<String>,
     /// Column: outcome (logit), the other variable (spearman), columns of the crosstab
     /// (chi2). Not used by describe.
@@ -247,6 +248,11 @@ impl StatsArgs {
                 .clone()
                 .ok_or_else(|| format!("vestib stats {name}: --y column is required"))
         };
+        if self.x.is_empty() && self.test != StatsTest::Describe {
+            return Err(format!(
+                "vestib stats {name}: --x column(s) are required, e.g. --x age,bmi"
+            ));
+        }
         let test = match self.test {
             StatsTest::Describe => Test::Describe,
             StatsTest::Spearman => Test::Spearman {

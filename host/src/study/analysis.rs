@@ -11,6 +11,12 @@ pub enum AnalysisError {
     /// A column is missing or holds what the analysis cannot use.
     #[error(transparent)]
     Table(#[from] TableError),
+    /// `describe` without columns found no numeric one.
+    #[error("{}: no column holds numbers; name the columns to describe with --x", path.display())]
+    NoNumericColumn {
+        /// The table.
+        path: std::path::PathBuf,
+    },
     /// The statistics refused the data; `what` names the variables.
     #[error("{what}: {source}")]
     Stats {
@@ -48,8 +54,24 @@ pub enum ColumnSummary {
     },
 }
 
-/// Descriptives of the numeric columns, frequencies of the others.
+/// Descriptives of the numeric columns, frequencies of the others; with no `names`,
+/// every column that holds numbers (and only numbers or missing cells).
 pub fn describe_columns(t: &Table, names: &[String]) -> Result<Vec<ColumnSummary>, AnalysisError> {
+    let all_numeric: Vec<String>;
+    let names = if names.is_empty() {
+        all_numeric = (0..t.headers.len())
+            .filter(|&c| t.numeric_at(c).is_ok_and(|v| v.iter().any(|x| !x.is_nan())))
+            .map(|c| t.headers[c].clone())
+            .collect();
+        if all_numeric.is_empty() {
+            return Err(AnalysisError::NoNumericColumn {
+                path: t.path.clone(),
+            });
+        }
+        &all_numeric[..]
+    } else {
+        names
+    };
     names
         .iter()
         .map(|name| {
