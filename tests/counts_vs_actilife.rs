@@ -249,3 +249,28 @@ Current Battery Voltage: 4.19     Mode = 12\r\n---------------------------------
         "{e}"
     );
 }
+
+/// A file given to the wrong command says what it is and which command reads it.
+#[test]
+fn activity_files_given_to_the_wrong_command_name_the_right_one() {
+    let test = "activity_files_given_to_the_wrong_command_name_the_right_one";
+    let (Some(gt3x), Some(agd)) = (
+        shared_data("actigraph/example.gt3x", test),
+        shared_data("actigraph/example5sec.agd", test),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for (cmd, file, what, right) in [
+        ("motion", &gt3x, ".gt3x", "vestib counts"),
+        ("replay", &gt3x, ".gt3x", "vestib counts"),
+        ("motion", &agd, ".agd", "vestib epochs"),
+        ("counts", &agd, "epoch", "vestib epochs"),
+    ] {
+        let o = run_vestib(dir.path(), &[cmd, file.to_str().unwrap()]);
+        assert!(!o.status.success(), "{cmd} {file:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(what) && e.contains(right), "{cmd}: {e}");
+        assert!(!e.contains("UTF-8"), "{cmd}: {e}");
+    }
+}

@@ -260,6 +260,35 @@ pub fn read_samples(path: &Path, opts: &ReadOptions) -> Result<Recording, ReadEr
     Ok(rec)
 }
 
+/// What an activity monitor's file is, from its first bytes, and the command that reads
+/// it: a `.gt3x` (a zip), an `.agd` (SQLite), an Axivity `.cwa` (`MD` blocks), an
+/// ActiLife epoch or RAW CSV export.
+fn activity_file(bytes: &[u8]) -> Option<(&'static str, &'static str)> {
+    if bytes.starts_with(b"PK\x03\x04") {
+        return Some(("a zip archive (an ActiGraph .gt3x raw file?)", "counts"));
+    }
+    if bytes.starts_with(b"SQLite format 3\0") {
+        return Some((
+            "an SQLite database (an ActiLife .agd epoch file?)",
+            "epochs",
+        ));
+    }
+    if bytes.starts_with(b"MD") && bytes.len() >= 512 && bytes.get(2..4) == Some(&[0xFC, 0x03]) {
+        return Some(("an Axivity .cwa raw file", "counts"));
+    }
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+    if crate::study::devices::actilife_raw::is_raw_export(&head) {
+        return Some((
+            "an ActiLife RAW CSV export (activity-monitor acceleration)",
+            "counts",
+        ));
+    }
+    if crate::study::devices::actilife_raw::is_actilife_export(&head) {
+        return Some(("an ActiLife epoch CSV export (activity counts)", "epochs"));
+    }
+    None
+}
+
 /// Reads a recording of any supported layout: `.wav` -> [`read_wav`]; a text file whose
 /// first line is the vestib format tag -> [`read_vestib_csv`]; any other text ->
 /// [`read_delimited`].
@@ -275,6 +304,13 @@ pub fn read_recording(path: &Path, opts: &ReadOptions) -> Result<Recording, Read
         ReadError::new(path, format!("cannot read the file: {e}"))
             .hint("check the path and that you may read it")
     })?;
+    if let Some((what, command)) = activity_file(&bytes) {
+        return Err(
+            ReadError::new(path, format!("this is {what}, not a head-motion recording")).hint(
+                format!("read it with `vestib {command} {}`", path.display()),
+            ),
+        );
+    }
     let text = String::from_utf8(bytes).map_err(|e| {
         let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         let line = upto.iter().filter(|b| **b == b'\n').count() + 1;

@@ -135,6 +135,11 @@ pub fn read_raw(
     let (mut raw, default_order) = match ext.as_str() {
         "cwa" => (read_cwa(path)?, AxisOrder::XYZ),
         "gt3x" => (read_gt3x(path)?, AxisOrder::ACTILIFE),
+        "agd" => {
+            return Err(CountsError::EpochExport {
+                path: path.to_path_buf(),
+            })
+        }
         _ => match actilife_export(path) {
             Some(ActiLifeExport::Raw) => (read_actilife_raw(path, read)?, AxisOrder::ACTILIFE),
             Some(ActiLifeExport::Epochs) => {
