@@ -468,3 +468,120 @@ fn bundled_recordings_reproduce_and_replay_against_truth() {
     println!("replay of the calibrated noisy recording through the CLI: {err:.3} deg RMS");
     assert!(err < 1.5, "{err}");
 }
+
+/// An Xsens MT Manager text export as found: `//` preamble stating the sample rate,
+/// tab-separated rows that end with a tab, Acc_* in m/s^2 and Gyr_* in rad/s without
+/// units in their names. The rate comes from the preamble; the two unknown units are
+/// one error listing both flags; with them (columns named as written) it runs, and a
+/// wrong unit names the right one.
+#[test]
+fn xsens_export_with_trailing_tabs_and_a_stated_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from(
+        "// General information:\n//  MT Manager version: 4.8.0\n// Device settings:\n\
+         //  Sample rate: 100.0Hz\n//  Filter Profile: human (46.1)\n\
+         PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\t\n",
+    );
+    for i in 0..1000 {
+        let t = i as f64 / 100.0;
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let (th, w) = match t {
+            t if t < 4.0 => (0.0, 0.0),
+            t if t < 6.0 => (quarter * (t - 4.0) / 2.0, quarter / 2.0),
+            _ => (quarter, 0.0),
+        };
+        let g = 9.80665;
+        text += &format!(
+            "{i}\t{}\t{}\t0\t{}\t0\t{w}\t0\t\n",
+            10_000 * i,
+            g * th.sin(),
+            g * th.cos()
+        );
+    }
+    let f = write(dir.path(), "xsens.txt", &text);
+    let o = run_vestib(dir.path(), &["motion", &f, "--out", "a.csv"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("2 things cannot be resolved")
+            && e.contains("--acc-unit")
+            && e.contains("--gyro-unit"),
+        "{e}"
+    );
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "motion",
+            &f,
+            "--acc",
+            "Acc_X,Acc_Y,Acc_Z",
+            "--gyro",
+            "Gyr_X,Gyr_Y,Gyr_Z",
+            "--acc-unit",
+            "m/s2",
+            "--gyro-unit",
+            "rad/s",
+            "--json",
+            "--out",
+            "b.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["rate_hz"].as_f64(), Some(100.0), "{j}");
+    assert_eq!(j["samples"].as_u64(), Some(1000), "{j}");
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "motion",
+            &f,
+            "--acc-unit",
+            "g",
+            "--gyro-unit",
+            "deg/s",
+            "--out",
+            "c.csv",
+        ],
+    );
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("--acc-unit m/s2") && e.contains("--gyro-unit rad/s"),
+        "{e}"
+    );
+}
+
+/// A time column with repeated stamps: a warning that says `--rate-hz` fixes it; with
+/// `--rate-hz` the samples are timed by their number, and the warning says so.
+#[test]
+fn rate_hz_overrides_a_broken_time_column_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("time_s,ax_g,ay_g,az_g\n");
+    for i in 0..600 {
+        let t = if i % 3 == 0 {
+            12.0 + i as f64 / 100.0
+        } else {
+            12.0
+        };
+        text += &format!("{t},{},0,1\n", 0.3 * (i as f64 / 50.0).sin());
+    }
+    let f = write(dir.path(), "broken.csv", &text);
+    let o = run_vestib(dir.path(), &["motion", &f, "--out", "a.csv"]);
+    assert!(stderr(&o).contains("pass --rate-hz"), "{}", stderr(&o));
+    let o = run_vestib(
+        dir.path(),
+        &["motion", &f, "--rate-hz", "100", "--json", "--out", "b.csv"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("does not increase at 400 steps") && e.contains("--rate-hz (100 Hz)"),
+        "{e}"
+    );
+    let j: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["rate_hz"].as_f64(), Some(100.0), "{j}");
+    assert!(
+        (j["duration_s"].as_f64().unwrap() - 5.99).abs() < 1e-9,
+        "{j}"
+    );
+}

@@ -157,6 +157,12 @@ pub enum MotionError {
         /// Peak angular speed in the declared unit, deg/s.
         peak_deg_s: f64,
     },
+    /// Both the accelerometer and the gyroscope do not fit their declared units.
+    #[error("{}", errors.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
+    UnitMismatches {
+        /// One error per sensor.
+        errors: Vec<MotionError>,
+    },
     /// The estimates do not make a head motion (no samples, times that go back).
     #[error(transparent)]
     Sampled(#[from] vestib_sim::motion::SampledError),

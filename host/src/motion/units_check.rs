@@ -63,14 +63,17 @@ pub fn check_units(
             problems.push(e);
         }
     }
-    for e in problems {
-        if force {
+    if force {
+        for e in problems {
             warnings.push(format!("{e} (kept as declared: --force-unit)"));
-        } else {
-            return Err(e);
         }
+        return Ok(warnings);
     }
-    Ok(warnings)
+    match problems.len() {
+        0 => Ok(warnings),
+        1 => Err(problems.remove(0)),
+        _ => Err(MotionError::UnitMismatches { errors: problems }),
+    }
 }
 
 /// Windows of `WINDOW_S` over the calibrated accelerometer.

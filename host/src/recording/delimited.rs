@@ -20,6 +20,7 @@
 //! 6. **Units** from the header (`Accelerometer X (g)`, `acc_x_g`, `t_ms`, ...), the
 //!    options overriding them.
 
+use super::TimingIssue;
 use super::{
     check_timing, median_step_s, ReadError, Recording, RecordingMeta, SkippedRecord, TimeUnit,
 };
@@ -916,42 +917,78 @@ impl Context<'_, '_> {
         found.map(|(_, u)| u).ok_or_else(|| self.err("no columns"))
     }
 
-    /// The units of the columns in use: `opts`, else the header.
+    /// The units of the columns in use: `opts`, else the header. When more than one
+    /// cannot be resolved, one error lists them all with the flag that fixes each.
     fn units(
         &self,
         cols: &Columns,
         opts: &DelimitedOptions,
     ) -> Result<(AccUnit, Option<GyroUnit>, Option<TimeUnit>), ReadError> {
         let acc_unit = match opts.acc_unit {
-            Some(u) => u,
+            Some(u) => Ok(u),
             None => self.unit_of(
                 &cols.acc,
                 ACC,
                 AccUnit::parse,
                 &format!("--acc-unit {}", AccUnit::CHOICES),
-            )?,
+            ),
         };
         let gyro_unit = match (cols.gyro, opts.gyro_unit) {
-            (None, _) => None,
-            (Some(_), Some(u)) => Some(u),
-            (Some(g), None) => Some(self.unit_of(
-                &g,
-                GYRO,
-                GyroUnit::parse,
-                &format!("--gyro-unit {}", GyroUnit::CHOICES),
-            )?),
+            (None, _) => Ok(None),
+            (Some(_), Some(u)) => Ok(Some(u)),
+            (Some(g), None) => self
+                .unit_of(
+                    &g,
+                    GYRO,
+                    GyroUnit::parse,
+                    &format!("--gyro-unit {}", GyroUnit::CHOICES),
+                )
+                .map(Some),
         };
         let time_unit = match (cols.time, opts.time_unit) {
-            (None, _) => None,
-            (Some(_), Some(u)) => Some(u),
-            (Some(t), None) => Some(self.unit_of(
-                &[t],
-                TIME,
-                TimeUnit::parse,
-                &format!("--time-unit {}", TimeUnit::CHOICES),
-            )?),
+            (None, _) => Ok(None),
+            (Some(_), Some(u)) => Ok(Some(u)),
+            (Some(t), None) => self
+                .unit_of(
+                    &[t],
+                    TIME,
+                    TimeUnit::parse,
+                    &format!("--time-unit {}", TimeUnit::CHOICES),
+                )
+                .map(Some),
         };
-        Ok((acc_unit, gyro_unit, time_unit))
+        match (acc_unit, gyro_unit, time_unit) {
+            (Ok(a), Ok(g), Ok(t)) => Ok((a, g, t)),
+            (a, g, t) => {
+                let errors: Vec<ReadError> =
+                    [a.err(), g.err(), t.err()].into_iter().flatten().collect();
+                Err(self.all_of(errors))
+            }
+        }
+    }
+
+    /// One error for several: each problem on its own line with its fix.
+    fn all_of(&self, mut errors: Vec<ReadError>) -> ReadError {
+        if errors.len() == 1 {
+            return errors.remove(0);
+        }
+        let mut message = format!("{} things cannot be resolved:", errors.len());
+        for e in &errors {
+            let at = e
+                .column
+                .map(|c| format!("column {c}: "))
+                .unwrap_or_default();
+            message += &format!("\n  - {at}{}", e.message);
+            if let Some(h) = &e.hint {
+                message += &format!(" ({h})");
+            }
+        }
+        let hints: Vec<&str> = errors.iter().filter_map(|e| e.hint.as_deref()).collect();
+        let mut out = self.err(message);
+        if !hints.is_empty() {
+            out = out.hint(hints.join("; "));
+        }
+        out
     }
 
     /// `source_columns` metadata: which columns were read, e.g.
@@ -1006,6 +1043,16 @@ pub fn read_delimited(
     }
     check_rate_option(path, opts)?;
     let layout = detect_layout(path, text, opts)?;
+    // A rate the preamble states (`// Sample rate: 50.0Hz`, `Sample Rate: 100 Hz`,
+    // ActiLife's `at 30 Hz`) when the user gives none.
+    let data_line = layout
+        .header
+        .as_ref()
+        .map_or(layout.first_row.number, |h| h.line);
+    let given_rate_hz = opts.rate_hz;
+    let mut stated = opts.clone();
+    stated.rate_hz = opts.rate_hz.or_else(|| preamble_rate_hz(text, data_line));
+    let opts = &stated;
     let infos = match &layout.header {
         Some(h) => h.names.iter().map(|n| name_info(n)).collect(),
         None => Vec::new(),
@@ -1025,7 +1072,23 @@ pub fn read_delimited(
             (0..rows.acc.len()).map(|i| i as f64 / rate).collect()
         }
     };
-    let timing = check_timing(&t_s, Some(&rows.lines));
+    let mut timing = check_timing(&t_s, Some(&rows.lines));
+    // A broken time column (repeated or constant stamps) gives way to the user's rate.
+    let broken = timing
+        .iter()
+        .filter(|i| matches!(i, TimingIssue::NonMonotonic { .. }))
+        .count();
+    let t_s = match (cols.time, given_rate_hz) {
+        (Some(_), Some(rate)) if broken > 0 => {
+            let t: Vec<f64> = (0..t_s.len()).map(|i| i as f64 / rate).collect();
+            timing = vec![TimingIssue::Replaced {
+                broken,
+                rate_hz: rate,
+            }];
+            t
+        }
+        _ => t_s,
+    };
     let rate_hz = opts
         .rate_hz
         .or_else(|| median_step_s(&t_s).map(|h| 1.0 / h));
@@ -1045,6 +1108,26 @@ pub fn read_delimited(
         timing,
         skipped: rows.skipped,
     })
+}
+
+/// The sample rate stated in the lines before line `before` (1-based): a line that
+/// names a rate (`Sample rate: 100.0Hz`, `Update Rate: 60 Hz`) or says `at N Hz`, Hz.
+pub(super) fn preamble_rate_hz(text: &str, before: usize) -> Option<f64> {
+    text.lines()
+        .take(before.saturating_sub(1))
+        .find_map(|line| {
+            let l = line.to_ascii_lowercase();
+            let hz = l.find("hz")?;
+            let head = l[..hz].trim_end();
+            let start = head
+                .rfind(|c: char| !(c.is_ascii_digit() || c == '.'))
+                .map_or(0, |i| i + 1);
+            let number: f64 = head[start..].parse().ok()?;
+            let before_number = head[..start].trim_end();
+            let names_rate =
+                l.contains("rate") || before_number.ends_with(" at") || before_number == "at";
+            (names_rate && number.is_finite() && number > 0.0).then_some(number)
+        })
 }
 
 /// The parsed data block.
@@ -1190,7 +1273,6 @@ fn field_count_error(ctx: &Context, line: &Line, found: usize) -> ReadError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::recording::TimingIssue;
 
     fn path() -> &'static Path {
         Path::new("test.csv")
@@ -1202,6 +1284,21 @@ mod tests {
 
     fn three(s: &str) -> Option<[ColumnSpec; 3]> {
         Some(ColumnSpec::parse_three(s).expect("three columns"))
+    }
+
+    #[test]
+    fn preamble_rates_as_devices_state_them() {
+        let rate = |pre: &str| preamble_rate_hz(&format!("{pre}\nt,ax,ay,az\n"), 2);
+        assert_eq!(rate("// Sample rate: 50.0Hz"), Some(50.0));
+        assert_eq!(rate("Sample Rate: 100 Hz"), Some(100.0));
+        assert_eq!(
+            rate("--- ActiLife v6.13.4 date format M/d/yyyy at 30 Hz  Filter Normal"),
+            Some(30.0)
+        );
+        assert_eq!(rate("Low-pass filter 5 Hz"), None);
+        assert_eq!(rate("Sample rate: fast"), None);
+        // Only lines before the header count.
+        assert_eq!(preamble_rate_hz("t,ax,ay,az\n# rate 10 Hz\n", 1), None);
     }
 
     #[test]

@@ -67,6 +67,14 @@ pub enum TimingIssue {
         line: Option<usize>,
         dt_s: f64,
     },
+    /// The time column does not increase at `broken` steps, and `--rate-hz` was given:
+    /// the times are index / rate instead.
+    Replaced {
+        /// Steps where time stood still or went back.
+        broken: usize,
+        /// The rate the times were made from, Hz.
+        rate_hz: f64,
+    },
     /// The step before sample `index` is more than 1.5 times the median step.
     Gap {
         index: usize,
@@ -87,6 +95,11 @@ impl fmt::Display for TimingIssue {
             )
         };
         match self {
+            TimingIssue::Replaced { broken, rate_hz } => write!(
+                f,
+                "the time column does not increase at {broken} steps; times are sample \
+                 number / --rate-hz ({rate_hz} Hz) instead"
+            ),
             TimingIssue::NonMonotonic { index, line, dt_s } => write!(
                 f,
                 "{}: time does not increase (step {dt_s:.6} s)",
@@ -129,6 +142,17 @@ impl Recording {
             out.push(format!(
                 "{src}: {} more timing issues",
                 self.timing.len() - TIMING_ISSUES_SHOWN
+            ));
+        }
+        let broken = self
+            .timing
+            .iter()
+            .filter(|i| matches!(i, TimingIssue::NonMonotonic { .. }))
+            .count();
+        if broken > 0 {
+            out.push(format!(
+                "{src}: the time column does not increase at {broken} steps; if its times \
+                 are broken, pass --rate-hz HZ to time the samples by their number instead"
             ));
         }
         out
