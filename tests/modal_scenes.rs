@@ -59,7 +59,8 @@ fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
     );
     // Fully integrated Q4 locks at nu = 0.49: stiffer, converging slowly from above.
     assert!(full > sri * 1.02, "full Q4 {full} vs SRI {sri}");
-    // modes.json feeds `vestib tone`.
+    // modes.json feeds `vestib tone`: by default its first audible mode (the
+    // cantilever's third, ~20.0 Hz), saying which.
     let o = run_vestib(
         dir.path(),
         &[
@@ -72,7 +73,16 @@ fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
             "t.wav",
         ],
     );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("mode 3 of") && said.contains("the first audible one"), "{said}");
     // The cantilever's first mode (~1.3 Hz) is not audible: a clear refusal.
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "tone", "--from", "out/modes.json", "--mode", "1", "--seconds", "0.5", "--out", "t.wav",
+        ],
+    );
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("outside the audible range"), "{e}");

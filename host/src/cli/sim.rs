@@ -77,7 +77,7 @@ pub struct ToneArgs {
     /// A cupula scene's modes.json (from `vestib simulate`).
     #[arg(long)]
     pub from: Option<PathBuf>,
-    /// Which mode (1-based). Default: the result's target mode.
+    /// Which mode (1-based). Default: the first audible one (the lowest at or above 20 Hz).
     #[arg(long)]
     pub mode: Option<usize>,
     /// Or the frequency itself, Hz.

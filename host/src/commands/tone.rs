@@ -37,7 +37,12 @@ pub fn run(a: &Tone) -> CmdResult {
     let (f, label) = match &a.frequency {
         ToneFrequency::Mode { from, mode } => {
             let (f, k) = frequency_from_result(from, *mode).map_err(|e| e.to_string())?;
-            (f, format!("mode {k} of {}", from.display()))
+            let why = if mode.is_none() {
+                ", the first audible one (>= 20 Hz)"
+            } else {
+                ""
+            };
+            (f, format!("mode {k} of {}{why}", from.display()))
         }
         ToneFrequency::Hz(f) => (*f, "--frequency-hz".to_string()),
     };

@@ -55,6 +55,12 @@ pub enum ModesFileError {
         /// Modes in the file.
         count: usize,
     },
+    /// No mode is audible.
+    #[error("{}: no mode at or above {AUDIBLE_MIN_HZ} Hz; pass --mode N or --frequency-hz", path.display())]
+    NoAudibleMode {
+        /// The modes file.
+        path: PathBuf,
+    },
     /// The mode has no frequency.
     #[error("{}: mode {mode} has no frequency_hz", path.display())]
     NoFrequency {
@@ -65,9 +71,12 @@ pub enum ModesFileError {
     },
 }
 
-/// The frequency of mode `mode` (1-based), or of the file's target mode, in a
-/// `modes.json` that `vestib simulate` of a cupula scene wrote
-/// ([`super::modal::write_modes_json`]): `(Hz, mode)`.
+/// The lowest audible frequency, Hz.
+pub const AUDIBLE_MIN_HZ: f64 = 20.0;
+
+/// The frequency of mode `mode` (1-based), or of the first audible mode (the lowest
+/// mode at or above [`AUDIBLE_MIN_HZ`]), in a `modes.json` that `vestib simulate` of a
+/// cupula scene wrote ([`super::modal::write_modes_json`]): `(Hz, mode)`.
 pub fn frequency_from_result(
     path: &Path,
     mode: Option<usize>,
@@ -85,7 +94,18 @@ pub fn frequency_from_result(
         .ok_or_else(|| ModesFileError::NoModes { path: p() })?;
     let k = match mode {
         Some(k) => k,
-        None => v["target_mode"].as_u64().map(|k| k as usize).unwrap_or(1),
+        None => {
+            let mut audible: Vec<(u64, f64)> = modes
+                .iter()
+                .filter_map(|m| Some((m["mode"].as_u64()?, m["frequency_hz"].as_f64()?)))
+                .filter(|(_, f)| *f >= AUDIBLE_MIN_HZ)
+                .collect();
+            audible.sort_by_key(|(k, _)| *k);
+            let (k, _) = audible
+                .first()
+                .ok_or_else(|| ModesFileError::NoAudibleMode { path: p() })?;
+            *k as usize
+        }
     };
     let entry = modes
         .iter()
