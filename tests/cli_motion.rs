@@ -585,3 +585,48 @@ fn rate_hz_overrides_a_broken_time_column_with_a_warning() {
         "{j}"
     );
 }
+
+/// `replay` of an accelerometer-only recording says that yaw is not observable and
+/// that speeds come from tilt (text and summary.json), and takes `--lowpass-hz` as
+/// `motion` does.
+#[test]
+fn replay_without_a_gyroscope_says_what_it_cannot_see() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = crate::util::recording("flexion-extension.csv");
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "replay",
+            rec.to_str().unwrap(),
+            "--lowpass-hz",
+            "5",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("note: no gyroscope: yaw") && out.contains("change of tilt"),
+        "{out}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r/summary.json")).unwrap())
+            .unwrap();
+    assert!(
+        j["notes"][0].as_str().unwrap().contains("not observable"),
+        "{j}"
+    );
+    // With a gyroscope there is no such note.
+    let imu = crate::util::recording("postures-imu.csv");
+    let o = run_vestib(
+        dir.path(),
+        &["replay", imu.to_str().unwrap(), "--out", "r2"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stdout(&o).contains("not observable"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r2/summary.json")).unwrap())
+            .unwrap();
+    assert!(j.get("notes").is_none(), "{j}");
+}

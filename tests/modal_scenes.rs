@@ -75,12 +75,23 @@ fn cantilever_converges_to_euler_bernoulli_and_methods_agree() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let said = String::from_utf8_lossy(&o.stdout);
-    assert!(said.contains("mode 3 of") && said.contains("the first audible one"), "{said}");
+    assert!(
+        said.contains("mode 3 of") && said.contains("the first audible one"),
+        "{said}"
+    );
     // The cantilever's first mode (~1.3 Hz) is not audible: a clear refusal.
     let o = run_vestib(
         dir.path(),
         &[
-            "tone", "--from", "out/modes.json", "--mode", "1", "--seconds", "0.5", "--out", "t.wav",
+            "tone",
+            "--from",
+            "out/modes.json",
+            "--mode",
+            "1",
+            "--seconds",
+            "0.5",
+            "--out",
+            "t.wav",
         ],
     );
     assert!(!o.status.success());

@@ -29,6 +29,8 @@ pub struct ReplaySettings {
     /// A scene whose canals, cupulae and otoconia to use (its motion is replaced by the
     /// recording); default both labyrinths, lumped cupulae, no otoconia.
     pub scene: Option<PathBuf>,
+    /// Butterworth low-pass of the calibrated accelerometer, -3 dB in Hz.
+    pub lowpass_hz: Option<f32>,
 }
 
 /// Why a replay or a scene could not run.
@@ -86,7 +88,7 @@ pub struct Replay {
 
 /// Replays `rec` through the head-motion pipeline and the canal simulator.
 pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError> {
-    let (motion, run) = motion::sampled_motion(rec, s.method, &s.calibration, None)?;
+    let (motion, run) = motion::sampled_motion(rec, s.method, &s.calibration, s.lowpass_hz)?;
     let (setup, threshold, title) = match &s.scene {
         Some(p) => {
             let scene = Scene::from_file(p)?;
@@ -104,7 +106,14 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError
         path: rec.source.clone(),
         source,
     })?;
-    let summary = summarize(&out, threshold);
+    let mut summary = summarize(&out, threshold);
+    if !run.has_gyro {
+        summary.notes.push(
+            "no gyroscope: yaw (turning about the vertical) is not observable, and the \
+             angular velocities are estimated from the change of tilt"
+                .to_string(),
+        );
+    }
     Ok(Replay {
         head: motion::summarize(rec, &run),
         motion: run,

@@ -93,6 +93,10 @@ pub struct Summary {
     pub canals: Vec<CanalSummary>,
     /// One summary per otoconium, by id.
     pub otoconia: Vec<OtoconiumSummary>,
+    /// What the reader of the results should know about where the head motion came
+    /// from (e.g. no gyroscope: yaw not observable); not written when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// Summarises a run: peaks per canal, the positional response of the otoconia's share
@@ -184,6 +188,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
         threshold_pl,
         canals,
         otoconia,
+        notes: Vec::new(),
     }
 }
 

@@ -43,6 +43,10 @@ pub struct ReplayArgs {
     pub method: Method,
     #[command(flatten)]
     pub calibration: CalibrationArgs,
+    /// Butterworth low-pass of the calibrated accelerometer before the estimator, -3 dB
+    /// frequency in Hz (as `vestib motion --lowpass-hz`).
+    #[arg(long, value_name = "HZ")]
+    pub lowpass_hz: Option<f32>,
     /// Output folder. Default: <recording stem>-replay in the current directory.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
@@ -164,6 +168,7 @@ impl ReplayArgs {
                 method: self.method,
                 calibration: self.calibration.overrides(&self.input),
                 scene: self.scene.clone(),
+                lowpass_hz: self.lowpass_hz,
             },
             out: self.out.clone(),
             json: self.json,

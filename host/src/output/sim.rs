@@ -276,6 +276,9 @@ pub fn plot_otoconia(
 /// The summary in words.
 pub fn describe(summary: &Summary) -> String {
     let mut s = String::new();
+    for n in &summary.notes {
+        s += &format!("note: {n}\n");
+    }
     s += &format!(
         "simulated {:.1} s in {:.3} s ({:.0}x real time), {} steps of {:.4} s ({})\n",
         summary.duration_s,
