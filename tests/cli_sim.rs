@@ -100,6 +100,25 @@ fn simulate_a_scene_and_bad_scenes() {
         "{}",
         text(&o.stdout)
     );
+    // One verdict line per otoconium, as a clinician would say it, text and JSON.
+    assert!(
+        text(&o.stdout).contains("otoconium 0: repositioned into the right utricle at "),
+        "{}",
+        text(&o.stdout)
+    );
+    let dh = workspace_root().join("sim/scenes/dix-hallpike-right-posterior.toml");
+    let o = run_vestib(
+        dir.path(),
+        &["simulate", dh.to_str().unwrap(), "--out", "dh", "--json"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let j: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
+    let v = j["otoconia"][0]["verdict"].as_str().unwrap();
+    assert!(
+        v.starts_with("still in the right-posterior canal, ")
+            && v.ends_with("mm from the cupula (not cleared)"),
+        "{v}"
+    );
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[scene]\nname = \"x\"\n[labyrinth]\ncanals = [\"both\"]\nspeed = 3\n[motion]\nkind = \"profile\"\n").unwrap();
     let o = run_vestib(dir.path(), &["simulate", bad.to_str().unwrap()]);

@@ -66,6 +66,10 @@ pub struct OtoconiumSummary {
     pub final_location: String,
     /// It ended in the utricle.
     pub repositioned: bool,
+    /// What the maneuver did with it, as a clinician would say it: `repositioned into
+    /// the right utricle at 41.2 s`, `still in the right-posterior canal, 3.10 mm from
+    /// the cupula (not cleared)`, `reached the right-posterior cupula (not cleared)`.
+    pub verdict: String,
     /// Its events, one line each ([`crate::otoconia::Event::describe`]).
     pub events: Vec<String>,
 }
@@ -97,6 +101,38 @@ pub struct Summary {
     /// from (e.g. no gyroscope: yaw not observable); not written when empty.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+}
+
+/// The verdict of an otoconium from where it ended ([`OtoconiumSummary::verdict`]).
+fn verdict(attached: bool, radius_m: f64, last: Option<&Location>, events: &[&Event]) -> String {
+    let entered_utricle = events
+        .iter()
+        .rev()
+        .find(|e| matches!(e.kind, crate::otoconia::EventKind::EnteredUtricle { .. }));
+    match last {
+        Some(Location::Utricle { .. }) => match entered_utricle {
+            Some(e) => format!(
+                "repositioned into the {} at {:.1} s",
+                last.map(Location::describe).unwrap_or_default(),
+                e.t_s
+            ),
+            None => format!(
+                "in the {} (repositioned)",
+                last.map(Location::describe).unwrap_or_default()
+            ),
+        },
+        Some(Location::Canal { canal, .. }) if attached => {
+            format!("attached to the {canal} cupula (cupulolithiasis; not cleared)")
+        }
+        // Resting within a diameter of the cupula: against it.
+        Some(Location::Canal { canal, s_m }) if *s_m <= 2.0 * radius_m => {
+            format!("reached the {canal} cupula (not cleared)")
+        }
+        Some(l @ (Location::Canal { .. } | Location::Crus { .. })) => {
+            format!("still in the {} (not cleared)", l.describe())
+        }
+        None => "no trajectory".to_string(),
+    }
 }
 
 /// Summarises a run: peaks per canal, the positional response of the otoconia's share
@@ -169,6 +205,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
                     .map(Location::describe)
                     .unwrap_or_default(),
                 repositioned: matches!(o.location.last(), Some(Location::Utricle { .. })),
+                verdict: verdict(o.attached, o.params.radius_m, o.location.last(), &events),
                 events: events.iter().map(|e| e.describe()).collect(),
             }
         })

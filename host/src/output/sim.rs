@@ -302,9 +302,9 @@ pub fn describe(summary: &Summary) -> String {
         }
     }
     for o in &summary.otoconia {
+        s += &format!("otoconium {}: {}\n", o.id, o.verdict);
         s += &format!(
-            "otoconium {} ({:.1} um{}): {} -> {}{}\n",
-            o.id,
+            "  ({:.1} um{}): {} -> {}{}\n",
             o.radius_um,
             if o.attached {
                 ", attached to the cupula"
