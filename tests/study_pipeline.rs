@@ -581,3 +581,32 @@ fn stats_describe_without_columns_takes_every_numeric_one() {
     let e = fails(dir.path(), &["stats", "describe", text.to_str().unwrap()]);
     assert!(e.contains("no column holds numbers"), "{e}");
 }
+
+/// `vestib dhi` reports mean and SD (n - 1) of the total and each subscale over the
+/// scored participants, equal to those computed here from its own scores.
+#[test]
+fn dhi_reports_mean_and_sd_per_subscale() {
+    let dir = tempfile::tempdir().unwrap();
+    let dhi = workspace_root().join("recordings/study/dhi.csv");
+    let out = ok(dir.path(), &["dhi", dhi.to_str().unwrap(), "--json"]);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let scores = v["scores"].as_array().unwrap();
+    for (k, name) in ["total", "physical", "functional", "emotional"]
+        .iter()
+        .enumerate()
+    {
+        let xs: Vec<f64> = scores.iter().filter_map(|s| s[*name].as_f64()).collect();
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let got = &v["summary"]["subscales"][k];
+        assert_eq!(got[0], *name);
+        close(got[1]["mean"].as_f64().unwrap(), mean, 1e-12, name);
+        close(got[1]["sd"].as_f64().unwrap(), sd, 1e-12, name);
+    }
+    let text = ok(dir.path(), &["dhi", dhi.to_str().unwrap()]);
+    assert!(
+        text.contains("Std. Deviation") && text.contains("emotional"),
+        "{text}"
+    );
+}

@@ -56,6 +56,33 @@ pub fn run(a: &Dhi) -> CmdResult {
         t.row(vec![label.clone(), count.to_string(), format!("{pct:.1}")]);
     }
     print!("{}", t.render());
+    if summary.scored > 0 {
+        let mut d = TextTable::new(
+            "Descriptive statistics (scored participants)",
+            &[
+                "Score",
+                "N",
+                "Mean",
+                "Std. Deviation",
+                "Median",
+                "Minimum",
+                "Maximum",
+            ],
+        );
+        let sd = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+        for (name, s) in &summary.subscales {
+            d.row(vec![
+                name.clone(),
+                s.n.to_string(),
+                format!("{:.2}", s.mean),
+                sd(s.sd),
+                format!("{:.1}", s.median),
+                format!("{:.0}", s.min),
+                format!("{:.0}", s.max),
+            ]);
+        }
+        print!("{}", d.render());
+    }
     if let Some(out) = &a.out {
         println!("wrote {}", out.display());
     }

@@ -205,6 +205,9 @@ pub struct DhiSummary {
     pub mean_physical: Option<f64>,
     pub mean_functional: Option<f64>,
     pub mean_emotional: Option<f64>,
+    /// Descriptives (n, mean, SD with n - 1, median, min, max) of the total and each
+    /// subscale over the scored participants, as SPSS's Descriptives prints them.
+    pub subscales: Vec<(String, crate::study::stats::Descriptives)>,
 }
 
 /// Summarises `scores`, counting severities by `bands`' labels.
@@ -236,7 +239,25 @@ pub fn summary(scores: &[DhiScore], bands: &SeverityBands) -> DhiSummary {
                 / n_scored as f64
         })
     };
+    let subscales = [
+        (
+            "total",
+            (|s: &DhiScore| s.total) as fn(&DhiScore) -> Option<u32>,
+        ),
+        ("physical", |s| s.physical),
+        ("functional", |s| s.functional),
+        ("emotional", |s| s.emotional),
+    ]
+    .into_iter()
+    .filter_map(|(name, f)| {
+        let v: Vec<f64> = scored.iter().filter_map(|s| f(s).map(f64::from)).collect();
+        crate::study::stats::describe(&v)
+            .ok()
+            .map(|d| (name.to_string(), d))
+    })
+    .collect();
     DhiSummary {
+        subscales,
         n: scores.len(),
         scored: n_scored,
         missing: scores.len() - n_scored,
