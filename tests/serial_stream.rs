@@ -648,3 +648,50 @@ fn bad_ports_and_arguments_are_explained() {
         text(&o.stderr)
     );
 }
+
+/// `vestib stream` checks the first seconds against the declared units before it
+/// records: a unit flag the data do not fit stops it with the unit they fit and leaves
+/// no recording; `--force-unit` streams and records with a warning.
+#[test]
+fn a_stream_whose_data_contradict_its_units_is_not_recorded() {
+    let _guard = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rec = sixty_seconds(d);
+    for force in [false, true] {
+        let emu = Emulator::start(d, &["--recording", rec.to_str().unwrap(), "--rate-x", "0"]);
+        let live = d.join(format!("live-{force}.csv"));
+        let mut args = vec![
+            "stream".to_string(),
+            emu.slave.clone(),
+            "--acc-unit".into(),
+            "m/s2".into(),
+            "--record".into(),
+            live.to_str().unwrap().into(),
+            "--idle-timeout-s".into(),
+            "2".into(),
+            "--json".into(),
+        ];
+        if force {
+            args.push("--force-unit".into());
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run_vestib(d, &args);
+        drop(emu);
+        let e = text(&o.stderr);
+        if force {
+            assert!(o.status.success(), "{e}");
+            assert!(e.contains("warning") && e.contains("--acc-unit g"), "{e}");
+            assert!(std::fs::read_to_string(&live)
+                .unwrap()
+                .contains("--force-unit"));
+        } else {
+            assert!(!o.status.success(), "{e}");
+            assert!(
+                e.contains("first 2 s") && e.contains("the data fit g: pass --acc-unit g"),
+                "{e}"
+            );
+            assert!(!live.exists(), "a contradicting recording was left behind");
+        }
+    }
+}

@@ -34,6 +34,10 @@ pub struct StreamArgs {
     /// deg/s for CSV.
     #[arg(long, value_name = "UNIT", value_parser = parse_gyro_unit)]
     pub gyro_unit: Option<vestib_firmware::GyroUnit>,
+    /// Keep going when the first seconds do not fit the units (at rest 1 g): a warning
+    /// instead of refusing to stream and record.
+    #[arg(long)]
+    pub force_unit: bool,
     #[command(flatten)]
     pub calibration: CalibrationArgs,
     /// Write every intact sample, as it arrives, into this vestib recording (device
@@ -183,6 +187,7 @@ impl StreamArgs {
                 acc_offset: c.acc_offset,
                 acc_sensitivity: c.acc_sensitivity,
                 placement: c.placement.clone(),
+                force_unit: self.force_unit,
                 ..Default::default()
             },
             record: self.record.clone(),

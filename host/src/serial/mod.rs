@@ -128,6 +128,15 @@ pub struct Layout {
 /// message) the flag or the fix.
 #[derive(Debug, thiserror::Error)]
 pub enum SerialError {
+    /// The first seconds of the stream do not fit its declared units: nothing recorded.
+    #[error("the first {seconds} s of the stream: {source}\n  (nothing was recorded)")]
+    Units {
+        /// How much of the stream was checked, s.
+        seconds: f64,
+        /// Which unit the data fit.
+        #[source]
+        source: crate::motion::MotionError,
+    },
     /// Settings that do not fit together; the message names the flag.
     #[error("{0}")]
     Settings(String),

@@ -171,7 +171,13 @@ struct Session<'a> {
     reopened: bool,
     notice: Option<String>,
     fatal: Option<SerialError>,
+    /// The first samples, held until [`UNIT_CHECK_S`] of them show whether the data fit
+    /// the declared units; `None` once checked.
+    pending: Option<Vec<WireSample>>,
 }
+
+/// Seconds of samples checked against the declared units before any is recorded.
+const UNIT_CHECK_S: f64 = 2.0;
 
 fn open(port: &str, baud: u32) -> serialport::Result<Box<dyn SerialPort>> {
     serialport::new(port, baud).timeout(READ_TIMEOUT).open()
@@ -239,7 +245,66 @@ impl<'a> Session<'a> {
             reopened: false,
             notice: None,
             fatal: None,
+            pending: Some(Vec::new()),
         })
+    }
+
+    /// The units of the first samples against their data (at rest 1 g, the gyroscope
+    /// as far as gravity tilts): refuse, or with `--force-unit` warn; then the held
+    /// samples go on to the pipeline and the recording.
+    fn check_pending(&mut self) {
+        let Some(pending) = self.pending.take() else {
+            return;
+        };
+        if let Some(first) = pending.first() {
+            let layout = first.layout();
+            let same: Vec<&WireSample> = pending.iter().filter(|s| s.layout() == layout).collect();
+            let rec = crate::recording::Recording {
+                source: std::path::PathBuf::from(&self.a.port),
+                meta: crate::recording::RecordingMeta {
+                    acc_unit: Some(layout.acc_unit),
+                    gyro_unit: layout.gyro_unit,
+                    ..Default::default()
+                },
+                t_s: same.iter().map(|s| s.t_s).collect(),
+                acc: same.iter().map(|s| s.acc.to_f32().map(f64::from)).collect(),
+                gyro: layout.gyro_unit.map(|_| {
+                    same.iter()
+                        .map(|s| s.gyro.map_or([0.0; 3], |g| g.1.to_f32().map(f64::from)))
+                        .collect()
+                }),
+                ..Default::default()
+            };
+            let checked = super::live::calibration(&self.a.port, layout, &self.flags)
+                .and_then(|cal| crate::motion::checked_units(&rec, &cal, &self.flags));
+            match checked {
+                Ok(warnings) => {
+                    for w in warnings {
+                        if let Some(r) = self.recorder.as_mut() {
+                            r.note(&w);
+                        }
+                        self.say(format!("warning: {w}"));
+                    }
+                }
+                Err(e) => {
+                    // Never leave a recording whose unit header contradicts its data.
+                    if let Some(r) = self.recorder.take() {
+                        let path = r.path().to_path_buf();
+                        drop(r);
+                        let _ = std::fs::remove_file(path);
+                    }
+                    self.fatal = Some(SerialError::Units {
+                        seconds: UNIT_CHECK_S,
+                        source: e,
+                    });
+                    return;
+                }
+            }
+        }
+        let now = Instant::now();
+        for s in pending {
+            self.deliver(s, now);
+        }
     }
 
     /// Bytes from the port.
@@ -295,6 +360,22 @@ impl<'a> Session<'a> {
             self.first = Some((now, s.t_s));
         }
         self.last = Some((now, s.t_s));
+        if let Some(p) = self.pending.as_mut() {
+            let span = p.first().map_or(0.0, |f| s.t_s - f.t_s);
+            p.push(s);
+            if span >= UNIT_CHECK_S || p.len() >= 20_000 {
+                self.check_pending();
+            }
+            return;
+        }
+        self.deliver(s, now);
+    }
+
+    /// A checked sample to the live pipeline and the recording.
+    fn deliver(&mut self, s: WireSample, _now: Instant) {
+        if self.fatal.is_some() {
+            return;
+        }
         if self.head.is_none() {
             match LiveHead::new(&self.a.port, s.layout(), &self.flags, self.scene.take()) {
                 Ok(h) => self.head = Some(h),
@@ -532,6 +613,13 @@ pub fn run(a: &StreamSettings) -> Result<StreamOutcome, SerialError> {
 
 /// Flushes the recording and gathers the outcome.
 fn finish(s: &mut Session, stop: StopReason) -> StreamOutcome {
+    // A stream shorter than the unit check: check what came.
+    s.check_pending();
+    let stop = if s.fatal.is_some() && !matches!(stop, StopReason::Failed) {
+        StopReason::Failed
+    } else {
+        stop
+    };
     s.tick();
     let flushed = match s.recorder.as_mut() {
         Some(r) => r.flush().map_err(|source| SerialError::RecordWrite {
