@@ -9,6 +9,7 @@
 //! layout MIMSunit's `import_actigraph_meta` reads).
 
 use super::{DeviceFileError, Location};
+use crate::table::TableError;
 use std::path::Path;
 
 /// Lines in ActiLife's header.
@@ -177,6 +178,40 @@ pub(super) fn bad(
     expected: &str,
 ) -> DeviceFileError {
     DeviceFileError::new(path, format!("{what} '{value}': expected {expected}")).at(at(line))
+}
+
+/// The table reader's error (wrong number of fields, quoting) as an ActiLife
+/// reader's.
+pub(super) fn table_error(path: &Path, e: TableError) -> DeviceFileError {
+    match e {
+        TableError::FieldCount {
+            line,
+            found,
+            expected,
+            header_line,
+            delimiter,
+            ..
+        } => DeviceFileError::new(
+            path,
+            format!("expected {expected} fields as on line {header_line}, found {found}"),
+        )
+        .at(at(line))
+        .hint(format!(
+            "check for a missing or extra delimiter ({delimiter}) on that line, or a \
+             truncated file"
+        )),
+        TableError::Syntax { line, message, .. } => {
+            let e = DeviceFileError::new(path, format!("cannot read the CSV: {message}"))
+                .hint("check the quoting of that line");
+            match line {
+                Some(l) => e.at(at(l)),
+                None => e,
+            }
+        }
+        other => {
+            DeviceFileError::new(path, "the rows after the header cannot be read").caused_by(other)
+        }
+    }
 }
 
 /// `HH:MM:SS` (or `HH:MM`) to seconds.

@@ -14,10 +14,10 @@
 //! `.gt3x` (REFERENCE.md section 9); `study::counts` maps them the same way for both.
 
 use super::actilife_header::{
-    at, parse_hms_frac, read_header, split_preamble, Header, HEADER_LINES,
+    at, parse_hms_frac, read_header, split_preamble, table_error, Header, HEADER_LINES,
 };
-use super::{DeviceFileError, Location};
-use crate::table::{self, cells, Options, TableError};
+use super::DeviceFileError;
+use crate::table::{self, cells, Options};
 use std::path::Path;
 
 /// A RAW CSV export: acceleration in g, X, Y, Z, and what its header says.
@@ -298,25 +298,6 @@ fn start(header: &Header, times: &[f64], rate_hz: f64, warnings: &mut Vec<String
         }
     }
     header.start_s.or(first)
-}
-
-/// The table reader's error (wrong number of fields, quoting) as this reader's.
-fn table_error(path: &Path, e: TableError) -> DeviceFileError {
-    match e {
-        TableError::FieldCount {
-            line,
-            found,
-            expected,
-            header_line,
-            ..
-        } => DeviceFileError::new(
-            path,
-            format!("expected {expected} fields as on line {header_line}, found {found}"),
-        )
-        .at(Location::Line { entry: None, line })
-        .hint("check for a truncated file or a missing delimiter on that line"),
-        other => DeviceFileError::new(path, "the RAW rows cannot be read").caused_by(other),
-    }
 }
 
 #[cfg(test)]

@@ -10,10 +10,10 @@
 //! for modes 61 and 12 as listed by other readers, Steps comes fourth in mode 61.
 
 use super::actilife_header::{
-    at, bad, parse_hms, read_header, split_preamble, Header, HEADER_LINES,
+    at, bad, parse_hms, read_header, split_preamble, table_error, Header, HEADER_LINES,
 };
 use super::{DeviceFileError, EpochRecording};
-use crate::table::{self, Options, TableError};
+use crate::table::{self, Options};
 use std::path::Path;
 
 /// Reads an ActiLife epoch CSV file into an [`EpochRecording`] (no time zone: the
@@ -252,37 +252,6 @@ fn finish(rec: &mut EpochRecording, layout: &Layout, header_start: Option<f64>) 
                 "first row is at {first}, header Start Date/Time says {h}"
             ));
         }
-    }
-}
-
-/// The table reader's error (wrong number of fields, quoting) as this reader's.
-fn table_error(path: &Path, e: TableError) -> DeviceFileError {
-    match e {
-        TableError::FieldCount {
-            line,
-            found,
-            expected,
-            header_line,
-            delimiter,
-            ..
-        } => DeviceFileError::new(
-            path,
-            format!("expected {expected} fields as on line {header_line}, found {found}"),
-        )
-        .at(at(line))
-        .hint(format!(
-            "check for a missing or extra delimiter ({delimiter}) on that line, or a \
-             truncated file"
-        )),
-        TableError::Syntax { line, message, .. } => {
-            let e = DeviceFileError::new(path, format!("cannot read the CSV: {message}"))
-                .hint("check the quoting of that line");
-            match line {
-                Some(l) => e.at(at(l)),
-                None => e,
-            }
-        }
-        other => DeviceFileError::new(path, "the epoch rows cannot be read").caused_by(other),
     }
 }
 
