@@ -164,3 +164,55 @@ fn nonwear_reads_axis1_by_default_and_the_vector_magnitude_when_asked() {
         assert_eq!(s["nonwear_axis"], "vm");
     }
 }
+
+/// ISO 8601 times (`2024-03-04T10:00:00Z`, with or without a zone) read as the
+/// `YYYY-MM-DD HH:MM:SS` ones do: the same days, minute for minute.
+#[test]
+fn iso_8601_timestamps_read_as_the_plain_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rows = |iso: bool| {
+        let mut text = String::from("timestamp,axis1,axis2,axis3,vm,filled_samples\n");
+        for i in 0..2 * 1440 {
+            let (day, h, m) = (4 + i / 1440, (i % 1440) / 60, i % 60);
+            let c = if (8 * 60..20 * 60).contains(&(i % 1440)) {
+                800
+            } else {
+                0
+            };
+            let t = if iso {
+                format!(
+                    "2024-03-{day:02}T{h:02}:{m:02}:00{}",
+                    if i % 2 == 0 { "Z" } else { "" }
+                )
+            } else {
+                format!("2024-03-{day:02} {h:02}:{m:02}:00")
+            };
+            text += &format!("{t},{c},{c},{c},{:.2},0\n", (3.0 * (c * c) as f64).sqrt());
+        }
+        text
+    };
+    let mut days = Vec::new();
+    for iso in [false, true] {
+        let sub = d.join(format!("iso-{iso}"));
+        std::fs::create_dir_all(&sub).unwrap();
+        let f = sub.join("P1.csv");
+        std::fs::write(&f, rows(iso)).unwrap();
+        let out = sub.join("out");
+        let o = run_vestib(
+            d,
+            &[
+                "epochs",
+                f.to_str().unwrap(),
+                "--out-dir",
+                out.to_str().unwrap(),
+                "--min-days",
+                "1",
+            ],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        days.push(std::fs::read_to_string(out.join("days.csv")).unwrap());
+    }
+    assert_eq!(days[0], days[1]);
+    assert_eq!(days[0].lines().count(), 3, "{}", days[0]);
+}

@@ -25,10 +25,14 @@ pub fn format_clock(t_s: f64) -> String {
     }
 }
 
-/// Device-clock seconds since 1970 of `YYYY-MM-DD HH:MM:SS`.
+/// Device-clock seconds since 1970 of `YYYY-MM-DD HH:MM:SS`, or of any ISO 8601 date
+/// and time ([`parse_iso_clock`]: `2012-06-27T10:54:00Z`, fractions, a zone), whose
+/// wall time is kept.
 pub fn parse_clock(s: &str) -> Option<f64> {
-    let t = NaiveDateTime::parse_from_str(s.trim(), CLOCK_FORMAT).ok()?;
-    Some(t.and_utc().timestamp() as f64)
+    match NaiveDateTime::parse_from_str(s.trim(), CLOCK_FORMAT) {
+        Ok(t) => Some(t.and_utc().timestamp() as f64),
+        Err(_) => parse_iso_clock(s).map(|(t, _zone)| t),
+    }
 }
 
 /// Device-clock seconds since 1970 of an ISO 8601 date and time,
@@ -112,6 +116,11 @@ mod tests {
         assert_eq!(format_clock(f64::NAN), "NaN");
         assert_eq!(parse_clock(" 2023-06-13 08:34:00 "), Some(1_686_645_240.0));
         assert_eq!(parse_clock("2023-06-13"), None);
+        assert_eq!(parse_clock("2023-06-13T08:34:00Z"), Some(1_686_645_240.0));
+        assert_eq!(
+            parse_clock("2023-06-13T08:34:00+01:00"),
+            Some(1_686_645_240.0)
+        );
     }
 
     #[test]

@@ -46,8 +46,12 @@ pub fn read_counts_csv_text(path: &Path, text: &str) -> Result<EpochRecording, D
         let bad = |what: String| {
             DeviceFileError::new(path, what).at(Location::Line { entry: None, line })
         };
-        let t = parse_clock(&row[tc])
-            .ok_or_else(|| bad(format!("`{}` is not a YYYY-MM-DD HH:MM:SS time", &row[tc])))?;
+        let t = parse_clock(&row[tc]).ok_or_else(|| {
+            bad(format!(
+                "`{}` is not a YYYY-MM-DD HH:MM:SS (or ISO 8601) time",
+                &row[tc]
+            ))
+        })?;
         let count = |k: usize| {
             row[k]
                 .parse::<u32>()
