@@ -215,4 +215,23 @@ fn iso_8601_timestamps_read_as_the_plain_ones() {
     }
     assert_eq!(days[0], days[1]);
     assert_eq!(days[0].lines().count(), 3, "{}", days[0]);
+    // The per-participant table says why a participant is not valid.
+    let f = d.join("iso-true/P1.csv");
+    let o = run_vestib(
+        d,
+        &[
+            "epochs",
+            f.to_str().unwrap(),
+            "--out-dir",
+            "o3",
+            "--min-days",
+            "3",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("Participants") && out.contains("2 of 2 days have >= 8 h of wear; needs 3"),
+        "{out}"
+    );
 }

@@ -78,6 +78,38 @@ fn write_per_file(a: &Epochs, r: FileResult) -> Result<(Vec<Day>, Participant), 
 
 fn report(a: &Epochs, people: &[Participant], days: usize, failed: usize) {
     let p = &a.params;
+    let mut t = vestib::output::text_table::TextTable::new(
+        "Participants",
+        &[
+            "Participant",
+            "Days",
+            "Valid days",
+            "Valid",
+            "Why not",
+            "MVPA min/day",
+        ],
+    );
+    let mut sorted: Vec<&Participant> = people.iter().collect();
+    sorted.sort_by(|x, y| x.participant.cmp(&y.participant));
+    for q in sorted {
+        let why = if q.valid {
+            String::new()
+        } else {
+            format!(
+                "{} of {} days have >= {} h of wear; needs {}",
+                q.valid_days, q.days, p.min_wear_h, p.min_days
+            )
+        };
+        t.row(vec![
+            q.participant.clone(),
+            q.days.to_string(),
+            q.valid_days.to_string(),
+            if q.valid { "yes" } else { "no" }.to_string(),
+            why,
+            format!("{:.1}", q.moderate_min_per_day + q.vigorous_min_per_day),
+        ]);
+    }
+    print!("{}", t.render());
     let valid = people.iter().filter(|p| p.valid).count();
     println!(
         "{} participants ({} valid: >= {} days with >= {} h of wear, non-wear by {} on {}), {} days; {} files failed",
