@@ -9,7 +9,7 @@
 //! layout MIMSunit's `import_actigraph_meta` reads).
 
 use super::{DeviceFileError, Location};
-use crate::table::TableError;
+use crate::table::{self, Options, TableError};
 use std::path::Path;
 
 /// Lines in ActiLife's header.
@@ -212,6 +212,32 @@ pub(super) fn table_error(path: &Path, e: TableError) -> DeviceFileError {
             DeviceFileError::new(path, "the rows after the header cannot be read").caused_by(other)
         }
     }
+}
+
+/// The rows after the header: with a column-header line when the first field of the
+/// first line holds a letter and is not a date-time, else numbered columns. `None`
+/// when there are no rows.
+pub(super) fn rows_reader<'t>(
+    path: &'t Path,
+    body: &'t str,
+) -> Result<Option<table::Reader<'t>>, DeviceFileError> {
+    let Some(first) = body.lines().find(|l| !l.trim().is_empty()) else {
+        return Ok(None);
+    };
+    let cell = first.split([',', ';', '\t']).next().unwrap_or("").trim();
+    let named = cell.chars().any(|c| c.is_ascii_alphabetic()) && !looks_like_time(cell);
+    let opts = Options {
+        no_header: !named,
+        ..Options::default()
+    };
+    table::Reader::new(path, body, HEADER_LINES + 1, opts)
+        .map(Some)
+        .map_err(|e| table_error(path, e))
+}
+
+/// A date-time cell (`5/5/2016 00:00:00.000`, `2016-05-05T00:00:00`).
+pub(super) fn looks_like_time(cell: &str) -> bool {
+    cell.contains(':') && cell.chars().next().is_some_and(|c| c.is_ascii_digit())
 }
 
 /// `HH:MM:SS` (or `HH:MM`) to seconds.

@@ -14,10 +14,11 @@
 //! `.gt3x` (REFERENCE.md section 9); `study::counts` maps them the same way for both.
 
 use super::actilife_header::{
-    at, parse_hms_frac, read_header, split_preamble, table_error, Header, HEADER_LINES,
+    at, looks_like_time, parse_hms_frac, read_header, rows_reader, split_preamble, table_error,
+    Header, HEADER_LINES,
 };
 use super::DeviceFileError;
-use crate::table::{self, cells, Options};
+use crate::table::{self, cells};
 use std::path::Path;
 
 /// A RAW CSV export: acceleration in g, X, Y, Z, and what its header says.
@@ -92,8 +93,7 @@ pub fn read_actilife_raw_text(
     };
     let body = &text[body_offset..];
     let mut times = Vec::new();
-    if body.lines().any(|l| !l.trim().is_empty()) {
-        let mut reader = rows_reader(path, body)?;
+    if let Some(mut reader) = rows_reader(path, body)? {
         let layout = columns(path, &reader)?;
         raw.timestamped = layout.time.is_some();
         read_rows(
@@ -116,24 +116,6 @@ pub fn read_actilife_raw_text(
         },
     )?;
     Ok(raw)
-}
-
-/// The rows after the header: with a column-header line when the first field of the
-/// first line holds a letter that is not part of a date, else numbered columns.
-fn rows_reader<'t>(path: &'t Path, body: &'t str) -> Result<table::Reader<'t>, DeviceFileError> {
-    let first = body.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-    let cell = first.split([',', ';', '\t']).next().unwrap_or("").trim();
-    let named = cell.chars().any(|c| c.is_ascii_alphabetic()) && !looks_like_time(cell);
-    let opts = Options {
-        no_header: !named,
-        ..Options::default()
-    };
-    table::Reader::new(path, body, HEADER_LINES + 1, opts).map_err(|e| table_error(path, e))
-}
-
-/// A date-time cell (`5/5/2016 00:00:00.000`, `2016-05-05T00:00:00`).
-fn looks_like_time(cell: &str) -> bool {
-    cell.contains(':') && cell.chars().next().is_some_and(|c| c.is_ascii_digit())
 }
 
 /// Where the timestamp and X, Y, Z are.

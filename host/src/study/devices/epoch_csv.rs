@@ -10,10 +10,10 @@
 //! for modes 61 and 12 as listed by other readers, Steps comes fourth in mode 61.
 
 use super::actilife_header::{
-    at, bad, parse_hms, read_header, split_preamble, table_error, Header, HEADER_LINES,
+    at, bad, parse_hms, read_header, rows_reader, split_preamble, table_error, Header,
 };
 use super::{DeviceFileError, EpochRecording};
-use crate::table::{self, Options};
+use crate::table;
 use std::path::Path;
 
 /// Reads an ActiLife epoch CSV file into an [`EpochRecording`] (no time zone: the
@@ -88,29 +88,6 @@ fn epoch_settings(
         }
     }
     Ok(())
-}
-
-/// The rows after the header: with a column-header line when the first field of the
-/// first line holds a letter, else numbered columns. `None` when there are no rows.
-fn rows_reader<'t>(
-    path: &'t Path,
-    body: &'t str,
-) -> Result<Option<table::Reader<'t>>, DeviceFileError> {
-    let first = body.lines().find(|l| !l.trim().is_empty());
-    let Some(first) = first else {
-        return Ok(None);
-    };
-    let named = first
-        .split([',', ';', '\t'])
-        .next()
-        .is_some_and(|f| f.trim().chars().any(|c| c.is_ascii_alphabetic()));
-    let opts = Options {
-        no_header: !named,
-        ..Options::default()
-    };
-    table::Reader::new(path, body, HEADER_LINES + 1, opts)
-        .map(Some)
-        .map_err(|e| table_error(path, e))
 }
 
 /// Where the date, time, counts and steps are: by name after a column-header line,
