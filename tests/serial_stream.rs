@@ -596,6 +596,156 @@ fn recording_written_live_replays_unchanged() {
     assert!(d.join("replay/summary.json").exists());
 }
 
+/// A stream whose emulator finishes is not a failure: with the default idle timeout
+/// (10 s) `vestib stream` ends with exit 0 and its counters, saying the port went away;
+/// only `--reconnect-timeout-s` passing first is an error.
+#[test]
+fn a_finished_emulator_ends_the_stream_normally() {
+    let _guard = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rec = recording("epley-right.csv");
+    let emu = Emulator::start(d, &["--recording", rec.to_str().unwrap(), "--rate-x", "0"]);
+    let slave = emu.slave.clone();
+    let o = run_vestib(d, &["stream", &slave]);
+    let e = emu.finish();
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}{}", text(&o.stderr));
+    assert!(
+        out.contains("stopped: no intact sample for 10 s (--idle-timeout-s)"),
+        "{out}"
+    );
+    assert!(out.contains("had gone away"), "{out}");
+    let sent = u(&e, "samples_intact");
+    assert!(
+        out.contains(&format!("samples      {sent} intact")),
+        "{out}"
+    );
+    // A port that stays away past a shorter --reconnect-timeout-s is the error.
+    let emu = Emulator::start(d, &["--recording", rec.to_str().unwrap(), "--rate-x", "0"]);
+    let slave = emu.slave.clone();
+    let o = run_vestib(d, &["stream", &slave, "--reconnect-timeout-s", "1"]);
+    emu.finish();
+    assert!(!o.status.success(), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).contains("did not come back within 1 s"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+/// A canal CSV as (header, rows of numbers).
+fn canal_table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// The one sign convention: `vestib stream --scene --canals-out` and `vestib replay`
+/// of the same recording give the same canals, column for column (excitation-signed
+/// volume, apex, equivalent velocity), to 1e-6, with a gyroscope (rates from it) and
+/// without (rates from the change of tilt to the next sample, as in a replay).
+#[test]
+fn live_canals_equal_the_replay_of_the_same_recording() {
+    let _guard = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (name, gyro) in [("six-axis", true), ("acc-only", false)] {
+        let rec = d.join(format!("{name}.csv"));
+        let mut args = vec![
+            "synth",
+            "maneuver",
+            "epley",
+            "--acc-unit",
+            "g",
+            "--hold-s",
+            "2",
+            "--noise-g",
+            "0.005",
+            "--out",
+        ];
+        args.push(rec.to_str().unwrap());
+        if gyro {
+            args.extend(["--gyro", "--gyro-noise-dps", "0.1"]);
+        }
+        let o = run_vestib(d, &args);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        // The scene steps at the recording's 5 ms, so both runs step on one grid.
+        let scene = d.join(format!("{name}.toml"));
+        std::fs::write(
+            &scene,
+            format!(
+                "[scene]\nname = \"live-vs-replay\"\nduration_s = 1\ndt_s = 0.005\n\
+                 output_every_s = 0.005\n[labyrinth]\ncanals = [\"both\"]\n\
+                 [[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 10\n\
+                 [motion]\nkind = \"recording\"\npath = \"{name}.csv\"\n"
+            ),
+        )
+        .unwrap();
+        let out = d.join(format!("replay-{name}"));
+        let o = run_vestib(
+            d,
+            &[
+                "replay",
+                rec.to_str().unwrap(),
+                "--scene",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let live = d.join(format!("live-{name}.csv"));
+        let emu = Emulator::start(d, &["--recording", rec.to_str().unwrap(), "--rate-x", "0"]);
+        let (_, r) = stream(
+            d,
+            &[
+                &emu.slave,
+                "--scene",
+                scene.to_str().unwrap(),
+                "--canals-out",
+                live.to_str().unwrap(),
+                "--idle-timeout-s",
+                "1.5",
+            ],
+        );
+        emu.finish();
+        assert_eq!(r["stop"], "idle_timeout", "{name}");
+        assert!(r["canal_error"].is_null(), "{r}");
+        let (h_live, live) = canal_table(&live);
+        let (h_replay, replay) = canal_table(&out.join("canals.csv"));
+        assert_eq!(h_live, h_replay, "{name}");
+        assert_eq!(h_live.len(), 2 + 6 * 3, "{name}: six canals");
+        assert_eq!(live.len(), replay.len(), "{name}: one row per sample");
+        assert!(live.len() > 3000, "{name}: {} rows", live.len());
+        let mut peak = 0.0f64;
+        for (i, (a, b)) in live.iter().zip(&replay).enumerate() {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9,
+                "{name} row {i}: t {} vs {}",
+                a[0],
+                b[0]
+            );
+            for k in 2..a.len() {
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-6,
+                    "{name} row {i} {}: live {} replay {}",
+                    h_live[k],
+                    a[k],
+                    b[k]
+                );
+                peak = peak.max(b[k].abs());
+            }
+        }
+        // The runs did something: the Epley moves tens of pL.
+        assert!(peak > 50.0, "{name}: largest value {peak}");
+    }
+}
+
 #[test]
 fn ports_lists_or_says_none() {
     let o = run_vestib(Path::new("."), &["ports"]);

@@ -1,43 +1,27 @@
 //! Live canal simulation: a scene's canals and otoconia advanced sample by sample as
 //! head-motion samples arrive (`vestib stream`), with the same step as
-//! [`crate::simulation::simulate`].
+//! [`crate::simulation::simulate`] and the same interpolation between samples as a
+//! replayed recording ([`crate::motion::sampled::between`]: orientation along the
+//! geodesic, angular velocity and specific force linear in time), so a streamed
+//! recording gives the canals a replay of the same recording gives.
 //!
-//! Between two samples the head's angular velocity is taken as linear in time (the
-//! angular acceleration constant), which the default exponential integrator solves
-//! exactly for the lumped cupula model; the orientation is interpolated by normalised
-//! quaternion lerp. The specific force follows from the orientation alone (gravity,
-//! `R^T [0, 0, g]` in the head frame): streamed accelerometers mix linear
-//! acceleration in, which for canal dynamics only matters through the otoconia's
-//! effective gravity. A gap longer than the scene's `dt_s` is split into steps of at
-//! most `dt_s`, so otoconia move as in a scripted run; a sample that does not advance
-//! time is ignored (and counted).
+//! The default exponential integrator solves the lumped cupula model exactly for an
+//! angular velocity linear between samples. A gap longer than the scene's `dt_s` is
+//! split into steps of at most `dt_s`, so otoconia move as in a scripted run; a sample
+//! that does not advance time, or holds a non-finite value, is ignored (and counted).
 
-use crate::constants::STANDARD_GRAVITY_MPS2;
-use crate::math::{nlerp, UnitQuat, Vector};
-use crate::motion::kinematics::up_in_head;
+use crate::motion::sampled::{between, phi_between, MotionSample};
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::Event;
 use crate::scene::{Scene, SceneError};
-use crate::simulation::{SimError, StepDrive, Stepper};
+use crate::simulation::{CanalReading, SimError, StepDrive, Stepper};
 use std::path::Path;
-
-/// One canal's cupula now.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LiveCanal {
-    /// `right-posterior`, ...
-    pub name: String,
-    /// Endolymph volume displaced past the cupula, pL (positive: ampullofugal).
-    pub volume_pl: f64,
-    /// Equivalent head velocity of the displacement, deg/s, signed like the
-    /// excitation (see `CanalTrace::equivalent_velocity_dps`).
-    pub equiv_dps: f64,
-}
 
 /// A scene's canals, stepped as samples arrive.
 pub struct LiveCanals {
     scene: Scene,
     stepper: Option<Stepper>,
-    prev: Option<(HeadState, UnitQuat)>,
+    prev: Option<MotionSample>,
     events: Vec<Event>,
     /// Samples that did not advance time.
     pub ignored_samples: u64,
@@ -60,16 +44,10 @@ impl HeadMotion for Still {
     }
 }
 
-fn head_state(t_s: f64, q: &UnitQuat, omega: Vector, alpha: Vector) -> HeadState {
-    let r = q.to_rotation_matrix();
-    // Specific force of a head at rest: R^T (0, 0, g), R head -> earth (NWU).
-    HeadState {
-        t_s,
-        rotation: r,
-        omega_rad_s: omega,
-        alpha_rad_s2: alpha,
-        specific_force_mps2: up_in_head(&r) * STANDARD_GRAVITY_MPS2,
-    }
+/// Steps of at most `dt_s` over `h_s` (a step within 1e-9 of `dt_s` is one step, so a
+/// stream sampled at the scene's `dt_s` is stepped on the same grid as a replay).
+fn steps_over(h_s: f64, dt_s: f64) -> usize {
+    ((h_s / dt_s) * (1.0 - 1e-9)).ceil().max(1.0) as usize
 }
 
 impl LiveCanals {
@@ -92,49 +70,53 @@ impl LiveCanals {
         }
     }
 
-    /// The head at `t_s` (device time, s): orientation head -> earth, angular velocity
-    /// in the head frame, rad/s. The first sample places the otoconia (as a scene's
-    /// initial posture does).
-    pub fn step(
-        &mut self,
-        t_s: f64,
-        q: UnitQuat,
-        omega_head_rad_s: Vector,
-    ) -> Result<(), SimError> {
-        if !(t_s.is_finite()
-            && q.coords.iter().all(|c| c.is_finite())
-            && omega_head_rad_s.iter().all(|c| c.is_finite()))
-        {
+    /// The head at `sample.t_s` (device time, s): orientation head -> earth, angular
+    /// velocity in the head frame (rad/s), specific force in the head frame (m/s^2).
+    /// The first sample places the otoconia (as a scene's initial posture does).
+    pub fn step(&mut self, sample: MotionSample) -> Result<(), SimError> {
+        let finite = sample.t_s.is_finite()
+            && sample.rotation.matrix().iter().all(|c| c.is_finite())
+            && sample
+                .omega_rad_s
+                .iter()
+                .chain(&sample.specific_force_mps2)
+                .all(|c| c.is_finite());
+        if !finite {
             self.ignored_samples += 1;
             return Ok(());
         }
-        let Some((prev, q0)) = self.prev else {
-            let s = head_state(t_s, &q, omega_head_rad_s, Vector::zeros());
+        let Some(prev) = self.prev else {
+            let s = HeadState {
+                t_s: sample.t_s,
+                rotation: sample.rotation,
+                omega_rad_s: sample.omega_rad_s,
+                alpha_rad_s2: crate::math::Vector::zeros(),
+                specific_force_mps2: sample.specific_force_mps2,
+            };
             let mut setup = self.scene.setup(&Still(s));
             setup.duration_s = f64::MAX;
             self.stepper = Some(Stepper::new(&setup)?);
-            self.prev = Some((s, q));
+            self.prev = Some(sample);
             return Ok(());
         };
-        let h = t_s - prev.t_s;
+        let h = sample.t_s - prev.t_s;
         if h <= 0.0 {
             self.ignored_samples += 1;
             return Ok(());
         }
         let stepper = self.stepper.as_mut().expect("built with the first sample");
-        let alpha = (omega_head_rad_s - prev.omega_rad_s) / h;
-        let n = (h / self.scene.dt_s).ceil().max(1.0) as usize;
-        let at = |x: f64| {
-            let w = prev.omega_rad_s + (omega_head_rad_s - prev.omega_rad_s) * x;
-            head_state(prev.t_s + h * x, &nlerp(&q0, &q, x), w, alpha)
-        };
-        let mut start = prev;
-        start.alpha_rad_s2 = alpha;
+        let phi = phi_between(&prev, &sample);
+        let n = steps_over(h, self.scene.dt_s);
+        let at = |x: f64| between(&prev, &sample, &phi, prev.t_s + h * x);
+        let mut start = at(0.0);
         for k in 0..n {
             let (x0, x1) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
             let mid = at(0.5 * (x0 + x1));
             let end = if k + 1 == n {
-                head_state(t_s, &q, omega_head_rad_s, alpha)
+                HeadState {
+                    t_s: sample.t_s,
+                    ..at(1.0)
+                }
             } else {
                 at(x1)
             };
@@ -144,34 +126,31 @@ impl LiveCanals {
                 start: &start,
                 mid: &mid,
                 end: &end,
-                alpha_in0: alpha,
-                alpha_in1: alpha,
+                alpha_in0: mid.alpha_rad_s2,
+                alpha_in1: mid.alpha_rad_s2,
             };
             stepper.step(&drive, &mut self.events)?;
             self.steps += 1;
             start = end;
         }
-        self.prev = Some((start, q));
+        self.prev = Some(sample);
         Ok(())
     }
 
-    /// Every simulated canal now (empty before the first sample).
-    pub fn canals(&self) -> Vec<LiveCanal> {
+    /// Every simulated canal now (empty before the first sample), in the one sign
+    /// convention of [`CanalReading`].
+    pub fn canals(&self) -> Vec<CanalReading> {
         let Some(s) = &self.stepper else {
             return Vec::new();
         };
         let vpv = s.velocity_per_volume();
-        s.canals
-            .iter()
-            .map(|c| {
-                let v = c.x[0];
-                LiveCanal {
-                    name: c.id.name().to_string(),
-                    volume_pl: v * 1e15,
-                    equiv_dps: (c.id.excitation_sign() * v * vpv).to_degrees(),
-                }
-            })
-            .collect()
+        s.canals.iter().map(|c| c.reading(vpv)).collect()
+    }
+
+    /// Cupula apex deflection per m^3 of displaced volume, m/m^3 (as in `canals.csv`;
+    /// `None` before the first sample).
+    pub fn apex_per_volume_m_per_m3(&self) -> Option<f64> {
+        self.stepper.as_ref().map(Stepper::apex_per_volume)
     }
 
     /// Otoconia events so far (reached the cupula, entered the utricle, ...).
@@ -211,31 +190,38 @@ rise_s = 0.05
         let scripted = simulate(&setup, motion.as_ref()).unwrap();
         let mut live = LiveCanals::from_scene(scene);
         let n = (motion.duration_s() / 0.005).round() as usize;
-        for k in 0..=n {
-            let t = k as f64 * 0.005;
+        let sample = |t: f64| {
             let s = motion.state(t);
-            let q = UnitQuat::from_rotation_matrix(&s.rotation);
-            live.step(t, q, s.omega_rad_s).unwrap();
+            MotionSample {
+                t_s: t,
+                rotation: s.rotation,
+                omega_rad_s: s.omega_rad_s,
+                specific_force_mps2: s.specific_force_mps2,
+            }
+        };
+        for k in 0..=n {
+            live.step(sample(k as f64 * 0.005)).unwrap();
         }
         let got = live.canals();
         let last = scripted.t_s.len() - 1;
         for (c, trace) in got.iter().zip(&scripted.canals) {
-            let want = trace.volume_m3[last] * 1e15;
+            let want = trace.excitation_m3[last] * 1e15;
+            let got = c.excitation_m3 * 1e15;
             assert!(
-                (c.volume_pl - want).abs() <= 1e-6 * want.abs().max(1.0),
-                "{}: live {} pL, scripted {} pL",
-                c.name,
-                c.volume_pl,
-                want
+                (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                "{}: live {got} pL, scripted {want} pL",
+                c.canal.name(),
             );
-            assert!(want.abs() > 10.0, "{}: {want} pL", c.name);
+            assert!(want.abs() > 10.0, "{}: {want} pL", c.canal.name());
         }
         assert_eq!(live.ignored_samples, 0);
         // Repeated and non-finite samples are ignored, not fatal.
-        let s = motion.state(4.0);
-        let q = UnitQuat::from_rotation_matrix(&s.rotation);
-        live.step(4.0, q, s.omega_rad_s).unwrap();
-        live.step(f64::NAN, q, s.omega_rad_s).unwrap();
+        live.step(sample(4.0)).unwrap();
+        live.step(MotionSample {
+            t_s: f64::NAN,
+            ..sample(4.0)
+        })
+        .unwrap();
         assert_eq!(live.ignored_samples, 2);
     }
 }

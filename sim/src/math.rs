@@ -10,8 +10,7 @@
 //! `angle_to` go through `acos` of the trace or of the quaternion's scalar part, which
 //! loses half the digits near 0 (an angle of 1e-8 rad reads as 0) and near pi; the
 //! simulator's keyframes and sampled motions need the rotation vector to roundoff, so
-//! `log_map` uses `atan2` on the quaternion. nalgebra's `nlerp` does not take the
-//! short way round; `nlerp` does. `rotation_zyx` only names the project's Euler
+//! `log_map` uses `atan2` on the quaternion. `rotation_zyx` only names the project's Euler
 //! convention (nalgebra's `from_euler_angles` takes roll, pitch, yaw in that order).
 //!
 //! The SPH solver and the Voronoi cells are generic over the dimension and keep plain
@@ -124,14 +123,6 @@ pub fn slerp(a: &Rotation, b: &Rotation, s: Real) -> Rotation {
     a * exp_map(&(log_map(&(a.inverse() * b)) * s))
 }
 
-/// Normalised linear interpolation from `a` (x = 0) to `b` (x = 1), the short way
-/// round (`b` negated when the two are in opposite hemispheres).
-pub(crate) fn nlerp(a: &UnitQuat, b: &UnitQuat, x: Real) -> UnitQuat {
-    let (qa, qb) = (a.quaternion(), b.quaternion());
-    let s = if qa.dot(qb) < 0.0 { -1.0 } else { 1.0 };
-    UnitQuat::from_quaternion(qa * (1.0 - x) + qb * (s * x))
-}
-
 /// Largest deviation of `m^T m` from the identity and of `det m` from 1; below ~1e-9
 /// for any rotation built in f64.
 pub(crate) fn orthonormality_error(m: &Matrix) -> Real {
@@ -206,14 +197,5 @@ mod tests {
         let mid = slerp(&a, &b, 0.5);
         assert!((angle_between(&a, &mid) - 0.5 * total).abs() < 1e-12);
         assert!((angle_between(&mid, &b) - 0.5 * total).abs() < 1e-12);
-    }
-
-    #[test]
-    fn nlerp_takes_the_short_way() {
-        let a = quat_wxyz(1.0, 0.0, 0.0, 0.0);
-        let b = UnitQuat::from_quaternion(-quat_wxyz(0.9, 0.0, 0.0, 0.1).into_inner());
-        let mid = nlerp(&a, &b, 0.5);
-        assert!(mid.angle_to(&a) < b.angle_to(&a));
-        assert!((mid.quaternion().norm() - 1.0).abs() < 1e-15);
     }
 }

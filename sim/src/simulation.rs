@@ -225,6 +225,45 @@ pub(crate) struct CanalModel {
     lumen_volume_m3: f64,
 }
 
+/// What every output shows of one canal's cupula at one time, with **the one sign
+/// convention for the canals**: `excitation = volume x excitation sign`, positive when
+/// the canal's afferents are excited (Ewald's first law: ampullopetal endolymph flow
+/// excites a horizontal canal, ampullofugal flow a vertical one; [`CanalId`]'s
+/// excitation sign). `canals.csv` (`<canal>_volume_pl`, `_apex_um`, `_equiv_dps`),
+/// the plots, `summary.json`, and `vestib stream`'s live view and `--canals-out` all
+/// show these numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CanalReading {
+    /// Which canal.
+    pub canal: CanalId,
+    /// Endolymph volume displaced past the cupula, m^3 (positive: ampullofugal; the
+    /// state, not shown to users).
+    pub volume_m3: f64,
+    /// Afferent drive: the volume times the excitation sign, m^3 (+ excites).
+    pub excitation_m3: f64,
+    /// The otoconia's share of the excitation, m^3.
+    pub otoconia_excitation_m3: f64,
+    /// Head angular velocity the excitation is equivalent to in the mid-band, deg/s,
+    /// signed like the excitation.
+    pub equivalent_dps: f64,
+}
+
+impl CanalModel {
+    /// This canal's reading now; `velocity_per_volume` from
+    /// [`Stepper::velocity_per_volume`], rad/s per m^3.
+    pub(crate) fn reading(&self, velocity_per_volume: f64) -> CanalReading {
+        let sign = self.id.excitation_sign();
+        let v = self.x[0];
+        CanalReading {
+            canal: self.id,
+            volume_m3: v,
+            excitation_m3: sign * v,
+            otoconia_excitation_m3: sign * (v - self.x_head_only[0]),
+            equivalent_dps: (sign * v * velocity_per_volume).to_degrees(),
+        }
+    }
+}
+
 /// The state of a run between steps: the canals' cupulae and the otoconia. One
 /// [`Stepper::step`] advances everything from one head state to the next; [`simulate`]
 /// drives it from a scripted motion, [`crate::live::LiveCanals`] from samples as they
@@ -285,6 +324,11 @@ impl Stepper {
             fluid: setup.fluid,
             dt_s: setup.dt_s,
         })
+    }
+
+    /// Cupula apex deflection per m^3 of displaced volume, m/m^3.
+    pub(crate) fn apex_per_volume(&self) -> f64 {
+        self.cupula.apex_deflection_m(1.0)
     }
 
     pub(crate) fn integrator_name(&self) -> &'static str {
@@ -493,16 +537,11 @@ fn record(
     let w = head.omega_rad_s;
     out.head_speed_dps.push(w.norm().to_degrees());
     for (trace, c) in out.canals.iter_mut().zip(canals) {
-        let v = c.x[0];
-        let e = c.id.excitation_sign() * v;
-        trace.volume_m3.push(v);
-        trace.excitation_m3.push(e);
-        trace
-            .otoconia_excitation_m3
-            .push(c.id.excitation_sign() * (v - c.x_head_only[0]));
-        trace
-            .equivalent_velocity_dps
-            .push((e * velocity_per_volume).to_degrees());
+        let r = c.reading(velocity_per_volume);
+        trace.volume_m3.push(r.volume_m3);
+        trace.excitation_m3.push(r.excitation_m3);
+        trace.otoconia_excitation_m3.push(r.otoconia_excitation_m3);
+        trace.equivalent_velocity_dps.push(r.equivalent_dps);
     }
     for (trace, o) in out.otoconia.iter_mut().zip(otoconia) {
         trace.location.push(o.location);

@@ -49,14 +49,25 @@ pub struct StreamArgs {
     /// the stream) live, and show each cupula's displaced volume, pL.
     #[arg(long, value_name = "SCENE.toml")]
     pub scene: Option<PathBuf>,
+    /// With --scene: write the live canals, one row per sample, in the layout and sign
+    /// convention of replay's canals.csv (t_s, head_speed_dps, then per canal
+    /// <canal>_volume_pl, _apex_um, _equiv_dps; + excites the canal). The canals run one
+    /// sample behind the stream (a tilt-only sample's angular velocity comes from the
+    /// next one, as in a replay).
+    #[arg(long, value_name = "FILE.csv", requires = "scene")]
+    pub canals_out: Option<PathBuf>,
     /// Stop after this many intact samples. Default: no limit.
     #[arg(long, value_name = "N")]
     pub max_samples: Option<u64>,
-    /// Stop after this many seconds without an intact sample. Default: never.
-    #[arg(long, value_name = "S")]
-    pub idle_timeout_s: Option<f64>,
+    /// Stop after this many seconds without an intact sample, whether the port is
+    /// there or has gone away: the device or emulator has finished. This is a normal
+    /// end (exit status 0, counters printed). 0: never.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub idle_timeout_s: f64,
     /// When the port goes away, try to reopen it every 0.5 s for this many seconds,
-    /// then give up (exit status 1, counters printed, recording kept).
+    /// then give up (exit status 1, counters printed, recording kept). Only this is an
+    /// error: with an idle timeout shorter than this, a port that goes away and stays
+    /// away ends the stream normally at the idle timeout.
     #[arg(long, value_name = "S", default_value_t = 30.0)]
     pub reconnect_timeout_s: f64,
     /// Print the final counters as JSON (and no live view; status lines go to stderr).
@@ -175,7 +186,7 @@ impl StreamArgs {
         if let Some(p) = &c.placement {
             vestib_firmware::AxisRemap::parse(p).map_err(|e| format!("--placement `{p}`: {e}"))?;
         }
-        check_seconds("--idle-timeout-s", self.idle_timeout_s)?;
+        check_seconds("--idle-timeout-s", Some(self.idle_timeout_s))?;
         check_seconds("--reconnect-timeout-s", Some(self.reconnect_timeout_s))?;
         Ok(vestib::serial::stream::StreamSettings {
             port: self.port.clone(),
@@ -192,8 +203,9 @@ impl StreamArgs {
             },
             record: self.record.clone(),
             scene: self.scene.clone(),
+            canals_out: self.canals_out.clone(),
             max_samples: self.max_samples,
-            idle_timeout_s: self.idle_timeout_s,
+            idle_timeout_s: (self.idle_timeout_s > 0.0).then_some(self.idle_timeout_s),
             reconnect_timeout_s: self.reconnect_timeout_s,
             json: self.json,
         })

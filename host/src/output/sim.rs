@@ -7,7 +7,7 @@ use super::OutputError;
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
-use vestib_sim::geometry::{CanalDimensions, Labyrinth};
+use vestib_sim::geometry::{CanalDimensions, CanalId, Labyrinth};
 use vestib_sim::otoconia::Location;
 use vestib_sim::simulation::SimOutput;
 use vestib_sim::summary::Summary;
@@ -40,30 +40,59 @@ pub fn write_all(
 }
 
 /// `t_s, head_speed_dps`, then per canal `<canal>_volume_pl, <canal>_apex_um,
-/// <canal>_equiv_dps` (excitation-signed: positive excites the canal).
+/// <canal>_equiv_dps` (excitation-signed: positive excites the canal; the one
+/// convention, `vestib_sim::simulation::CanalReading`).
 pub fn write_canals(path: &Path, out: &SimOutput) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    write!(w, "t_s,head_speed_dps")?;
-    for c in &out.canals {
-        let n = c.canal.name();
-        write!(w, ",{n}_volume_pl,{n}_apex_um,{n}_equiv_dps")?;
-    }
-    writeln!(w)?;
+    write_canals_header(&mut w, out.canals.iter().map(|c| c.canal))?;
     for (i, t) in out.t_s.iter().enumerate() {
-        write!(w, "{t:.5},{:.4}", out.head_speed_dps[i])?;
-        for c in &out.canals {
-            let e = c.excitation_m3[i];
-            write!(
-                w,
-                ",{:.6},{:.6},{:.5}",
-                e * 1e15,
-                e * out.apex_per_volume_m_per_m3 * 1e6,
-                c.equivalent_velocity_dps[i]
-            )?;
-        }
-        writeln!(w)?;
+        let row = out
+            .canals
+            .iter()
+            .map(|c| (c.excitation_m3[i], c.equivalent_velocity_dps[i]));
+        write_canals_row(
+            &mut w,
+            *t,
+            out.head_speed_dps[i],
+            row,
+            out.apex_per_volume_m_per_m3,
+        )?;
     }
     w.flush()
+}
+
+/// The header line of `canals.csv` (also `vestib stream --canals-out`).
+pub fn write_canals_header(
+    w: &mut impl Write,
+    canals: impl Iterator<Item = CanalId>,
+) -> std::io::Result<()> {
+    write!(w, "t_s,head_speed_dps")?;
+    for c in canals {
+        let n = c.name();
+        write!(w, ",{n}_volume_pl,{n}_apex_um,{n}_equiv_dps")?;
+    }
+    writeln!(w)
+}
+
+/// One row of `canals.csv`: per canal (excitation m^3, equivalent deg/s), in the
+/// header's order; `apex_per_volume` in m per m^3.
+pub fn write_canals_row(
+    w: &mut impl Write,
+    t_s: f64,
+    head_speed_dps: f64,
+    canals: impl Iterator<Item = (f64, f64)>,
+    apex_per_volume: f64,
+) -> std::io::Result<()> {
+    write!(w, "{t_s:.5},{head_speed_dps:.4}")?;
+    for (e, dps) in canals {
+        write!(
+            w,
+            ",{:.6},{:.6},{dps:.5}",
+            e * 1e15,
+            e * apex_per_volume * 1e6
+        )?;
+    }
+    writeln!(w)
 }
 
 /// One row per otoconium and output time: `t_s, otoconium, where, s_mm, x_mm, y_mm, z_mm`.

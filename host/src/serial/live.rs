@@ -10,9 +10,11 @@ use vestib_firmware::motion::{MahonyParams, TiltParams};
 use vestib_firmware::{
     AccelerometerTilt, Calibration, HeadMotionEstimator, MahonyFusion, MotionEstimate,
 };
-use vestib_sim::live::{LiveCanal, LiveCanals};
+use vestib_sim::live::LiveCanals;
 use vestib_sim::math::{UnitQuat, Vector};
 use vestib_sim::motion::estimated;
+use vestib_sim::motion::sampled::MotionSample;
+use vestib_sim::simulation::CanalReading;
 
 /// The firmware calibration for a stream of `layout`, with the same checks and messages
 /// as for a recording (volts and counts need an offset and a sensitivity). The units
@@ -50,15 +52,39 @@ pub struct HeadNow {
     pub method: &'static str,
 }
 
+/// A sample waiting for the next one before the canals are stepped to it.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    t_s: f64,
+    q: UnitQuat,
+    /// Bias-corrected gyroscope rate, rad/s (fusion only).
+    gyro: Option<Vector>,
+    force: Vector,
+}
+
+/// The canals were stepped to this sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CanalStep {
+    /// Device time, s.
+    pub t_s: f64,
+    /// The head's angular speed there, deg/s.
+    pub head_speed_dps: f64,
+}
+
 /// Calibration, estimator and (optionally) canals for one stream layout.
 pub struct LiveHead {
     layout: Layout,
     calibration: Calibration,
     estimator: Box<dyn HeadMotionEstimator>,
     last: Option<MotionEstimate>,
-    /// The previous orientation (time, quaternion), for the angular velocity of
-    /// tilt-only estimates.
-    prev_q: Option<(f64, UnitQuat)>,
+    /// The latest sample, held until the next one gives its angular velocity (for a
+    /// tilt-only estimate, from the change of orientation to the next sample, as a
+    /// replay takes it): the canals run one sample behind.
+    held: Option<Held>,
+    /// The last sample the canals were stepped to (time, orientation).
+    stepped: Option<(f64, UnitQuat)>,
+    /// The last finite specific force, head frame, m/s^2 (held over bad samples).
+    force: Vector,
     canals: Option<LiveCanals>,
     /// Why the canals stopped, if they did.
     pub canal_error: Option<String>,
@@ -81,7 +107,9 @@ impl LiveHead {
             calibration,
             estimator,
             last: None,
-            prev_q: None,
+            held: None,
+            stepped: None,
+            force: Vector::new(0.0, 0.0, vestib_sim::constants::STANDARD_GRAVITY_MPS2),
             canals,
             canal_error: None,
         })
@@ -91,31 +119,57 @@ impl LiveHead {
         self.layout
     }
 
-    /// One sample of this head's layout through the pipeline.
-    pub fn push(&mut self, s: &WireSample) {
+    /// One sample of this head's layout through the pipeline. With a scene, the canals
+    /// are stepped to the previous sample; what was stepped is returned.
+    pub fn push(&mut self, s: &WireSample) -> Option<CanalStep> {
         let gyro = s.gyro.map(|(_, g)| g.to_f32());
         let imu = self.calibration.apply(s.t_s, s.acc.to_f32(), gyro);
         let mut latest = None;
         self.estimator.process(&imu, &mut |e| latest = Some(e));
-        let Some(e) = latest else {
-            return;
-        };
+        let e = latest?;
         self.last = Some(e);
-        if self.canals.is_none() {
-            return;
+        self.canals.as_ref()?;
+        let f = Vector::from(imu.acc_mps2.map(f64::from));
+        if f.iter().all(|v| v.is_finite()) {
+            self.force = f;
         }
-        let q = estimated::orientation(&e);
-        let omega = estimated::gyro_minus_bias(&imu, &e).unwrap_or_else(|| match self.prev_q {
-            Some((t0, q0)) => estimated::angular_velocity(&q0, &q, e.t_s - t0),
+        let next = Held {
+            t_s: e.t_s,
+            q: estimated::orientation(&e),
+            gyro: estimated::gyro_minus_bias(&imu, &e),
+            force: self.force,
+        };
+        let held = self.held.replace(next)?;
+        let omega = held
+            .gyro
+            .unwrap_or_else(|| estimated::angular_velocity(&held.q, &next.q, next.t_s - held.t_s));
+        self.step_canals(&held, omega)
+    }
+
+    /// The end of the stream: the canals are stepped to the last sample (its angular
+    /// velocity, without a gyroscope, from the change since the one before).
+    pub fn finish(&mut self) -> Option<CanalStep> {
+        let held = self.held.take()?;
+        let omega = held.gyro.unwrap_or_else(|| match self.stepped {
+            Some((t0, q0)) => estimated::angular_velocity(&q0, &held.q, held.t_s - t0),
             None => Vector::zeros(),
         });
-        self.prev_q = Some((e.t_s, q));
-        if let Some(c) = self.canals.as_mut() {
-            if let Err(err) = c.step(e.t_s, q, omega) {
-                self.canal_error = Some(err.to_string());
-                self.canals = None;
-            }
+        self.step_canals(&held, omega)
+    }
+
+    fn step_canals(&mut self, held: &Held, omega: Vector) -> Option<CanalStep> {
+        let c = self.canals.as_mut()?;
+        let sample = MotionSample::from_quat(held.t_s, &held.q, omega, held.force);
+        if let Err(err) = c.step(sample) {
+            self.canal_error = Some(err.to_string());
+            self.canals = None;
+            return None;
         }
+        self.stepped = Some((held.t_s, held.q));
+        Some(CanalStep {
+            t_s: held.t_s,
+            head_speed_dps: omega.norm().to_degrees(),
+        })
     }
 
     pub fn head(&self) -> Option<HeadNow> {
@@ -128,8 +182,13 @@ impl LiveHead {
     }
 
     /// Each canal's cupula now (empty without a scene or before the first sample).
-    pub fn canals(&self) -> Vec<LiveCanal> {
+    pub fn canals(&self) -> Vec<CanalReading> {
         self.canals.as_ref().map(|c| c.canals()).unwrap_or_default()
+    }
+
+    /// Cupula apex deflection per m^3 (with a scene, after the first sample).
+    pub fn apex_per_volume_m_per_m3(&self) -> Option<f64> {
+        self.canals.as_ref()?.apex_per_volume_m_per_m3()
     }
 
     pub fn has_scene(&self) -> bool {

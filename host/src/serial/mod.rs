@@ -12,6 +12,7 @@
 //! damage and disconnections on request and the truth of what it sent. [`ports`] is
 //! `vestib ports`.
 
+pub mod canals_out;
 pub mod decode;
 pub mod emulate;
 pub mod live;
@@ -172,6 +173,15 @@ pub enum SerialError {
     )]
     Record {
         /// The recording.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Writing the `--canals-out` file failed while streaming.
+    #[error("--canals-out {}: {source}", path.display())]
+    CanalsWrite {
+        /// The file.
         path: std::path::PathBuf,
         /// The I/O error.
         #[source]

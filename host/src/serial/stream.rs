@@ -2,6 +2,7 @@
 //! once, run it through the live pipeline, show and record it; reopen the port when it
 //! goes away; stop on Ctrl-C, a sample count or silence, and report the counters.
 
+use super::canals_out::CanalsOut;
 use super::decode::{CsvUnits, DecodeCounts, StreamDecoder};
 use super::live::{load_scene, LiveHead};
 use super::record::{Meta, Recorder};
@@ -34,6 +35,8 @@ pub struct StreamSettings {
     pub record: Option<PathBuf>,
     /// Also run this scene's canals live.
     pub scene: Option<PathBuf>,
+    /// Write the live canals, one row per sample, in `canals.csv`'s layout.
+    pub canals_out: Option<PathBuf>,
     /// Stop after this many intact samples.
     pub max_samples: Option<u64>,
     /// Stop after this many seconds without an intact sample.
@@ -157,6 +160,7 @@ struct Session<'a> {
     scene: Option<vestib_sim::live::LiveCanals>,
     flags: CalibrationOverrides,
     recorder: Option<Recorder>,
+    canals_out: Option<CanalsOut>,
     view: View,
     rate: RateMeter,
     batch: Vec<WireSample>,
@@ -220,6 +224,7 @@ impl<'a> Session<'a> {
             .as_deref()
             .map(|p| Recorder::create(p, recording_meta(a)))
             .transpose()?;
+        let canals_out = a.canals_out.as_deref().map(CanalsOut::create).transpose()?;
         let csv_units = CsvUnits {
             acc: a.acc_unit.unwrap_or(AccUnit::G),
             gyro: a.gyro_unit.unwrap_or(GyroUnit::DegPerS),
@@ -233,6 +238,7 @@ impl<'a> Session<'a> {
             scene,
             flags: a.calibration.clone(),
             recorder,
+            canals_out,
             view: View::new(std::io::stdout().is_terminal() && !a.json),
             rate: RateMeter::default(),
             batch: Vec::new(),
@@ -387,13 +393,26 @@ impl<'a> Session<'a> {
         }
         if let Some(h) = self.head.as_mut() {
             if h.layout() == s.layout() {
-                h.push(&s);
+                let step = h.push(&s);
+                self.write_canals(step);
             } else {
                 self.layout_mismatches += 1;
             }
         }
         if let Some(r) = self.recorder.as_mut() {
             r.push(&s);
+        }
+    }
+
+    /// A row of `--canals-out` for a step of the live canals.
+    fn write_canals(&mut self, step: Option<super::live::CanalStep>) {
+        let (Some(step), Some(out), Some(h)) = (step, self.canals_out.as_mut(), self.head.as_ref())
+        else {
+            return;
+        };
+        if let Err(e) = out.push(h, step) {
+            self.fatal = Some(e);
+            self.canals_out = None;
         }
     }
 
@@ -615,6 +634,12 @@ pub fn run(a: &StreamSettings) -> Result<StreamOutcome, SerialError> {
 fn finish(s: &mut Session, stop: StopReason) -> StreamOutcome {
     // A stream shorter than the unit check: check what came.
     s.check_pending();
+    // The canals run one sample behind: step them to the last one.
+    let last = s.head.as_mut().and_then(LiveHead::finish);
+    s.write_canals(last);
+    if let Some(Err(e)) = s.canals_out.as_mut().map(CanalsOut::flush) {
+        s.fatal.get_or_insert(e);
+    }
     let stop = if s.fatal.is_some() && !matches!(stop, StopReason::Failed) {
         StopReason::Failed
     } else {
@@ -638,8 +663,18 @@ fn finish(s: &mut Session, stop: StopReason) -> StreamOutcome {
         }),
         _ => None,
     };
+    let mut why = stop.describe(a);
+    if let (StopReason::IdleTimeout, Some(away)) = (&stop, s.outage_since) {
+        why += &format!(
+            "; {} had gone away {:.1} s before and not come back (the device or emulator \
+             finished; an unplugged device that returns within --reconnect-timeout-s \
+             resumes the stream)",
+            a.port,
+            away.elapsed().as_secs_f64()
+        );
+    }
     StreamOutcome {
-        why: stop.describe(a),
+        why,
         report: s.report(stop),
         recording: s
             .recorder

@@ -7,7 +7,7 @@ use std::collections::VecDeque;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::time::{Duration, Instant};
-use vestib_sim::live::LiveCanal;
+use vestib_sim::simulation::CanalReading;
 
 /// Shortest time between two redraws of the terminal view (5 per second).
 pub(crate) const REDRAW_EVERY: Duration = Duration::from_millis(200);
@@ -60,7 +60,7 @@ pub struct Snapshot<'a> {
     pub state: String,
     pub elapsed_s: f64,
     pub head: Option<HeadNow>,
-    pub canals: &'a [LiveCanal],
+    pub canals: &'a [CanalReading],
     pub rate_hz: f64,
     /// `(name, value)` pairs, in order.
     pub counters: Vec<(&'static str, u64)>,
@@ -88,15 +88,20 @@ pub fn render(s: &Snapshot, bar_full_pl: f64) -> String {
         None => o.push_str("head: waiting for the first intact sample\n"),
     }
     if !s.canals.is_empty() {
-        let _ = writeln!(o, "cupula volume, pL (bar full at {bar_full_pl:.0} pL):");
+        let _ = writeln!(
+            o,
+            "cupula volume displacement, pL (+ excites the canal, as in canals.csv; bar \
+             full at {bar_full_pl:.0} pL):"
+        );
         for c in s.canals {
+            let pl = c.excitation_m3 * 1e15;
             let _ = writeln!(
                 o,
                 "  {:<18} {:+9.2}  {}  {:+7.2} deg/s",
-                c.name,
-                c.volume_pl,
-                bar(c.volume_pl, bar_full_pl),
-                c.equiv_dps
+                c.canal.name(),
+                pl,
+                bar(pl, bar_full_pl),
+                c.equivalent_dps
             );
         }
     }
@@ -175,7 +180,7 @@ impl View {
             let peak = s
                 .canals
                 .iter()
-                .map(|c| c.volume_pl.abs())
+                .map(|c| (c.excitation_m3 * 1e15).abs())
                 .fold(0.0, f64::max);
             self.bar_full_pl = self.bar_full_pl.max(peak);
             let mut out = std::io::stdout().lock();
@@ -220,17 +225,17 @@ mod tests {
 
     #[test]
     fn screen_shows_head_canals_and_counters() {
+        use vestib_sim::geometry::CanalId;
+        let reading = |name: &str, pl: f64, dps: f64| CanalReading {
+            canal: CanalId::parse(name).expect("a canal"),
+            volume_m3: 0.0,
+            excitation_m3: pl * 1e-15,
+            otoconia_excitation_m3: 0.0,
+            equivalent_dps: dps,
+        };
         let canals = vec![
-            LiveCanal {
-                name: "right-posterior".into(),
-                volume_pl: 50.0,
-                equiv_dps: 2.0,
-            },
-            LiveCanal {
-                name: "left-horizontal".into(),
-                volume_pl: -100.0,
-                equiv_dps: -4.0,
-            },
+            reading("right-posterior", 50.0, 2.0),
+            reading("left-horizontal", -100.0, -4.0),
         ];
         let s = Snapshot {
             port: "/dev/ttyUSB0",

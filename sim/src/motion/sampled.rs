@@ -231,6 +231,29 @@ impl MotionSample {
     }
 }
 
+/// The head between two samples at `t_s` (in `a.t_s..=b.t_s`): the orientation along
+/// the geodesic (`phi`: the rotation vector from `a` to `b` in `a`'s head frame, see
+/// [`phi_between`]), angular velocity and specific force linear in time, so the
+/// angular acceleration is constant. The one interpolation of sampled head motion:
+/// [`SampledMotion`] (replay) and [`crate::live::LiveCanals`] (stream) both use it.
+pub(crate) fn between(a: &MotionSample, b: &MotionSample, phi: &Vector, t_s: f64) -> HeadState {
+    let dt = b.t_s - a.t_s;
+    let tau = (t_s - a.t_s) / dt;
+    let lerp = |x: &Vector, y: &Vector| x + (y - x) * tau;
+    HeadState {
+        t_s,
+        rotation: a.rotation * exp_map(&(phi * tau)),
+        omega_rad_s: lerp(&a.omega_rad_s, &b.omega_rad_s),
+        alpha_rad_s2: (b.omega_rad_s - a.omega_rad_s) / dt,
+        specific_force_mps2: lerp(&a.specific_force_mps2, &b.specific_force_mps2),
+    }
+}
+
+/// The rotation vector from `a`'s orientation to `b`'s, in `a`'s head frame.
+pub(crate) fn phi_between(a: &MotionSample, b: &MotionSample) -> Vector {
+    log_map(&(a.rotation.inverse() * b.rotation))
+}
+
 /// Largest accepted orthonormality error of a sample's rotation.
 const MAX_ORTHONORMALITY_ERROR: f64 = 1e-6;
 
@@ -291,7 +314,7 @@ impl SampledMotion {
             .collect();
         let phi = samples
             .windows(2)
-            .map(|w| log_map(&(w[0].rotation.inverse() * w[1].rotation)))
+            .map(|w| phi_between(&w[0], &w[1]))
             .collect();
         Ok(Self {
             name: name.into(),
@@ -463,16 +486,9 @@ impl HeadMotion for SampledMotion {
         }
         let t = t_s.clamp(0.0, s[s.len() - 1].t_s);
         let i = s.partition_point(|x| x.t_s <= t).clamp(1, s.len() - 1) - 1;
-        let (a, b) = (&s[i], &s[i + 1]);
-        let dt = b.t_s - a.t_s;
-        let tau = (t - a.t_s) / dt;
-        let lerp = |x: &Vector, y: &Vector| x + (y - x) * tau;
         HeadState {
             t_s,
-            rotation: a.rotation * exp_map(&(self.phi[i] * tau)),
-            omega_rad_s: lerp(&a.omega_rad_s, &b.omega_rad_s),
-            alpha_rad_s2: (b.omega_rad_s - a.omega_rad_s) / dt,
-            specific_force_mps2: lerp(&a.specific_force_mps2, &b.specific_force_mps2),
+            ..between(&s[i], &s[i + 1], &self.phi[i], t)
         }
     }
 
