@@ -84,6 +84,55 @@ fn replay_with_a_scene_tracks_otoconia() {
     assert!(
         dir.path().join("r/otoconia.png").exists() && dir.path().join("r/otoconia.csv").exists()
     );
+    // The text: every canal's positional response or why there is none, and one
+    // verdict per otoconium, each agreeing with summary.json.
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "replay",
+            recording("epley-right.csv").to_str().unwrap(),
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            "r2",
+        ],
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let lines: Vec<&str> = out.lines().collect();
+    for c in j["canals"].as_array().unwrap() {
+        let name = c["canal"].as_str().unwrap();
+        let at = lines
+            .iter()
+            .position(|l| l.trim_start().starts_with(&format!("{name} ")))
+            .unwrap_or_else(|| panic!("no line for {name}: {out}"));
+        let next = lines[at + 1].trim_start();
+        if c["positional_response"].is_null() {
+            let share = c["otoconia_peak_pl"].as_f64().unwrap();
+            assert!(
+                next.starts_with(&format!(
+                    "no positional response: the otoconia's share peaks at {share:+.2} pL (threshold 30 pL)"
+                )),
+                "{name}: {next}"
+            );
+        } else {
+            let latency = c["positional_response"]["latency_s"].as_f64().unwrap();
+            assert!(
+                next.starts_with(&format!(
+                    "positional response while still: latency {latency:.1} s"
+                )),
+                "{name}: {next}"
+            );
+        }
+    }
+    for o in j["otoconia"].as_array().unwrap() {
+        let line = format!(
+            "otoconium {}: {}",
+            o["id"].as_u64().unwrap(),
+            o["verdict"].as_str().unwrap()
+        );
+        assert!(lines.contains(&line.as_str()), "{line}: {out}");
+    }
 }
 
 #[test]

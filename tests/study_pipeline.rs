@@ -218,6 +218,28 @@ fn stats_errors_name_the_file_line_and_column() {
         &["stats", "logit", "const.csv", "--x", "x,c", "--y", "y"],
     );
     assert!(e.contains("`c`") && e.contains("constant"), "{e}");
+    // Spearman's errors name the user's columns as the header writes them, never the
+    // library's `x` and `y` (a constant column, with and without the permutation test).
+    std::fs::write(
+        dir.path().join("age.csv"),
+        "Age,DHI total\n40,10\n40,22\n40,31\n40,48\n",
+    )
+    .unwrap();
+    for extra in [&[][..], &["--permutations", "100"][..]] {
+        let mut args = vec![
+            "stats",
+            "spearman",
+            "age.csv",
+            "--x",
+            "age",
+            "--y",
+            "DHI total",
+        ];
+        args.extend_from_slice(extra);
+        let e = fails(dir.path(), &args);
+        assert!(e.contains("variable `Age` is constant"), "{e}");
+        assert!(!e.contains("`x`") && !e.contains("`y`"), "{e}");
+    }
     std::fs::write(
         dir.path().join("sep.csv"),
         "x,y\n1,0\n2,0\n3,0\n4,1\n5,1\n6,1\n",

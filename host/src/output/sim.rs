@@ -323,11 +323,22 @@ pub fn describe(summary: &Summary) -> String {
             "  {:17} peak {:+8.2} pL at {:6.2} s ({:.3} um apex, {:+.2} deg/s equivalent)\n",
             c.canal, c.peak_pl, c.peak_t_s, c.peak_apex_um, c.peak_equivalent_dps
         );
-        if let Some(r) = &c.positional_response {
-            s += &format!(
-                "  {:17} positional response while still: latency {:.1} s, lasts {:.1} s, peak {:+.2} pL ({:+.2} deg/s) at {:.1} s\n",
-                "", r.latency_s, r.duration_s, r.peak_pl, r.peak_equivalent_dps, r.peak_t_s
-            );
+        match &c.positional_response {
+            Some(r) => {
+                s += &format!(
+                    "  {:17} positional response while still: latency {:.1} s, lasts {:.1} s, peak {:+.2} pL ({:+.2} deg/s) at {:.1} s\n",
+                    "", r.latency_s, r.duration_s, r.peak_pl, r.peak_equivalent_dps, r.peak_t_s
+                );
+            }
+            // Every canal says whether the otoconia moved its cupula, not only the one
+            // that responded.
+            None if !summary.otoconia.is_empty() => {
+                s += &format!(
+                    "  {:17} no positional response: the otoconia's share peaks at {:+.2} pL (threshold {:.0} pL)\n",
+                    "", c.otoconia_peak_pl, summary.threshold_pl
+                );
+            }
+            None => {}
         }
     }
     for o in &summary.otoconia {

@@ -115,19 +115,24 @@ pub fn spearman_pairs(
     seed: u64,
 ) -> Result<Vec<SpearmanPair>, AnalysisError> {
     let yv = t.numeric(y)?;
+    let y_name = t.headers[t.column(y)?].clone();
     xs.iter()
         .map(|x| {
             let xv = t.numeric(x)?;
-            let what = format!("{x} vs {y}");
-            let result = stats::spearman(&xv, &yv).map_err(stats_err(what.clone()))?;
+            // Errors name the columns as the header writes them.
+            let names = (t.headers[t.column(x)?].as_str(), y_name.as_str());
+            let what = format!("{} vs {}", names.0, names.1);
+            let result = stats::spearman_named(&xv, &yv, names.0, names.1)
+                .map_err(stats_err(what.clone()))?;
             let permutation = match permutations {
-                Some(n) => {
-                    Some(stats::spearman_permutation(&xv, &yv, n, seed).map_err(stats_err(what))?)
-                }
+                Some(n) => Some(
+                    stats::spearman_permutation_named(&xv, &yv, names, n, seed)
+                        .map_err(stats_err(what))?,
+                ),
                 None => None,
             };
             Ok(SpearmanPair {
-                x: t.headers[t.column(x)?].clone(),
+                x: names.0.to_string(),
                 result,
                 permutation,
             })

@@ -48,7 +48,8 @@ pub use logit::{
 };
 pub use rank::average_ranks;
 pub use spearman::{
-    spearman, spearman_named, spearman_permutation, PermutationP, Spearman, EXACT_PERMUTATION_MAX_N,
+    spearman, spearman_named, spearman_permutation, spearman_permutation_named, PermutationP,
+    Spearman, EXACT_PERMUTATION_MAX_N,
 };
 
 /// The API as the `vestib stats` commands and the study report use it (field types

@@ -188,7 +188,18 @@ pub fn spearman_permutation(
     resamples: usize,
     seed: u64,
 ) -> Result<PermutationP> {
-    let rk = ranked(x, y, "x", "y")?;
+    spearman_permutation_named(x, y, ("x", "y"), resamples, seed)
+}
+
+/// [`spearman_permutation`] with the variables' names for the error messages.
+pub fn spearman_permutation_named(
+    x: &[f64],
+    y: &[f64],
+    (x_name, y_name): (&str, &str),
+    resamples: usize,
+    seed: u64,
+) -> Result<PermutationP> {
+    let rk = ranked(x, y, x_name, y_name)?;
     let r_obs = rk.r().abs();
     let threshold = r_obs - 1e-12;
     let n = rk.n;
