@@ -13,6 +13,14 @@ fn simulate_json(scene: &str, out: &std::path::Path) -> Value {
         &["simulate", path.to_str().unwrap(), "--out", "out", "--json"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Not on a terminal: one line per mesh solved, then the total time.
+    let err = String::from_utf8_lossy(&o.stderr);
+    let name = scene.trim_end_matches(".toml");
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with(&format!("modal study {name}: done in "))),
+        "{err}"
+    );
     serde_json::from_slice(&o.stdout).unwrap()
 }
 

@@ -23,7 +23,43 @@ fn simulate(dir: &std::path::Path, scene: &std::path::Path, extra: &[&str]) -> V
 fn poiseuille_scene_meets_the_two_percent_target() {
     let dir = tempfile::tempdir().unwrap();
     let scene = workspace_root().join("sim/scenes/sph-poiseuille-2d.toml");
-    let v = simulate(dir.path(), &scene, &["--vtk-every", "500"]);
+    // Not on a terminal, the run prints a status line (here every 0.2 s) with the
+    // share done, the elapsed time and an estimate of what is left, then its total.
+    let o = std::process::Command::new(crate::util::vestib_bin())
+        .args([
+            "simulate",
+            scene.to_str().unwrap(),
+            "--out",
+            "out",
+            "--json",
+        ])
+        .args(["--vtk-every", "500"])
+        .env("VESTIB_STATUS_EVERY_S", "0.2")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let status: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("sph sph-poiseuille-2d: "))
+        .collect();
+    assert!(status.len() >= 2, "{err}");
+    assert!(
+        status.iter().any(|l| l.contains("% (")
+            && l.contains(" steps), ")
+            && l.contains(" elapsed, ~")
+            && l.ends_with(" left")),
+        "{err}"
+    );
+    assert!(
+        status
+            .last()
+            .unwrap()
+            .starts_with("sph sph-poiseuille-2d: done in "),
+        "{err}"
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     let run = &v["run"];
     let e = run["error"].as_f64().unwrap();
     assert!(e < 0.02, "L2 error {e}");

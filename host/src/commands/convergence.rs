@@ -9,7 +9,6 @@ use std::path::PathBuf;
 use vestib::output::{convergence as out, sph};
 use vestib_sim::convergence::{dt_ladder, DtRun, Ladder, LadderObserver, Reference};
 use vestib_sim::scene::{SceneFile, SphScene};
-use vestib_sim::sph::cases::Quiet;
 
 /// What `vestib convergence` was asked.
 #[derive(Clone, Debug)]
@@ -79,8 +78,11 @@ fn sph_levels(scene: &SphScene, a: &Convergence) -> CmdResult {
     } else {
         scene.spec.levels.clone()
     };
-    let rows = vestib_sim::sph::cases::convergence(&scene.spec, &scene.case, &levels, &mut Quiet)
+    let mut progress =
+        sph::LadderProgress::new(&format!("sph ladder {}", scene.head.name), &levels);
+    let rows = vestib_sim::sph::cases::convergence(&scene.spec, &scene.case, &levels, &mut progress)
         .map_err(|e| e.to_string())?;
+    progress.finish();
     let t = sph::convergence_table(scene, &rows);
     print!("{}", t.render());
     if let Some(dir) = &a.out {

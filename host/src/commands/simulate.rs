@@ -92,17 +92,27 @@ pub fn report(r: &CanalRun, dir: &Path, json: bool) -> CmdResult {
 /// A free-vibration study: every method and mesh, the tables, the mode shapes.
 pub fn modal_scene(scene: &ModalScene, dir: &Path, json: bool) -> CmdResult {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let runs = scene.spec.methods.len() * scene.spec.levels.len();
+    let progress =
+        vestib::output::progress::Progress::start(&format!("modal study {}", scene.head.name));
+    let mut done = 0;
     let study = vestib_sim::modal::study::run_study(&scene.spec, &mut |r| {
-        eprintln!(
+        done += 1;
+        progress.println(&format!(
             "{} {}: {} nodes, f1 = {:.3} Hz, {:.3} s",
             r.method,
             r.mesh,
             r.nodes,
             r.frequencies_hz.first().copied().unwrap_or(f64::NAN),
             r.wall_s
-        )
+        ));
+        progress.set(
+            done as f64 / runs.max(1) as f64,
+            format!("{done}/{runs} meshes solved"),
+        );
     })
     .map_err(|e| e.to_string())?;
+    progress.finish();
     let tables = modal::write_study(dir, scene, &study).map_err(|e| e.to_string())?;
     if json {
         let v = modal::study_json(scene, &study);
@@ -131,7 +141,11 @@ pub fn modal_scene(scene: &ModalScene, dir: &Path, json: bool) -> CmdResult {
 /// An SPH case at the scene's resolution: the run, its files, its summary.
 fn sph_scene(scene: &SphScene, dir: &Path, a: &Simulate) -> CmdResult {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-    let mut obs = sph::RunOutputs::new(a.vtk_every.unwrap_or(0), dir, a.json);
+    let mut obs = sph::RunOutputs::new(
+        a.vtk_every.unwrap_or(0),
+        dir,
+        &format!("sph {}", scene.head.name),
+    );
     let result =
         vestib_sim::sph::cases::run(&scene.spec, &scene.case, scene.spec.resolution(), &mut obs);
     let vtk_files = obs.finish().map_err(|e| e.to_string())?;

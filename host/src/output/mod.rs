@@ -11,6 +11,7 @@ pub mod modal;
 pub mod modal_plot;
 pub mod motion;
 pub mod plot;
+pub mod progress;
 pub mod sim;
 pub mod sph;
 pub mod stats;

@@ -45,33 +45,26 @@ fn particles_vtu<const D: usize>(path: &Path, sph: &Sph<D>) -> Result<(), Output
     g.write(path)
 }
 
-/// The observer of a run: a progress bar over the simulated time, and a particle
-/// snapshot every `every` steps into `dir` (none with `every = 0`), keeping the first
-/// write error.
+/// The observer of a run: its progress over the simulated time (a bar with elapsed
+/// time and an estimate of what is left on a terminal, a status line every 10 s
+/// otherwise: [`super::progress`]), and a particle snapshot every `every` steps into
+/// `dir` (none with `every = 0`), keeping the first write error.
 pub struct RunOutputs {
     every: usize,
     dir: PathBuf,
-    bar: indicatif::ProgressBar,
+    progress: super::progress::Progress,
     /// Snapshots written.
     pub vtk_files: usize,
     error: Option<OutputError>,
 }
 
 impl RunOutputs {
-    /// Snapshots every `every` steps into `dir`; a bar on stderr unless `quiet`.
-    pub fn new(every: usize, dir: &Path, quiet: bool) -> Self {
-        let bar = indicatif::ProgressBar::new(1000);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {percent}% simulated time, {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        if quiet {
-            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-        }
+    /// Snapshots every `every` steps into `dir`; the progress of `what` on stderr.
+    pub fn new(every: usize, dir: &Path, what: &str) -> Self {
         Self {
             every,
             dir: dir.to_path_buf(),
-            bar,
+            progress: super::progress::Progress::start(what),
             vtk_files: 0,
             error: None,
         }
@@ -92,7 +85,7 @@ impl RunOutputs {
 
     /// Clears the bar; the snapshots written, or the first write error.
     pub fn finish(self) -> Result<usize, OutputError> {
-        self.bar.finish_and_clear();
+        self.progress.finish();
         match self.error {
             Some(e) => Err(e),
             None => Ok(self.vtk_files),
@@ -109,8 +102,60 @@ impl RunObserver for RunOutputs {
     }
 
     fn progress(&mut self, fraction: f64, steps: usize) {
-        self.bar.set_position((1000.0 * fraction) as u64);
-        self.bar.set_message(format!("{steps} steps"));
+        self.progress.set(fraction, format!("{steps} steps"));
+    }
+}
+
+/// The progress of a resolution ladder (`vestib convergence` of an SPH scene): one
+/// display over every level, each level weighted by its expected cost, n^3 for n
+/// particles across (particles ~ n^2 in the plane, time steps ~ n; an estimate, so the
+/// time left is marked `~`).
+pub struct LadderProgress {
+    progress: super::progress::Progress,
+    levels: Vec<usize>,
+    level: usize,
+    last: f64,
+}
+
+impl LadderProgress {
+    /// The progress of `what` over runs at `levels` particles across.
+    pub fn new(what: &str, levels: &[usize]) -> Self {
+        Self {
+            progress: super::progress::Progress::start(what),
+            levels: levels.to_vec(),
+            level: 0,
+            last: 0.0,
+        }
+    }
+
+    /// Ends the display.
+    pub fn finish(self) {
+        self.progress.finish();
+    }
+}
+
+impl RunObserver for LadderProgress {
+    fn step(&mut self, _: Particles<'_>) {}
+
+    fn progress(&mut self, fraction: f64, steps: usize) {
+        // A fraction that falls back is the next level's run.
+        if fraction + 1e-9 < self.last && self.level + 1 < self.levels.len() {
+            self.level += 1;
+        }
+        self.last = fraction;
+        let cost = |n: usize| (n as f64).powi(3);
+        let total: f64 = self.levels.iter().map(|&n| cost(n)).sum();
+        let done: f64 = self.levels[..self.level].iter().map(|&n| cost(n)).sum::<f64>()
+            + cost(self.levels[self.level]) * fraction;
+        self.progress.set(
+            done / total.max(f64::MIN_POSITIVE),
+            format!(
+                "level {}/{} ({} across): {steps} steps",
+                self.level + 1,
+                self.levels.len(),
+                self.levels[self.level]
+            ),
+        );
     }
 }
 
