@@ -632,3 +632,45 @@ fn dhi_reports_mean_and_sd_per_subscale() {
         "{text}"
     );
 }
+
+/// `vestib ... | head`: a reader that closes the pipe early ends vestib quietly (killed
+/// by SIGPIPE, as Unix tools are), never with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().unwrap();
+    // 3000 numeric columns: about 200 KB of descriptives, more than a pipe holds.
+    let n = 3000;
+    let header: Vec<String> = (0..n).map(|i| format!("v{i}")).collect();
+    let mut text = header.join(",") + "\n";
+    for r in 0..5 {
+        let row: Vec<String> = (0..n).map(|i| (i * 7 + r).to_string()).collect();
+        text += &(row.join(",") + "\n");
+    }
+    std::fs::write(dir.path().join("wide.csv"), text).unwrap();
+    let mut child = std::process::Command::new(crate::util::vestib_bin())
+        .args(["stats", "describe", "wide.csv"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut head = [0u8; 100];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+    // The pipe is closed here (stdout dropped).
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        status.success() || status.signal() == Some(13),
+        "{status:?}: {err}"
+    );
+}

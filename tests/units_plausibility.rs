@@ -146,3 +146,87 @@ fn counts_of_a_raw_csv_in_the_wrong_unit_name_the_right_one() {
     );
     assert!(o.status.success(), "{}", err(&o));
 }
+
+/// `vestib calibrate` checks the declared unit as every other input path does: six
+/// postures in g declared as m/s2, and in m/s2 declared as g, stop with the unit that
+/// fits; the right unit calibrates (sensitivity about 1 per g in g, 9.81 in m/s2).
+#[test]
+fn calibrate_checks_the_declared_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let g = d.join("six-g.csv");
+    let o = run_vestib(
+        d,
+        &[
+            "synth",
+            "maneuver",
+            "six-position",
+            "--acc-unit",
+            "g",
+            "--noise-g",
+            "0.01",
+            "--out",
+            g.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", err(&o));
+    // The same postures in m/s2, the header still saying g.
+    let text = std::fs::read_to_string(&g).unwrap();
+    let mps2: String = text
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            match f
+                .iter()
+                .map(|c| c.parse::<f64>())
+                .collect::<Result<Vec<_>, _>>()
+            {
+                Ok(v) if v.len() == 4 => format!(
+                    "{},{},{},{}\n",
+                    v[0],
+                    v[1] * 9.80665,
+                    v[2] * 9.80665,
+                    v[3] * 9.80665
+                ),
+                _ => format!("{l}\n"),
+            }
+        })
+        .collect();
+    let m = d.join("six-mps2.csv");
+    std::fs::write(&m, mps2).unwrap();
+    let o = run_vestib(d, &["calibrate", g.to_str().unwrap(), "--acc-unit", "m/s2"]);
+    assert!(!o.status.success());
+    assert!(
+        err(&o).contains("the data fit g: pass --acc-unit g"),
+        "{}",
+        err(&o)
+    );
+    let o = run_vestib(d, &["calibrate", m.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(
+        err(&o).contains("the data fit m/s2: pass --acc-unit m/s2"),
+        "{}",
+        err(&o)
+    );
+    // Forced, it warns (here the solve then fails, and says why).
+    let o = run_vestib(d, &["calibrate", m.to_str().unwrap(), "--force-unit"]);
+    assert!(err(&o).contains("--force-unit"), "{}", err(&o));
+    for (file, unit, sens) in [(&g, "g", 1.0), (&m, "m/s2", 9.80665)] {
+        let o = run_vestib(
+            d,
+            &[
+                "calibrate",
+                file.to_str().unwrap(),
+                "--acc-unit",
+                unit,
+                "--json",
+            ],
+        );
+        assert!(o.status.success(), "{unit}: {}", err(&o));
+        let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        for k in 0..3 {
+            let s = j["acc_sensitivity"][k].as_f64().unwrap();
+            assert!((s / sens - 1.0).abs() < 0.01, "{unit} axis {k}: {s}");
+        }
+    }
+}

@@ -10,6 +10,9 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Command::Stream(_) | Command::Emulate(_)) {
+        quiet_on_closed_pipe();
+    }
     let result = match &cli.command {
         Command::Motion(a) => a.settings().and_then(|s| commands::motion::run(&s)),
         Command::Synth(SynthCommand::Maneuver(a)) => {
@@ -36,5 +39,17 @@ fn main() -> ExitCode {
             eprintln!("error: {msg}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `vestib ... | head` ends quietly when the reader closes the pipe, as Unix tools do
+/// (Rust ignores SIGPIPE, so `println!` would panic on the broken pipe). Not for
+/// `stream` and `emulate`, which handle a port that goes away themselves.
+fn quiet_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of one signal at start-up, before any
+    // thread is spawned; no handler is installed.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

@@ -379,7 +379,7 @@ pub enum SynthError {
     #[error(transparent)]
     Noise(#[from] rand_distr::NormalError),
     /// An output unit the sensor model cannot produce.
-    #[error("synthetic output in {unit:?} is not supported: use --acc-unit V or g")]
+    #[error("synthetic output in {} is not supported: use --acc-unit V or g", unit.name())]
     Unit {
         /// The unit asked for.
         unit: AccUnit,

@@ -238,6 +238,7 @@ impl CalibrateArgs {
                 acc_unit: self.input.acc_unit,
                 block_len: self.block_len,
                 max_std_g: self.max_std_g,
+                force_unit: self.input.force_unit,
             },
             json: self.json,
         })

@@ -23,6 +23,9 @@ pub struct Calibrate {
 pub fn run(a: &Calibrate) -> CmdResult {
     let rec = read_recording(&a.file, &a.read)?;
     let cal = six_position(&rec, &a.settings).map_err(|e| e.to_string())?;
+    for w in &cal.warnings {
+        eprintln!("warning: {w}");
+    }
     let (offsets, sens): (Vec<f32>, Vec<f32>) =
         cal.axes.iter().map(|c| (c.offset, c.sensitivity)).unzip();
     if a.json {

@@ -80,8 +80,9 @@ fn sph_levels(scene: &SphScene, a: &Convergence) -> CmdResult {
     };
     let mut progress =
         sph::LadderProgress::new(&format!("sph ladder {}", scene.head.name), &levels);
-    let rows = vestib_sim::sph::cases::convergence(&scene.spec, &scene.case, &levels, &mut progress)
-        .map_err(|e| e.to_string())?;
+    let rows =
+        vestib_sim::sph::cases::convergence(&scene.spec, &scene.case, &levels, &mut progress)
+            .map_err(|e| e.to_string())?;
     progress.finish();
     let t = sph::convergence_table(scene, &rows);
     print!("{}", t.render());

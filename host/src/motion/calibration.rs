@@ -261,6 +261,8 @@ pub struct SixPositionSettings {
     pub block_len: u16,
     /// A block is still when every axis' SD is below this, g.
     pub max_std_g: f32,
+    /// Keep going when the data do not fit the unit (a warning instead of the error).
+    pub force_unit: bool,
 }
 
 /// The result of a six-position calibration.
@@ -270,6 +272,8 @@ pub struct SixPosition {
     pub unit: AccUnit,
     /// Offset and sensitivity of the x, y and z axes.
     pub axes: [AxisCalibration; 3],
+    /// What the calibration kept going past (a unit forced with `--force-unit`).
+    pub warnings: Vec<String>,
     /// Still segments that did not fit a posture.
     pub rejected_segments: u16,
 }
@@ -289,6 +293,14 @@ pub fn six_position(rec: &Recording, s: &SixPositionSettings) -> Result<SixPosit
             }
         }
     };
+    // The six postures read 1 g each in the right unit: the same check as every
+    // other input path, before anything is solved.
+    let overrides = CalibrationOverrides {
+        acc_unit: Some(unit),
+        force_unit: s.force_unit,
+        ..Default::default()
+    };
+    let warnings = check_units(rec, &calibration_for(rec, &overrides)?, unit, s.force_unit)?;
     let mut cal = SixPositionCalibrator::new(SixPositionParams {
         nominal_offset: nominal_offset as f32,
         nominal_sensitivity: nominal_sensitivity as f32,
@@ -302,11 +314,19 @@ pub fn six_position(rec: &Recording, s: &SixPositionSettings) -> Result<SixPosit
     cal.finish_segment();
     let axes = cal.solve().map_err(|e| MotionError::SixPosition {
         source_path,
-        message: e.to_string(),
+        // A forced unit that does not fit is the likely cause: say so.
+        message: format!(
+            "{e}{}",
+            warnings
+                .iter()
+                .map(|w| format!("\n  note: {w}"))
+                .collect::<String>()
+        ),
     })?;
     Ok(SixPosition {
         unit,
         axes,
         rejected_segments: cal.rejected_segments(),
+        warnings,
     })
 }

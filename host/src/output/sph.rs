@@ -145,7 +145,10 @@ impl RunObserver for LadderProgress {
         self.last = fraction;
         let cost = |n: usize| (n as f64).powi(3);
         let total: f64 = self.levels.iter().map(|&n| cost(n)).sum();
-        let done: f64 = self.levels[..self.level].iter().map(|&n| cost(n)).sum::<f64>()
+        let done: f64 = self.levels[..self.level]
+            .iter()
+            .map(|&n| cost(n))
+            .sum::<f64>()
             + cost(self.levels[self.level]) * fraction;
         self.progress.set(
             done / total.max(f64::MIN_POSITIVE),
