@@ -9,6 +9,7 @@ mod cli_sim;
 mod counts_vs_actilife;
 mod counts_vs_agcounts;
 mod epochs_pipeline;
+mod figures;
 mod fusion_vs_imufusion;
 mod long_replay;
 mod maneuvers;

@@ -106,6 +106,9 @@ pub struct SimOutput {
     pub events: Vec<Event>,
     /// Head angular speed at each output time, deg/s.
     pub head_speed_dps: Vec<f64>,
+    /// The effective gravity the otoconia feel (minus the specific force), head
+    /// frame, m/s^2, at each output time: where "down" is for the figures.
+    pub gravity_head_mps2: Vec<Vector>,
     /// Integrator steps taken.
     pub steps: usize,
     /// Time step, s.
@@ -409,6 +412,7 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
             .collect(),
         events: Vec::new(),
         head_speed_dps: Vec::new(),
+        gravity_head_mps2: Vec::new(),
         steps: n_steps,
         dt_s: setup.dt_s,
         integrator: stepper.integrator_name(),
@@ -492,6 +496,7 @@ fn record(
     out.t_s.push(head.t_s);
     let w = head.omega_rad_s;
     out.head_speed_dps.push(w.norm().to_degrees());
+    out.gravity_head_mps2.push(-head.specific_force_mps2);
     for (trace, c) in out.canals.iter_mut().zip(canals) {
         let v = c.x[0];
         let e = c.id.excitation_sign() * v;

@@ -45,7 +45,7 @@ pub fn run(a: &Convergence) -> CmdResult {
                 .out
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(format!("{}-out", m.head.name)));
-            return modal_scene(&m, &dir, false);
+            return modal_scene(&m, &a.scene, &dir, false);
         }
         SceneFile::Canal(scene) => scene,
     };
@@ -63,7 +63,8 @@ pub fn run(a: &Convergence) -> CmdResult {
         .unwrap_or_else(|| folder_for(&a.scene, "-convergence"));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     out::write_ladder_csv(&dir.join("convergence.csv"), &runs).map_err(|e| e.to_string())?;
-    out::plot_work_precision(&dir.join("convergence.png"), &scene.name, &runs)
+    let title = vestib::output::plot::figure_title(&[a.scene.as_path()], &scene.name);
+    out::plot_work_precision(&dir.join("convergence.png"), &title, &runs)
         .map_err(|e| e.to_string())?;
     println!(
         "wrote {}/convergence.csv and convergence.png",

@@ -3,7 +3,7 @@
 
 use super::{progress, CmdResult};
 use rayon::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use vestib::output::epochs::{plot_week, write_minutes_csv, write_rows_csv, write_settings_json};
 use vestib::study::epochs::{analyse_file, Day, FileResult, Participant, StudyParams};
 
@@ -32,7 +32,7 @@ pub fn run(a: &Epochs) -> CmdResult {
         .map(|f| {
             let r = analyse_file(f, &a.params)
                 .map_err(|e| e.to_string())
-                .and_then(|r| write_per_file(a, r));
+                .and_then(|r| write_per_file(a, f, r));
             bar.inc(1);
             r
         })
@@ -62,7 +62,11 @@ pub fn run(a: &Epochs) -> CmdResult {
 }
 
 /// The warnings, the per-participant files asked for; the rows to keep.
-fn write_per_file(a: &Epochs, r: FileResult) -> Result<(Vec<Day>, Participant), String> {
+fn write_per_file(
+    a: &Epochs,
+    input: &Path,
+    r: FileResult,
+) -> Result<(Vec<Day>, Participant), String> {
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
@@ -71,7 +75,8 @@ fn write_per_file(a: &Epochs, r: FileResult) -> Result<(Vec<Day>, Participant), 
         write_minutes_csv(&file("minutes.csv"), &r.minutes).map_err(|e| e.to_string())?;
     }
     if a.plot {
-        plot_week(&file("png"), &r.name, &r.minutes).map_err(|e| e.to_string())?;
+        plot_week(&file("png"), input, &r.minutes, a.params.cutpoints)
+            .map_err(|e| e.to_string())?;
     }
     Ok((r.days, r.participant))
 }

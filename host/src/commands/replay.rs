@@ -4,6 +4,7 @@
 use super::simulate::report;
 use super::{read_recording, CmdResult};
 use std::path::{Path, PathBuf};
+use vestib::output::plot::figure_title;
 use vestib::recording::ReadOptions;
 use vestib::replay::{replay, ReplaySettings};
 
@@ -51,7 +52,11 @@ pub fn run(a: &ReplayCmd) -> CmdResult {
             hs.peak_angular_velocity_dps
         );
     }
-    report(&r.canals, &dir, a.json)
+    let what = match &a.settings.scene {
+        Some(_) => format!("replayed in scene {}", r.canals.title),
+        None => "replayed".to_string(),
+    };
+    report(&r.canals, &figure_title(&[&a.file], &what), &dir, a.json)
 }
 
 /// `<stem><suffix>` in the current directory: the default output folder of `input`.

@@ -4,11 +4,12 @@
 use super::replay::folder_for;
 use super::CmdResult;
 use std::path::{Path, PathBuf};
+use vestib::output::plot::figure_title;
 use vestib::output::{modal, sim, sph};
 use vestib::replay::{run_canal_scene, CanalRun};
 use vestib_sim::geometry::CanalDimensions;
 use vestib_sim::integrate::IntegratorKind;
-use vestib_sim::scene::{ModalScene, SceneFile, SphScene};
+use vestib_sim::scene::{ModalScene, SceneFile, SceneMotion, SphScene};
 
 /// What `vestib simulate` was asked.
 #[derive(Clone, Debug)]
@@ -33,7 +34,9 @@ pub fn run(a: &Simulate) -> CmdResult {
     let dir = |name: &str| a.out.clone().unwrap_or_else(|| PathBuf::from(name));
     match SceneFile::from_file(&a.scene).map_err(|e| e.to_string())? {
         SceneFile::Sph(s) => sph_scene(&s, &dir(&format!("{}-out", s.head.name)), a),
-        SceneFile::Modal(m) => modal_scene(&m, &dir(&format!("{}-out", m.head.name)), a.json),
+        SceneFile::Modal(m) => {
+            modal_scene(&m, &a.scene, &dir(&format!("{}-out", m.head.name)), a.json)
+        }
         SceneFile::Canal(mut scene) => {
             if let Some(dt) = a.dt_s {
                 scene.dt_s = dt;
@@ -48,8 +51,14 @@ pub fn run(a: &Simulate) -> CmdResult {
             if !a.json {
                 println!("{}: {motion}", scene.name);
             }
+            // The figures name the scene file, and the recording it replays.
+            let mut inputs = vec![a.scene.as_path()];
+            if let SceneMotion::Recording(rec) = &scene.motion {
+                inputs.push(rec.path.as_path());
+            }
             report(
                 &r,
+                &figure_title(&inputs, &scene.name),
                 &a.out
                     .clone()
                     .unwrap_or_else(|| folder_for(&a.scene, "-out")),
@@ -59,16 +68,11 @@ pub fn run(a: &Simulate) -> CmdResult {
     }
 }
 
-/// Writes a canal run's files into `dir` and prints its summary (text or JSON).
-pub fn report(r: &CanalRun, dir: &Path, json: bool) -> CmdResult {
-    sim::write_all(
-        dir,
-        &r.title,
-        &r.out,
-        &r.summary,
-        CanalDimensions::default(),
-    )
-    .map_err(|e| e.to_string())?;
+/// Writes a canal run's files into `dir`, the figures under `title`, and prints its
+/// summary (text or JSON).
+pub fn report(r: &CanalRun, title: &str, dir: &Path, json: bool) -> CmdResult {
+    sim::write_all(dir, title, &r.out, &r.summary, CanalDimensions::default())
+        .map_err(|e| e.to_string())?;
     if json {
         println!(
             "{}",
@@ -90,7 +94,8 @@ pub fn report(r: &CanalRun, dir: &Path, json: bool) -> CmdResult {
 }
 
 /// A free-vibration study: every method and mesh, the tables, the mode shapes.
-pub fn modal_scene(scene: &ModalScene, dir: &Path, json: bool) -> CmdResult {
+/// `input` is the scene file, named in the figures' titles.
+pub fn modal_scene(scene: &ModalScene, input: &Path, dir: &Path, json: bool) -> CmdResult {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
     let study = vestib_sim::modal::study::run_study(&scene.spec, &mut |r| {
         eprintln!(
@@ -103,7 +108,7 @@ pub fn modal_scene(scene: &ModalScene, dir: &Path, json: bool) -> CmdResult {
         )
     })
     .map_err(|e| e.to_string())?;
-    let tables = modal::write_study(dir, scene, &study).map_err(|e| e.to_string())?;
+    let tables = modal::write_study(dir, scene, input, &study).map_err(|e| e.to_string())?;
     if json {
         let v = modal::study_json(scene, &study);
         println!(
@@ -137,8 +142,8 @@ fn sph_scene(scene: &SphScene, dir: &Path, a: &Simulate) -> CmdResult {
     let vtk_files = obs.finish().map_err(|e| e.to_string())?;
     let mut r = result.map_err(|e| e.to_string())?;
     r.vtk_files = vtk_files;
-    let files = sph::write_outputs(dir, &scene.head.description, &scene.case, &r)
-        .map_err(|e| e.to_string())?;
+    let title = figure_title(&[a.scene.as_path()], &scene.head.description);
+    let files = sph::write_outputs(dir, &title, &scene.case, &r).map_err(|e| e.to_string())?;
     let summary = sph::summary_json(scene, &r, &files);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(dir.join("summary.json"), &text)

@@ -57,75 +57,105 @@ pub fn write_ladder_csv(path: &Path, runs: &[DtRun]) -> Result<(), OutputError> 
     std::fs::write(path, csv).map_err(OutputError::write(path))
 }
 
-/// Error against run time, log-log, one line per integrator, into `path` (PNG).
+/// Error against run time, log-log, one line per integrator, into `path` (PNG or
+/// SVG), under `title` (the scene file and name).
 pub fn plot_work_precision(path: &Path, title: &str, runs: &[DtRun]) -> Result<(), OutputError> {
-    plot::register_font();
-    let rows: Vec<(&'static str, f64, f64, f64)> = runs
+    let rows: Vec<(&'static str, f64, f64)> = runs
         .iter()
-        .map(|r| (r.integrator.name(), r.dt_s, r.rel_error, r.wall_s))
+        .map(|r| (r.integrator.name(), r.rel_error, r.wall_s))
+        .filter(|r| r.1.is_finite() && r.1 > 0.0 && r.2 > 0.0)
         .collect();
-    let ok: Vec<_> = rows
-        .iter()
-        .filter(|r| r.2.is_finite() && r.2 > 0.0 && r.3 > 0.0)
-        .collect();
-    if ok.is_empty() {
+    if rows.is_empty() {
         return Ok(());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
-    for r in &ok {
-        x0 = x0.min(r.3);
-        x1 = x1.max(r.3);
-        y0 = y0.min(r.2);
-        y1 = y1.max(r.2);
-    }
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| OutputError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{title}: work-precision"), ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x0 * 0.7..x1 * 1.4).log_scale(),
-            (y0 * 0.5..y1 * 2.0).log_scale(),
-        )
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time (s)")
-        .y_desc("relative error")
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(err)?;
-    for (i, name) in ["exponential", "tr-bdf2", "rk4"].iter().enumerate() {
-        let pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|r| r.0 == *name)
-            .map(|r| (r.3, r.2))
-            .collect();
-        if pts.is_empty() {
-            continue;
+    plot::render(path, (900, 600), &WorkPrecision { title, rows })
+}
+
+/// The finite runs: integrator, relative error, wall time (s).
+struct WorkPrecision<'a> {
+    title: &'a str,
+    rows: Vec<(&'static str, f64, f64)>,
+}
+
+impl plot::Figure for WorkPrecision<'_> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+        for r in &self.rows {
+            x0 = x0.min(r.2);
+            x1 = x1.max(r.2);
+            y0 = y0.min(r.1);
+            y1 = y1.max(r.1);
         }
-        let col = [plot::BLUE_, plot::ORANGE_, plot::GREEN_][i];
-        chart
-            .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
-            .map_err(err)?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-        chart
-            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, col.filled())))
+        let (x, y) = (x0 * 0.7..x1 * 1.4, y0 * 0.5..y1 * 2.0);
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}: work-precision", self.title),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x.clone().log_scale(), y.clone().log_scale())
             .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative error")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        let mut labels = Vec::new();
+        for (i, name) in ["exponential", "tr-bdf2", "rk4"].iter().enumerate() {
+            let pts: Vec<(f64, f64)> = self
+                .rows
+                .iter()
+                .filter(|r| r.0 == *name)
+                .map(|r| (r.2, r.1))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let col = [plot::BLUE_, plot::ORANGE_, plot::GREEN_][i];
+            chart
+                // Every point is finite (filtered above): one line in dt order.
+                .draw_series(std::iter::once(PathElement::new(
+                    pts.clone(),
+                    col.stroke_width(2),
+                )))
+                .map_err(err)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, 4, col.filled())))
+                .map_err(err)?;
+            labels.push(*name);
+        }
+        // The legend's corner, judged on the log axes the reader sees.
+        let log = |r: &std::ops::Range<f64>| r.start.log10()..r.end.log10();
+        let (px, py) = chart.plotting_area().dim_in_pixel();
+        let size = (
+            170.0 / f64::from(px.max(1)),
+            (20.0 * labels.len() as f64 + 16.0) / f64::from(py.max(1)),
+        );
+        let points = self.rows.iter().map(|r| (r.2.log10(), r.1.log10()));
+        chart
+            .configure_series_labels()
+            .position(plot::legend_corner(points, log(&x), log(&y), size))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+        Ok(())
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
 }

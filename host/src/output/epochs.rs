@@ -1,13 +1,14 @@
 //! The study's epoch outputs: days and participants as CSV (serde rows), every minute
 //! with its flags, and a participant's recording drawn over the days.
 
-use super::plot::{self, Panel, Series};
+use super::plot;
 use super::OutputError;
-use crate::clock::format_clock;
+use crate::clock::{format_clock, naive_of};
 use crate::study::epochs::{Minute, StudyParams};
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
+use vestib_firmware::epochs::{CutPoints, Intensity};
 
 /// The settings the tables were made with (`settings.json` beside them): the non-wear
 /// rule and the counts it looked at, the cut points, validity and time zone.
@@ -79,47 +80,100 @@ fn write_minutes<W: Write>(mut w: W, mins: &[Minute]) -> std::io::Result<()> {
     w.flush()
 }
 
-/// Axis-1 counts per minute, wear and intensity class over the days of a recording.
-pub fn plot_week(path: &Path, name: &str, mins: &[Minute]) -> Result<(), OutputError> {
-    let t0 = mins.first().map_or(0.0, |m| m.clock_s);
-    let t: Vec<f64> = mins.iter().map(|m| (m.clock_s - t0) / 86_400.0).collect();
+/// Axis-1 counts per minute over the days of a recording, into `path` (PNG or SVG),
+/// titled with `input`: the intensity classes as bands between the cut points, named
+/// beside the plot, and non-wear shaded grey behind the counts. The time axis is the
+/// device's local clock, with a tick at the start of each local day as the tables
+/// split them (`Minute::local_date`).
+pub fn plot_week(
+    path: &Path,
+    input: &Path,
+    mins: &[Minute],
+    cuts: CutPoints,
+) -> Result<(), OutputError> {
+    let t: Vec<f64> = mins.iter().map(|m| m.clock_s).collect();
     let cpm: Vec<f64> = mins.iter().map(|m| m.counts[0] as f64).collect();
-    let wear: Vec<f64> = mins
-        .iter()
-        .map(|m| if m.wear { 1.0 } else { 0.0 })
-        .collect();
-    let class: Vec<f64> = mins.iter().map(|m| m.intensity as u8 as f64).collect();
-    let panels = [
-        Panel {
-            y_label: "axis 1 counts/min",
-            series: vec![Series {
-                label: "counts/min",
-                t_s: &t,
-                y: &cpm,
-                color: plot::BLUE_,
-            }],
-        },
-        Panel {
-            y_label: "worn (1) / intensity (0-3)",
-            series: vec![
-                Series {
-                    label: "worn",
-                    t_s: &t,
-                    y: &wear,
-                    color: plot::GREEN_,
-                },
-                Series {
-                    label: "intensity class",
-                    t_s: &t,
-                    y: &class,
-                    color: plot::ORANGE_,
-                },
-            ],
-        },
-    ];
-    plot::plot_panels(
-        path,
-        &format!("{name} (x axis: days from the start)"),
-        &panels,
-    )
+    let (light, moderate, vigorous) = (
+        f64::from(cuts.light_min),
+        f64::from(cuts.moderate_min),
+        f64::from(cuts.vigorous_min),
+    );
+    let band = |i: Intensity, y0: f64, y1: f64, color| plot::Band {
+        name: i.name(),
+        y0,
+        y1,
+        color,
+    };
+    let panel = plot::Panel {
+        y_label: "axis 1 counts/min",
+        series: vec![plot::Series::line("counts/min", &t, &cpm, plot::BLUE_)],
+        bands: vec![
+            band(Intensity::Sedentary, 0.0, light, plot::GREY_),
+            band(Intensity::Light, light, moderate, plot::GREEN_),
+            band(Intensity::Moderate, moderate, vigorous, plot::ORANGE_),
+            band(Intensity::Vigorous, vigorous, f64::INFINITY, plot::RED_),
+        ],
+        shade: Some(plot::Shade {
+            label: "non-wear",
+            spans: nonwear_spans(mins),
+            color: plot::GREY_,
+        }),
+    };
+    let axis = plot::TimeAxis::Labelled {
+        desc: "local date and time (the device's clock)".into(),
+        ticks: day_ticks(mins),
+    };
+    let title = plot::figure_title(&[input], "axis 1 counts per minute, wear and intensity");
+    plot::plot_panels(path, &title, &axis, &[panel])
+}
+
+/// The intervals of consecutive non-wear minutes, device-clock s (each minute to its
+/// end).
+fn nonwear_spans(mins: &[Minute]) -> Vec<(f64, f64)> {
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    for m in mins.iter().filter(|m| !m.wear) {
+        match spans.last_mut() {
+            Some(last) if (m.clock_s - last.1).abs() < 1.0 => last.1 = m.clock_s + 60.0,
+            _ => spans.push((m.clock_s, m.clock_s + 60.0)),
+        }
+    }
+    spans
+}
+
+/// Time-axis ticks: the first minute of each local day, `Tue 13 Jun`, and the start
+/// of the recording with its time of day when the first day starts more than a
+/// quarter of a day later; for a recording of under two days, every 6 h between them.
+fn day_ticks(mins: &[Minute]) -> Vec<(f64, String)> {
+    let Some(first) = mins.first() else {
+        return Vec::new();
+    };
+    let mut days: Vec<(f64, String)> = Vec::new();
+    for w in mins.windows(2) {
+        if w[1].local_date != w[0].local_date {
+            days.push((w[1].clock_s, w[1].local_date.format("%a %d %b").to_string()));
+        }
+    }
+    let span_s = mins.last().map_or(0.0, |m| m.clock_s) - first.clock_s;
+    let mut ticks = Vec::new();
+    if days.first().is_none_or(|d| d.0 - first.clock_s > 21_600.0) {
+        let label = format!(
+            "{} {}",
+            first.local_date.format("%a %d %b"),
+            naive_of(first.clock_s).format("%H:%M")
+        );
+        ticks.push((first.clock_s, label));
+    }
+    if span_s < 2.0 * 86_400.0 {
+        let mut t = first.clock_s - first.clock_s.rem_euclid(21_600.0) + 21_600.0;
+        while t < first.clock_s + span_s {
+            let near_day = days.iter().any(|d| (d.0 - t).abs() < 3_600.0);
+            if !near_day && t - first.clock_s > 3_600.0 {
+                ticks.push((t, naive_of(t).format("%H:%M").to_string()));
+            }
+            t += 21_600.0;
+        }
+    }
+    ticks.extend(days);
+    ticks.sort_by(|a, b| a.0.total_cmp(&b.0));
+    ticks
 }

@@ -210,6 +210,7 @@ pub struct StudyTables {
 pub fn write_study(
     dir: &Path,
     scene: &ModalScene,
+    input: &Path,
     study: &ModalStudy,
 ) -> Result<StudyTables, OutputError> {
     let rows = study.runs();
@@ -234,9 +235,12 @@ pub fn write_study(
         write_solved_vtu(&dir.join(format!("modes-{name}.vtu")), s, 1e-4)?;
         plot_modes(
             &dir.join(format!("modes-{name}.png")),
-            &format!(
-                "{}, {} ({} nodes): mode shapes",
-                s.run.method, s.run.mesh, s.run.nodes
+            &super::plot::figure_title(
+                &[input],
+                &format!(
+                    "{}, {} ({} nodes): mode shapes",
+                    s.run.method, s.run.mesh, s.run.nodes
+                ),
             ),
             match &s.mesh {
                 StudyMesh::D2(m) => ModeMesh::D2(m),

@@ -6,6 +6,8 @@ use crate::motion::{angular_rate_dps, Method, MotionRun, MotionSummary};
 use std::fmt;
 use std::io::Write;
 use std::path::Path;
+use vestib_firmware::motion::MotionEstimate;
+use vestib_firmware::sample::SampleFlags;
 
 /// Writes the estimates of `run` to `path` (`write_motion`).
 pub fn write_motion_csv(path: &Path, run: &MotionRun) -> Result<(), OutputError> {
@@ -60,34 +62,41 @@ fn write_motion<W: Write>(w: W, run: &MotionRun) -> std::io::Result<()> {
     w.flush()
 }
 
-/// Angle and angular velocity over time, into `path` (PNG or SVG); `input` names the
-/// recording in the title.
+/// Angles and angular velocity over time, into `path` (PNG or SVG); `input` names the
+/// recording in the title. Roll (and yaw, with fusion) are drawn as angles that wrap
+/// at +-180 deg: their lines break there.
 pub fn plot_motion(path: &Path, input: &Path, run: &MotionRun) -> Result<(), OutputError> {
+    // An estimate held over a bad sample (or before the first good one) measured
+    // nothing: it is drawn as a gap.
+    let unmeasured =
+        SampleFlags(SampleFlags::NON_FINITE.0 | SampleFlags::HELD.0 | SampleFlags::UNINITIALIZED.0);
+    let rate_dps = angular_rate_dps(run);
+    let gap = |e: &MotionEstimate, v: f64| {
+        if e.flags.intersects(unmeasured) {
+            f64::NAN
+        } else {
+            v
+        }
+    };
+    let each = |f: &dyn Fn(&MotionEstimate) -> f64| -> Vec<f64> {
+        run.estimates.iter().map(|e| gap(e, f(e))).collect()
+    };
     let t: Vec<f64> = run.estimates.iter().map(|e| e.t_s).collect();
-    let pitch: Vec<f64> = run
+    let pitch = each(&|e| (e.pitch_rad as f64).to_degrees());
+    let roll = each(&|e| (e.roll_rad as f64).to_degrees());
+    let yaw = each(&yaw_deg);
+    let rate: Vec<f64> = run
         .estimates
         .iter()
-        .map(|e| (e.pitch_rad as f64).to_degrees())
+        .zip(rate_dps)
+        .map(|(e, r)| gap(e, r))
         .collect();
-    let roll: Vec<f64> = run
-        .estimates
-        .iter()
-        .map(|e| (e.roll_rad as f64).to_degrees())
-        .collect();
-    let rate = angular_rate_dps(run);
-    let mut angle = vec![Series {
-        label: "pitch (+ nose down)",
-        t_s: &t,
-        y: &pitch,
-        color: plot::BLUE_,
-    }];
+    let mut angle = vec![Series::line("pitch (+ nose down)", &t, &pitch, plot::BLUE_)];
     if run.method != Method::Pendulum {
-        angle.push(Series {
-            label: "roll (+ right ear down)",
-            t_s: &t,
-            y: &roll,
-            color: plot::ORANGE_,
-        });
+        angle.push(Series::line("roll (+ right ear down)", &t, &roll, plot::ORANGE_).angle_deg());
+    }
+    if run.method == Method::Fusion {
+        angle.push(Series::line("yaw (+ to the left; drifts)", &t, &yaw, plot::RED_).angle_deg());
     }
     let rate_label = match (run.has_gyro, run.method) {
         (true, _) => "|gyro|",
@@ -95,29 +104,29 @@ pub fn plot_motion(path: &Path, input: &Path, run: &MotionRun) -> Result<(), Out
         _ => "rate of tilt",
     };
     let panels = [
-        Panel {
-            y_label: "angle (deg)",
-            series: angle,
-        },
-        Panel {
-            y_label: "angular velocity (deg/s)",
-            series: vec![Series {
-                label: rate_label,
-                t_s: &t,
-                y: &rate,
-                color: plot::GREEN_,
-            }],
-        },
+        Panel::new("angle (deg)", angle),
+        Panel::new(
+            "angular velocity (deg/s)",
+            vec![Series::line(rate_label, &t, &rate, plot::GREEN_)],
+        ),
     ];
-    let title = format!(
-        "{} ({})",
-        input
-            .file_name()
-            .and_then(|s| s.to_str())
-            .unwrap_or("recording"),
-        run.method.name()
-    );
-    plot::plot_panels(path, &title, &panels)
+    let title = plot::figure_title(&[input], &format!("head motion by {}", run.method.name()));
+    plot::plot_panels(path, &title, &plot::TimeAxis::Seconds, &panels)
+}
+
+/// Heading about the earth's vertical of a fusion estimate, deg in [-180, 180]
+/// (Z-Y-X yaw of the head-to-earth quaternion; + turns the nose to the left). NaN
+/// without an orientation.
+fn yaw_deg(e: &MotionEstimate) -> f64 {
+    match e.orientation {
+        Some(q) => {
+            let (w, x, y, z) = (q.w as f64, q.x as f64, q.y as f64, q.z as f64);
+            (2.0 * (w * z + x * y))
+                .atan2(1.0 - 2.0 * (y * y + z * z))
+                .to_degrees()
+        }
+        None => f64::NAN,
+    }
 }
 
 /// The summary as `vestib motion` prints it, one quantity per line.

@@ -2,7 +2,8 @@
 //! `summary.json`, `cupula.png` and `otoconia.png`, and the text summary a
 //! physiotherapist reads.
 
-use super::plot::{self, Panel, Series};
+use super::modal_plot::viridis;
+use super::plot::{self, Figure, Panel, Series};
 use super::OutputError;
 use plotters::prelude::*;
 use std::io::Write;
@@ -131,12 +132,7 @@ fn canal_lines<'a>(out: &'a SimOutput, data: &'a [Vec<f64>]) -> Vec<Series<'a>> 
         .iter()
         .zip(data)
         .enumerate()
-        .map(|(i, (c, y))| Series {
-            label: c.canal.name(),
-            t_s: &out.t_s,
-            y,
-            color: COLORS[i % 6],
-        })
+        .map(|(i, (c, y))| Series::line(c.canal.name(), &out.t_s, y, COLORS[i % 6]))
         .collect()
 }
 
@@ -153,57 +149,111 @@ pub fn plot_cupulae(path: &Path, title: &str, out: &SimOutput) -> Result<(), Out
         .iter()
         .map(|c| c.otoconia_excitation_m3.iter().map(|v| v * 1e15).collect())
         .collect();
-    let mut panels = vec![Panel {
-        y_label: "cupula volume displacement (pL, + excites)",
-        series: canal_lines(out, &pl),
-    }];
+    let mut panels = vec![Panel::new(
+        "cupula volume displacement (pL, + excites)",
+        canal_lines(out, &pl),
+    )];
     if !out.otoconia.is_empty() {
-        panels.push(Panel {
-            y_label: "of which from otoconia (pL)",
-            series: canal_lines(out, &oto),
-        });
+        panels.push(Panel::new(
+            "of which from otoconia (pL)",
+            canal_lines(out, &oto),
+        ));
     }
-    panels.push(Panel {
-        y_label: "head angular speed (deg/s)",
-        series: vec![Series {
-            label: "|omega|",
-            t_s: &out.t_s,
-            y: &out.head_speed_dps,
-            color: plot::BLUE_,
-        }],
-    });
-    plot::plot_panels(path, title, &panels)
+    panels.push(Panel::new(
+        "head angular speed (deg/s)",
+        vec![Series::line(
+            "|omega|",
+            &out.t_s,
+            &out.head_speed_dps,
+            plot::BLUE_,
+        )],
+    ));
+    plot::plot_panels(path, title, &plot::TimeAxis::Seconds, &panels)
 }
 
 /// Each otoconium's path drawn on the canal it started in, in that canal's plane
-/// (mm), coloured from start (blue) to end (red).
+/// (mm, from the canal's centre), into `path` (PNG or SVG): the canal, its cupula,
+/// the utricle (the vestibule) and the common crus (projected onto the plane), the
+/// in-plane part of gravity at the start and at the end of the run as arrows from the
+/// canal's centre, and the otoconium at every output time coloured by time, with the
+/// colour bar in s.
 pub fn plot_otoconia(
     path: &Path,
     title: &str,
     out: &SimOutput,
     dims: CanalDimensions,
 ) -> Result<(), OutputError> {
-    plot::register_font();
-    let lab = Labyrinth::new(dims);
-    let n = out.otoconia.len().max(1);
-    let root = BitMapBackend::new(path, (520 * n as u32, 560)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| OutputError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
+    let n = out.otoconia.len().max(1) as u32;
+    let fig = OtoconiaFigure {
+        title,
+        out,
+        lab: Labyrinth::new(dims),
+        dims,
     };
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
-    for (area, o) in root.split_evenly((1, n)).iter().zip(&out.otoconia) {
+    plot::render(path, (560 * n + COLOUR_BAR_PX, 600), &fig)
+}
+
+/// Width of the otoconia figure's colour-bar strip, px.
+const COLOUR_BAR_PX: u32 = 110;
+
+/// The time colour of the otoconia figure at fraction `f` of the run: viridis, short
+/// of its palest yellow so the last points stay visible on white.
+fn time_colour(f: f64) -> RGBColor {
+    viridis(0.9 * f)
+}
+
+struct OtoconiaFigure<'a> {
+    title: &'a str,
+    out: &'a SimOutput,
+    lab: Labyrinth,
+    dims: CanalDimensions,
+}
+
+impl Figure for OtoconiaFigure<'_> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e}");
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(self.title, ("sans-serif", 20)).map_err(err)?;
+        let (w, _) = root.dim_in_pixel();
+        let (panels, bar) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_PX));
+        let n = self.out.otoconia.len().max(1);
+        for (area, o) in panels.split_evenly((1, n)).iter().zip(&self.out.otoconia) {
+            self.draw_otoconium(area, o).map_err(err)?;
+        }
+        let t0 = self.out.t_s.first().copied().unwrap_or(0.0);
+        let t1 = self.out.t_s.last().copied().unwrap_or(1.0);
+        colour_bar(&bar, t0, t1.max(t0 + 1e-9)).map_err(err)?;
+        root.present().map_err(err)?;
+        Ok(())
+    }
+}
+
+impl OtoconiaFigure<'_> {
+    fn draw_otoconium<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        o: &vestib_sim::simulation::OtoconiumTrace,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let Some(Location::Canal { canal, .. }) = o
             .location
             .iter()
             .find(|l| matches!(l, Location::Canal { .. }))
             .copied()
         else {
-            continue;
+            return Ok(());
         };
-        let c = lab.canal(canal);
-        let r = dims.major_radius_m * 1e3 * 1.35;
+        let c = self.lab.canal(canal);
+        let mm = |p: vestib_sim::math::Vector| {
+            let (u, v) = c.plane_coordinates(p);
+            (u * 1e3, v * 1e3)
+        };
+        let r = self.dims.major_radius_m * 1e3 * 1.45;
         let mut chart = ChartBuilder::on(area)
             .caption(
                 format!(
@@ -214,62 +264,161 @@ pub fn plot_otoconia(
                 ("sans-serif", 15),
             )
             .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
             .build_cartesian_2d(-r..r, -r..r)
-            .map_err(err)?;
+            .map_err(|e| e)?;
         chart
             .configure_mesh()
-            .x_desc("mm")
-            .y_desc("mm")
+            .x_desc("in-plane position (mm)")
+            .y_desc("in-plane position (mm)")
             .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(err)?;
+            .draw()?;
         let canal_line: Vec<(f64, f64)> = (0..=200)
-            .map(|i| {
-                let (u, v) = c.plane_coordinates(c.position(c.length_m() * i as f64 / 200.0));
-                (u * 1e3, v * 1e3)
-            })
+            .map(|i| mm(c.position(c.length_m() * i as f64 / 200.0)))
             .collect();
-        chart
-            .draw_series(LineSeries::new(
-                canal_line,
-                BLACK.stroke_width(6).color.mix(0.25).stroke_width(10),
-            ))
-            .map_err(err)?;
-        let (u0, v0) = c.plane_coordinates(c.position(0.0));
+        chart.draw_series(std::iter::once(PathElement::new(
+            canal_line.clone(),
+            BLACK.mix(0.25).stroke_width(10),
+        )))?;
+        let label = ("sans-serif", 13).into_font();
+        // The common crus of this canal's ear, and the utricle it opens into.
+        if let Some(crus) = self.lab.crura.iter().find(|k| k.ear == canal.ear) {
+            let (a, b) = (mm(crus.start_m), mm(crus.end_m));
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![a, b],
+                CRUS.mix(0.6).stroke_width(8),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                "common crus",
+                (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1)),
+                label.clone().color(&CRUS),
+            )))?;
+        }
+        let utricle = mm(vestib_sim::math::Vector::zeros());
+        chart.draw_series(std::iter::once(Circle::new(
+            utricle,
+            11,
+            UTRICLE.mix(0.35).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(utricle)
+                + Text::new("utricle", (14, -6), label.clone().color(&UTRICLE)),
+        ))?;
         chart
             .draw_series(std::iter::once(Circle::new(
-                (u0 * 1e3, v0 * 1e3),
+                mm(c.position(0.0)),
                 8,
                 RED.mix(0.5).filled(),
-            )))
-            .map_err(err)?
+            )))?
             .label("cupula (ampulla)")
             .legend(|(x, y)| Circle::new((x, y), 5, RED.mix(0.5).filled()));
+        // The otoconium at every output time, coloured by time.
         let k = o.position_m.len().max(2) as f64;
-        chart
-            .draw_series(o.position_m.iter().zip(&o.location).enumerate().filter_map(
-                |(i, (p, l))| {
-                    if matches!(l, Location::Utricle { .. }) {
-                        return None;
-                    }
-                    let (u, v) = c.plane_coordinates(*p);
-                    let f = i as f64 / (k - 1.0);
-                    let col = RGBColor((40.0 + 215.0 * f) as u8, 60, (255.0 * (1.0 - f)) as u8);
-                    Some(Circle::new((u * 1e3, v * 1e3), 2, col.filled()))
-                },
-            ))
-            .map_err(err)?;
+        let path: Vec<(f64, f64)> = o.position_m.iter().map(|p| mm(*p)).collect();
+        chart.draw_series(
+            path.iter()
+                .enumerate()
+                .map(|(i, &p)| Circle::new(p, 2, time_colour(i as f64 / (k - 1.0)).filled())),
+        )?;
+        // Gravity's in-plane part at the start and the end, from the canal's centre.
+        let g = &self.out.gravity_head_mps2;
+        let (t0, t1) = (
+            self.out.t_s.first().copied().unwrap_or(0.0),
+            self.out.t_s.last().copied().unwrap_or(0.0),
+        );
+        let mut tips = Vec::new();
+        for (when, gv, t, f) in [("start", g.first(), t0, 0.0), ("end", g.last(), t1, 1.0)] {
+            let Some(gv) = gv.filter(|v| v.norm() > 1e-9) else {
+                continue;
+            };
+            let (gu, gw) = mm(c.center_m + gv.normalize() * 1e-3);
+            let len = 0.75 * self.dims.major_radius_m * 1e3;
+            let tip = (gu * len, gw * len);
+            tips.push(tip);
+            let col = time_colour(f);
+            chart
+                .draw_series(arrow((0.0, 0.0), tip, r * 0.06, col))?
+                .label(format!(
+                    "gravity at the {when} ({t:.1} s; {:.0} % in plane)",
+                    100.0 * (gu * gu + gw * gw).sqrt()
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
+                });
+        }
+        let labels = [
+            "cupula (ampulla)",
+            "gravity at the start (00.0 s; 100 % in plane)",
+            "gravity at the end",
+        ];
+        let px = chart.plotting_area().dim_in_pixel();
+        let size = (
+            (8.0 * 44.0 + 50.0) / f64::from(px.0.max(1)),
+            (20.0 * labels.len() as f64 + 16.0) / f64::from(px.1.max(1)),
+        );
+        let points = path.iter().chain(&canal_line).chain(&tips).copied();
         chart
             .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
+            .position(plot::legend_corner(points, -r..r, -r..r, size))
+            .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(err)?;
+            .draw()?;
+        Ok(())
     }
-    root.present().map_err(err)?;
+}
+
+/// Colours of the common crus and the utricle in the otoconia figure.
+const CRUS: RGBColor = RGBColor(120, 80, 30);
+const UTRICLE: RGBColor = RGBColor(30, 120, 60);
+
+/// An arrow from `a` to `b` (data units) with a head of length `head`.
+fn arrow(a: (f64, f64), b: (f64, f64), head: f64, col: RGBColor) -> Vec<PathElement<(f64, f64)>> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l = (dx * dx + dy * dy).sqrt().max(1e-12);
+    let (ux, uy) = (dx / l, dy / l);
+    let side = |s: f64| {
+        (
+            b.0 - head * (ux * 0.9 - s * uy * 0.5),
+            b.1 - head * (uy * 0.9 + s * ux * 0.5),
+        )
+    };
+    let style = col.stroke_width(3);
+    vec![
+        PathElement::new(vec![a, b], style),
+        PathElement::new(vec![side(1.0), b, side(-1.0)], style),
+    ]
+}
+
+/// A vertical colour bar of time from `t0` to `t1` s in `area`.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    t0: f64,
+    t1: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(60)
+        .margin_bottom(50)
+        .margin_right(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..1.0, t0..t1)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_y_mesh()
+        .disable_x_axis()
+        .y_desc("time (s)")
+        .label_style(("sans-serif", 12))
+        .draw()?;
+    let steps = 100;
+    chart.draw_series((0..steps).map(|i| {
+        let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
+        Rectangle::new(
+            [(0.0, t0 + a * (t1 - t0)), (1.0, t0 + b * (t1 - t0))],
+            time_colour(0.5 * (a + b)).filled(),
+        )
+    }))?;
     Ok(())
 }
 

@@ -3,7 +3,9 @@
 //! particle snapshots as VTK for ParaView (`--vtk-every N`), the run's summary as JSON
 //! and text, and the convergence table over resolutions.
 
-use super::plot::{plot_panels, plot_scatter, Panel, ScatterPanel, Series, BLUE_, ORANGE_};
+use super::plot::{
+    plot_panels, plot_scatter, Panel, ScatterPanel, Series, TimeAxis, BLUE_, ORANGE_,
+};
 use super::text_table::TextTable;
 use super::vtk::{CellKind, Grid};
 use super::OutputError;
@@ -148,23 +150,14 @@ pub fn write_outputs(
     plot_panels(
         &dir.join(format!("{name}.png")),
         title,
-        &[Panel {
-            y_label: &label,
-            series: vec![
-                Series {
-                    label: "SPH",
-                    t_s: &ts,
-                    y: &m,
-                    color: BLUE_,
-                },
-                Series {
-                    label: "analytic",
-                    t_s: &ts,
-                    y: &a,
-                    color: ORANGE_,
-                },
+        &TimeAxis::Seconds,
+        &[Panel::new(
+            &label,
+            vec![
+                Series::line("SPH", &ts, &m, BLUE_),
+                Series::line("analytic", &ts, &a, ORANGE_),
             ],
-        }],
+        )],
     )?;
     let mut p = TextTable::new(
         "velocity profile at the end",
@@ -233,23 +226,14 @@ pub fn write_outputs(
         plot_panels(
             &dir.join("cupula.png"),
             &format!("{title}: cupula volume displacement"),
-            &[Panel {
-                y_label: "cupula volume (pl)",
-                series: vec![
-                    Series {
-                        label: "SPH",
-                        t_s: &ts,
-                        y: &m,
-                        color: BLUE_,
-                    },
-                    Series {
-                        label: "reduced (lumped)",
-                        t_s: &ts,
-                        y: &a,
-                        color: ORANGE_,
-                    },
+            &TimeAxis::Seconds,
+            &[Panel::new(
+                "cupula volume (pl)",
+                vec![
+                    Series::line("SPH", &ts, &m, BLUE_),
+                    Series::line("reduced (lumped)", &ts, &a, ORANGE_),
                 ],
-            }],
+            )],
         )?;
         files.push("cupula.csv".into());
         files.push("cupula.png".into());

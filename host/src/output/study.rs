@@ -2,7 +2,7 @@
 //! `report.md` (the tables in the thesis' layout, with notes), `report.json` and the
 //! thesis' Fig. 1 (`dhi_vs_pa.png`).
 
-use super::plot::{plot_scatter, ScatterPanel};
+use super::plot::{figure_title, plot_scatter, ScatterPanel};
 use super::stats::{chi2_json, chi2_tables, logit_json};
 use super::text_table::{spss, TextTable};
 use super::OutputError;
@@ -42,7 +42,7 @@ pub fn write_report(dir: &Path, r: &Report, s: &StudySettings) -> Result<(), Out
     if let Some(chi2) = &r.chi2 {
         report["chi2"] = chi2_section(&mut md, dir, chi2)?;
     }
-    figure(&mut md, dir, r)?;
+    figure(&mut md, dir, r, s)?;
     if !r.joined.notes.is_empty() {
         md.push_str("## Participants not analysed or inconsistent\n\n");
         for n in &r.joined.notes {
@@ -347,11 +347,13 @@ fn chi2_section(
 }
 
 /// The thesis' Fig. 1: DHI score against light (A) and vigorous (B) minutes.
-fn figure(md: &mut String, dir: &Path, r: &Report) -> Result<(), OutputError> {
+fn figure(md: &mut String, dir: &Path, r: &Report, s: &StudySettings) -> Result<(), OutputError> {
     let [light, vig] = &r.figure;
+    let mut inputs = vec![s.pa.as_path(), s.dhi.as_path()];
+    inputs.extend(s.participants.as_deref());
     plot_scatter(
         &dir.join("dhi_vs_pa.png"),
-        "DHI score against light (A) and vigorous (B) PA",
+        &figure_title(&inputs, "DHI score against light (A) and vigorous (B) PA"),
         &[
             ScatterPanel {
                 title: "A: light PA",
