@@ -41,7 +41,8 @@ fn texts(svg: &str) -> Vec<String> {
         .filter_map(|el| {
             let start = el.find('>')? + 1;
             let end = el.find("</text>")?;
-            Some(el[start..end].replace("&amp;", "&"))
+            let t = el[start..end].trim();
+            Some(t.replace("&apos;", "'").replace("&amp;", "&"))
         })
         .collect()
 }

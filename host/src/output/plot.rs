@@ -179,6 +179,16 @@ pub fn legend_corner(
     y: Range<f64>,
     size: (f64, f64),
 ) -> SeriesLabelPosition {
+    legend_corner_count(points, x, y, size).0
+}
+
+/// [`legend_corner`] and how many points the legend covers there.
+fn legend_corner_count(
+    points: impl Iterator<Item = (f64, f64)>,
+    x: Range<f64>,
+    y: Range<f64>,
+    size: (f64, f64),
+) -> (SeriesLabelPosition, usize) {
     use SeriesLabelPosition::*;
     let (w, h) = (
         (x.end - x.start) * size.0.clamp(0.0, 1.0),
@@ -195,11 +205,58 @@ pub fn legend_corner(
         counts[3] += usize::from(left && bottom);
     }
     let best = (0..4).min_by_key(|&i| (counts[i], i)).unwrap_or(0);
-    match best {
+    let corner = match best {
         0 => UpperRight,
         1 => UpperLeft,
         2 => LowerRight,
         _ => LowerLeft,
+    };
+    (corner, counts[best])
+}
+
+/// Where a panel's legend goes: the emptiest corner of `y`; when every corner holds
+/// data, the upper right of `y` raised by the legend's height, so it covers none.
+fn legend_place(
+    points: impl Iterator<Item = (f64, f64)> + Clone,
+    x: Range<f64>,
+    y: Range<f64>,
+    size: (f64, f64),
+) -> (SeriesLabelPosition, Range<f64>) {
+    match legend_corner_count(points, x, y.clone(), size) {
+        (corner, 0) => (corner, y),
+        _ => {
+            // The legend's share of the raised range is its share of the plot.
+            let h = size.1.clamp(0.0, 0.8);
+            let top = y.start + (y.end - y.start) / (1.0 - h);
+            (SeriesLabelPosition::UpperRight, y.start..top)
+        }
+    }
+}
+
+/// Line width of a series, px: 2, or 1 for a dense, jagged line (more samples than
+/// pixels across, and many reversals of more than 1 % of its range), which a 2 px
+/// bitmap line would draw with spikes at its sharp corners (miter joins) that the
+/// SVG does not have.
+fn stroke_px(y: &[f64], plot_width_px: u32) -> u32 {
+    let (lo, hi) = y
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
+    let step = 0.01 * (hi - lo);
+    let reversals = y
+        .windows(3)
+        .filter(|w| {
+            let (a, b) = (w[1] - w[0], w[2] - w[1]);
+            a * b < 0.0 && a.abs() > step && b.abs() > step
+        })
+        .count();
+    let dense = y.len() > plot_width_px as usize;
+    if dense && reversals * 20 > y.len() {
+        1
+    } else {
+        2
     }
 }
 
@@ -454,13 +511,31 @@ where
         ),
     };
     for ((area, panel), (_, y)) in areas.iter().zip(panels).zip(&ranges) {
+        let mut labels: Vec<&str> = Vec::new();
+        labels.extend(panel.shade.as_ref().map(|sh| sh.label));
+        labels.extend(panel.series.iter().map(|s| s.label));
+        // The plot's size in px: the area less its margins and label areas.
+        let right = if panel.bands.is_empty() { 12 } else { 100 };
+        let (aw, ah) = area.dim_in_pixel();
+        let plot_px = (
+            aw.saturating_sub(70 + 12 + right),
+            ah.saturating_sub(40 + 24),
+        );
+        let points = panel.series.iter().flat_map(|s| {
+            s.t_s
+                .iter()
+                .zip(s.y)
+                .filter(|(t, y)| t.is_finite() && y.is_finite())
+                .map(|(&t, &y)| (t, y))
+        });
+        let (corner, y) = legend_place(points, t0..t1, y.clone(), legend_size(&labels, plot_px));
         let x = TimeRange {
             inner: (t0..t1).into(),
             ticks: ticks.clone(),
         };
         let mut chart = ChartBuilder::on(area)
             .margin(12)
-            .margin_right(if panel.bands.is_empty() { 12 } else { 100 })
+            .margin_right(right)
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(x, y.clone())
@@ -473,7 +548,6 @@ where
             .draw()
             .map_err(err)?;
         draw_bands(area, &chart, panel, t0..t1, y.clone()).map_err(err)?;
-        let mut labels: Vec<&str> = Vec::new();
         if let Some(sh) = &panel.shade {
             let color = sh.color.mix(0.35);
             chart
@@ -487,10 +561,10 @@ where
                 .legend(move |(x, y)| {
                     Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.filled())
                 });
-            labels.push(sh.label);
         }
         for s in &panel.series {
             let color = s.color;
+            let width = stroke_px(s.y, plot_px.0);
             let runs = line_runs(s.t_s, s.y, s.wrap_period);
             // A lone sample between gaps is a dot, not nothing.
             chart
@@ -504,28 +578,14 @@ where
                 .draw_series(
                     runs.into_iter()
                         .filter(|r| r.len() > 1)
-                        .map(|r| PathElement::new(r, color.stroke_width(2))),
+                        .map(|r| PathElement::new(r, color.stroke_width(width))),
                 )
                 .map_err(err)?
                 .label(s.label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
-            labels.push(s.label);
         }
-        let points = panel.series.iter().flat_map(|s| {
-            s.t_s
-                .iter()
-                .zip(s.y)
-                .filter(|(t, y)| t.is_finite() && y.is_finite())
-                .map(|(&t, &y)| (t, y))
-        });
-        let corner = legend_corner(
-            points,
-            t0..t1,
-            y.clone(),
-            legend_size(&labels, chart.plotting_area().dim_in_pixel()),
-        );
         chart
             .configure_series_labels()
             .position(corner)

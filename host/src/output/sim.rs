@@ -194,7 +194,7 @@ pub fn plot_otoconia(
 }
 
 /// Width of the otoconia figure's colour-bar strip, px.
-const COLOUR_BAR_PX: u32 = 110;
+const COLOUR_BAR_PX: u32 = 150;
 
 /// The time colour of the otoconia figure at fraction `f` of the run: viridis, short
 /// of its palest yellow so the last points stay visible on white.
@@ -266,8 +266,7 @@ impl OtoconiaFigure<'_> {
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(45)
-            .build_cartesian_2d(-r..r, -r..r)
-            .map_err(|e| e)?;
+            .build_cartesian_2d(-r..r, -r..r)?;
         chart
             .configure_mesh()
             .x_desc("in-plane position (mm)")
@@ -328,7 +327,11 @@ impl OtoconiaFigure<'_> {
             self.out.t_s.last().copied().unwrap_or(0.0),
         );
         let mut tips = Vec::new();
-        for (when, gv, t, f) in [("start", g.first(), t0, 0.0), ("end", g.last(), t1, 1.0)] {
+        // The start's arrow wider, so the end's drawn over it leaves it visible.
+        for (when, gv, t, f, width) in [
+            ("start", g.first(), t0, 0.0, 6),
+            ("end", g.last(), t1, 1.0, 2),
+        ] {
             let Some(gv) = gv.filter(|v| v.norm() > 1e-9) else {
                 continue;
             };
@@ -338,13 +341,13 @@ impl OtoconiaFigure<'_> {
             tips.push(tip);
             let col = time_colour(f);
             chart
-                .draw_series(arrow((0.0, 0.0), tip, r * 0.06, col))?
+                .draw_series(arrow((0.0, 0.0), tip, r * 0.06, col.stroke_width(width)))?
                 .label(format!(
                     "gravity at the {when} ({t:.1} s; {:.0} % in plane)",
                     100.0 * (gu * gu + gw * gw).sqrt()
                 ))
                 .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
+                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width))
                 });
         }
         let labels = [
@@ -374,7 +377,12 @@ const CRUS: RGBColor = RGBColor(120, 80, 30);
 const UTRICLE: RGBColor = RGBColor(30, 120, 60);
 
 /// An arrow from `a` to `b` (data units) with a head of length `head`.
-fn arrow(a: (f64, f64), b: (f64, f64), head: f64, col: RGBColor) -> Vec<PathElement<(f64, f64)>> {
+fn arrow(
+    a: (f64, f64),
+    b: (f64, f64),
+    head: f64,
+    style: ShapeStyle,
+) -> Vec<PathElement<(f64, f64)>> {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let l = (dx * dx + dy * dy).sqrt().max(1e-12);
     let (ux, uy) = (dx / l, dy / l);
@@ -384,7 +392,6 @@ fn arrow(a: (f64, f64), b: (f64, f64), head: f64, col: RGBColor) -> Vec<PathElem
             b.1 - head * (uy * 0.9 + s * ux * 0.5),
         )
     };
-    let style = col.stroke_width(3);
     vec![
         PathElement::new(vec![a, b], style),
         PathElement::new(vec![side(1.0), b, side(-1.0)], style),
@@ -400,7 +407,8 @@ fn colour_bar<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .margin_top(60)
         .margin_bottom(50)
-        .margin_right(40)
+        .margin_left(5)
+        .margin_right(50)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..1.0, t0..t1)?;
     chart
