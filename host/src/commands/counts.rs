@@ -21,7 +21,7 @@ pub struct Counts {
 /// Reads, counts, writes the CSV, reports.
 pub fn run(a: &Counts) -> CmdResult {
     let run = counts::count_file(&a.file, &a.settings).map_err(|e| e.to_string())?;
-    for w in &run.raw.warnings {
+    for w in &run.info.warnings {
         eprintln!("warning: {w}");
     }
     let out = a
@@ -42,7 +42,7 @@ fn default_out(file: &Path, epoch_s: u16) -> PathBuf {
 }
 
 fn report(run: &CountsRun, out: &Path, json: bool) {
-    let raw = &run.raw;
+    let raw = &run.info;
     if json {
         let j = serde_json::json!({
             "file": run.path.display().to_string(),
@@ -61,7 +61,7 @@ fn report(run: &CountsRun, out: &Path, json: bool) {
     println!(
         "{}: {} samples at {} Hz -> {} epochs of {} s (axis1..3 = {}), total counts {:?}{}",
         run.path.display(),
-        raw.samples_g.len(),
+        run.samples,
         raw.rate_hz,
         run.epochs.len(),
         run.epoch_s,

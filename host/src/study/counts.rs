@@ -1,13 +1,20 @@
 //! Raw acceleration -> ActiGraph activity counts, with the firmware's count algorithm
 //! (the one ActiLife uses, open-sourced by ActiGraph; `vestib_firmware::activity`).
 //!
-//! [`count_file`] is the pipeline: [`read_raw`] (GT3X, Axivity CWA, ActiLife RAW CSV
-//! or any raw CSV in g or m/s^2, with its axes in the output order) -> [`counts`] of
-//! every complete epoch -> a [`CountsRun`], which `vestib counts` writes and the study
-//! pipeline turns into epochs ([`CountsRun::to_epochs`]).
+//! [`count_file`] is the pipeline, and it streams: [`stream_raw`] decodes the file (GT3X
+//! records, Axivity CWA blocks, ActiLife RAW CSV rows or the rows of any raw CSV in g
+//! or m/s^2) into a sink that puts the axes in the output order, and the sink feeds
+//! chunks of samples straight into the firmware's `ActivityCounter`, keeping only the
+//! counts and the filled-sample tally of each epoch. The result is a [`CountsRun`],
+//! which `vestib counts` writes and the study pipeline turns into epochs
+//! ([`CountsRun::to_epochs`]). Memory does not grow with the recording (BENCHMARKS.md,
+//! "Counts in bounded memory").
+//!
+//! The whole-file route, [`read_raw`] -> [`counts`], collects the same stream into a
+//! [`RawForCounts`]; tests check that both give the same counts.
 
 use crate::recording::{self, ReadError, ReadOptions};
-use crate::study::devices::{self, cwa::CwaError, DeviceFileError, EpochRecording};
+use crate::study::devices::{self, cwa::CwaError, DeviceFileError, EpochRecording, RawSink};
 use std::path::{Path, PathBuf};
 use vestib_firmware::activity::{ActivityCounter, CountsParams, CountsParamsError};
 use vestib_firmware::frame::AxisOrder;
@@ -119,69 +126,160 @@ pub enum CounterError {
     Params(#[from] CountsParamsError),
 }
 
-/// Reads a raw file for counting. ActiGraph files give ActiLife's axis order
+/// What a raw file says about its samples, known once they have been streamed.
+#[derive(Clone, Debug)]
+pub struct RawInfo {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Start on the device's clock, s since 1970 (local time as the device keeps it).
+    pub start_s: f64,
+    /// Names of the three output axes (`y`, `x`, `z` for ActiGraph files).
+    pub axis_names: [String; 3],
+    /// The device's time zone as its file states it.
+    pub timezone: Option<String>,
+    /// What the reader got past, each naming the file.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a raw file for counting, whole. ActiGraph files give ActiLife's axis order
 /// (Axis1 = Y, Axis2 = X, Axis3 = Z); other files keep their column order unless
-/// `axis_order` says otherwise.
+/// `axis_order` says otherwise. [`stream_raw`], collected.
 pub fn read_raw(
     path: &Path,
     axis_order: Option<AxisOrder>,
     read: &ReadOptions,
 ) -> Result<RawForCounts, CountsError> {
+    #[derive(Default)]
+    struct Collect {
+        samples_g: Vec<[f64; 3]>,
+        filled: Vec<bool>,
+    }
+    impl RawSink for Collect {
+        fn rate(&mut self, _rate_hz: f64) {}
+        fn recorded(&mut self, acc_g: &[[f64; 3]]) {
+            self.samples_g.extend_from_slice(acc_g);
+            self.filled.resize(self.samples_g.len(), false);
+        }
+        fn filled(&mut self, acc_g: [f64; 3], n: usize) {
+            self.samples_g.resize(self.samples_g.len() + n, acc_g);
+            self.filled.resize(self.samples_g.len(), true);
+        }
+    }
+    let mut all = Collect::default();
+    let info = stream_raw(path, axis_order, read, &mut all)?;
+    Ok(RawForCounts {
+        rate_hz: info.rate_hz,
+        start_s: info.start_s,
+        samples_g: all.samples_g,
+        axis_names: info.axis_names,
+        timezone: info.timezone,
+        filled: all.filled,
+        warnings: info.warnings,
+    })
+}
+
+/// Decodes a raw file into `sink`, its axes in the output order (ActiGraph files:
+/// ActiLife's Axis1 = Y, Axis2 = X, Axis3 = Z; others their column order unless
+/// `axis_order` says otherwise), a record, block or bounded run of rows at a time.
+pub fn stream_raw(
+    path: &Path,
+    axis_order: Option<AxisOrder>,
+    read: &ReadOptions,
+    sink: &mut dyn RawSink,
+) -> Result<RawInfo, CountsError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let (mut raw, default_order) = match ext.as_str() {
-        "cwa" => (read_cwa(path)?, AxisOrder::XYZ),
-        "gt3x" => (read_gt3x(path)?, AxisOrder::ACTILIFE),
+    let kind = match ext.as_str() {
+        "cwa" => RawKind::Cwa,
+        "gt3x" => RawKind::Gt3x,
         "agd" => {
             return Err(CountsError::EpochExport {
                 path: path.to_path_buf(),
             })
         }
         _ => match actilife_export(path) {
-            Some(ActiLifeExport::Raw) => (read_actilife_raw(path, read)?, AxisOrder::ACTILIFE),
+            Some(ActiLifeExport::Raw) => RawKind::ActiLifeRaw,
             Some(ActiLifeExport::Epochs) => {
                 return Err(CountsError::EpochExport {
                     path: path.to_path_buf(),
                 })
             }
-            None => (read_raw_csv(path, read)?, AxisOrder::XYZ),
+            None => RawKind::Csv,
         },
     };
+    let default_order = match kind {
+        RawKind::Gt3x | RawKind::ActiLifeRaw => AxisOrder::ACTILIFE,
+        RawKind::Cwa | RawKind::Csv => AxisOrder::XYZ,
+    };
     let order = axis_order.unwrap_or(default_order);
-    for v in &mut raw.samples_g {
-        *v = order.apply(*v);
+    let mut sink = InOrder {
+        order,
+        sink,
+        buf: Vec::new(),
+    };
+    let mut info = match kind {
+        RawKind::Cwa => stream_cwa(path, &mut sink)?,
+        RawKind::Gt3x => stream_gt3x(path, &mut sink)?,
+        RawKind::ActiLifeRaw => stream_actilife_raw(path, read, &mut sink)?,
+        RawKind::Csv => stream_raw_csv(path, read, &mut sink)?,
+    };
+    info.axis_names = order.names().map(String::from);
+    Ok(info)
+}
+
+/// The raw file kinds counted.
+#[derive(Clone, Copy)]
+enum RawKind {
+    Cwa,
+    Gt3x,
+    ActiLifeRaw,
+    Csv,
+}
+
+/// A sink that puts each sample's axes in the output order, then passes it on.
+struct InOrder<'s> {
+    order: AxisOrder,
+    sink: &'s mut dyn RawSink,
+    buf: Vec<[f64; 3]>,
+}
+
+impl RawSink for InOrder<'_> {
+    fn rate(&mut self, rate_hz: f64) {
+        self.sink.rate(rate_hz);
     }
-    raw.axis_names = order.names().map(String::from);
-    Ok(raw)
+    fn recorded(&mut self, acc_g: &[[f64; 3]]) {
+        self.buf.clear();
+        self.buf.extend(acc_g.iter().map(|v| self.order.apply(*v)));
+        self.sink.recorded(&self.buf);
+    }
+    fn filled(&mut self, acc_g: [f64; 3], n: usize) {
+        self.sink.filled(self.order.apply(acc_g), n);
+    }
 }
 
 /// Axivity AX3/AX6: X, Y, Z in g; no ActiGraph axis naming.
-fn read_cwa(path: &Path) -> Result<RawForCounts, CountsError> {
-    let r = devices::cwa::read_cwa(path)?;
-    Ok(RawForCounts {
-        rate_hz: r.sample_rate_hz,
-        start_s: r.start_unix_s,
-        samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
+fn stream_cwa(path: &Path, sink: &mut dyn RawSink) -> Result<RawInfo, CountsError> {
+    let m = devices::cwa::stream_cwa(path, sink)?;
+    Ok(RawInfo {
+        rate_hz: m.sample_rate_hz,
+        start_s: m.start_unix_s,
         axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
-        filled: vec![false; r.acc_g.len()],
-        warnings: named(path, r.warnings),
+        warnings: named(path, m.warnings),
     })
 }
 
-fn read_gt3x(path: &Path) -> Result<RawForCounts, CountsError> {
-    let r = devices::read_gt3x(path)?;
-    Ok(RawForCounts {
-        rate_hz: r.sample_rate_hz,
-        start_s: r.start_unix_s,
-        samples_g: r.acc_g.iter().map(|v| v.map(f64::from)).collect(),
+fn stream_gt3x(path: &Path, sink: &mut dyn RawSink) -> Result<RawInfo, CountsError> {
+    let m = devices::stream_gt3x(path, sink)?;
+    Ok(RawInfo {
+        rate_hz: m.sample_rate_hz,
+        start_s: m.start_unix_s,
         axis_names: AxisOrder::XYZ.names().map(String::from),
-        timezone: r.timezone,
-        filled: r.filled,
-        warnings: named(path, r.warnings),
+        timezone: m.timezone,
+        warnings: named(path, m.warnings),
     })
 }
 
@@ -213,23 +311,35 @@ fn actilife_export(path: &Path) -> Option<ActiLifeExport> {
     })
 }
 
+/// Rows handed to the sink at a time by the CSV readers.
+const CSV_ROWS_PER_CALL: usize = 4096;
+
 /// An ActiLife RAW CSV export: its header's start, rate and serial; X, Y, Z in g.
-fn read_actilife_raw(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
+fn stream_actilife_raw(
+    path: &Path,
+    read: &ReadOptions,
+    sink: &mut dyn RawSink,
+) -> Result<RawInfo, CountsError> {
     let r = devices::actilife_raw::read_actilife_raw(path, read.delimited.rate_hz)?;
-    let n = r.acc_g.len();
-    Ok(RawForCounts {
+    sink.rate(r.sample_rate_hz);
+    for rows in r.acc_g.chunks(CSV_ROWS_PER_CALL) {
+        sink.recorded(rows);
+    }
+    Ok(RawInfo {
         rate_hz: r.sample_rate_hz,
         start_s: r.start_unix_s,
-        samples_g: r.acc_g,
         axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
-        filled: vec![false; n],
         warnings: named(path, r.warnings),
     })
 }
 
 /// Any other delimited raw file, in g or m/s^2.
-fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsError> {
+fn stream_raw_csv(
+    path: &Path,
+    read: &ReadOptions,
+    sink: &mut dyn RawSink,
+) -> Result<RawInfo, CountsError> {
     let rec = recording::read_samples(path, read)?;
     let unit = read.delimited.acc_unit.or(rec.meta.acc_unit);
     let scale = match unit {
@@ -257,13 +367,18 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
         .ok_or_else(|| CountsError::NoRate {
             path: path.to_path_buf(),
         })?;
-    Ok(RawForCounts {
+    sink.rate(rate_hz);
+    let mut rows = Vec::with_capacity(CSV_ROWS_PER_CALL);
+    for part in rec.acc.chunks(CSV_ROWS_PER_CALL) {
+        rows.clear();
+        rows.extend(part.iter().map(|v| v.map(|c| c * scale)));
+        sink.recorded(&rows);
+    }
+    Ok(RawInfo {
         rate_hz,
         start_s: rec.t_s.first().copied().unwrap_or(0.0),
-        samples_g: rec.acc.iter().map(|v| v.map(|c| c * scale)).collect(),
         axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
-        filled: vec![false; rec.acc.len()],
         warnings,
     })
 }
@@ -271,17 +386,7 @@ fn read_raw_csv(path: &Path, read: &ReadOptions) -> Result<RawForCounts, CountsE
 /// Counts of every complete epoch (the incomplete last one is dropped, as agcounts and
 /// ActiLife do).
 pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, CounterError> {
-    let rate = raw.rate_hz.round();
-    if (raw.rate_hz - rate).abs() > 1e-6 || !(1.0..=u16::MAX as f64).contains(&rate) {
-        return Err(CounterError::FractionalRate {
-            rate_hz: raw.rate_hz,
-        });
-    }
-    let params = CountsParams {
-        sample_rate_hz: rate as u16,
-        epoch_s,
-    };
-    let mut counter = ActivityCounter::new(params)?;
+    let mut counter = new_counter(raw.rate_hz, epoch_s)?;
     let mut out = Vec::new();
     counter.push_slice(&raw.samples_g, |e| out.push(e.counts));
     // The 32-128 Hz resampler still holds 0.5 s, which may complete a last epoch.
@@ -289,46 +394,181 @@ pub fn counts(raw: &RawForCounts, epoch_s: u16) -> Result<Vec<[u32; 3]>, Counter
     Ok(out)
 }
 
-/// A raw file and its counts.
+/// The firmware's counter for `rate_hz` and `epoch_s`, if it takes them.
+fn new_counter(rate_hz: f64, epoch_s: u16) -> Result<ActivityCounter, CounterError> {
+    let rate = rate_hz.round();
+    if (rate_hz - rate).abs() > 1e-6 || !(1.0..=u16::MAX as f64).contains(&rate) {
+        return Err(CounterError::FractionalRate { rate_hz });
+    }
+    let params = CountsParams {
+        sample_rate_hz: rate as u16,
+        epoch_s,
+    };
+    Ok(ActivityCounter::new(params)?)
+}
+
+/// Samples given to the counter at a time by [`count_file`] (96 KiB of samples).
+pub const COUNT_CHUNK_SAMPLES: usize = 4096;
+
+/// The counting end of the stream: samples in chunks of `chunk` into the firmware's
+/// counter, keeping each complete epoch's counts and each epoch's filled samples.
+struct EpochCounter {
+    epoch_s: u16,
+    chunk: usize,
+    /// Made when the reader gives the rate; its error waits for [`Self::finish`].
+    counter: Option<Result<ActivityCounter, CounterError>>,
+    /// Raw samples per epoch.
+    per_epoch: usize,
+    buf: Vec<[f64; 3]>,
+    epochs: Vec<[u32; 3]>,
+    /// Filled samples per epoch, the incomplete last one included.
+    filled: Vec<u32>,
+    samples: usize,
+    filled_total: usize,
+}
+
+impl EpochCounter {
+    fn new(epoch_s: u16, chunk: usize) -> Self {
+        let chunk = chunk.max(1);
+        Self {
+            epoch_s,
+            chunk,
+            counter: None,
+            per_epoch: 1,
+            buf: Vec::with_capacity(chunk),
+            epochs: Vec::new(),
+            filled: Vec::new(),
+            samples: 0,
+            filled_total: 0,
+        }
+    }
+
+    /// Counts the staged samples.
+    fn flush(&mut self) {
+        if let Some(Ok(counter)) = &mut self.counter {
+            let epochs = &mut self.epochs;
+            counter.push_slice(&self.buf, |e| epochs.push(e.counts));
+        }
+        self.buf.clear();
+    }
+
+    /// Stages `n` samples, `next` giving each, counting every full chunk.
+    fn stage(&mut self, n: usize, mut next: impl FnMut(usize) -> [f64; 3]) {
+        let mut i = 0;
+        while i < n {
+            let take = (self.chunk - self.buf.len()).min(n - i);
+            self.buf.extend((i..i + take).map(&mut next));
+            i += take;
+            if self.buf.len() == self.chunk {
+                self.flush();
+            }
+        }
+        self.samples += n;
+    }
+
+    /// The last chunk and what the resampler still holds; the epochs, or why the
+    /// samples could not be counted. `rate_hz` is the reader's, for a file that gave
+    /// no samples (and so no rate) on the way.
+    fn finish(mut self, rate_hz: f64) -> Result<Self, CounterError> {
+        self.flush();
+        let mut counter = match self.counter.take() {
+            Some(counter) => counter?,
+            None => new_counter(rate_hz, self.epoch_s)?,
+        };
+        // The 32-128 Hz resampler still holds 0.5 s, which may complete a last epoch.
+        self.epochs.extend(counter.finish().map(|e| e.counts));
+        Ok(self)
+    }
+}
+
+impl RawSink for EpochCounter {
+    fn rate(&mut self, rate_hz: f64) {
+        let counter = new_counter(rate_hz, self.epoch_s);
+        if counter.is_ok() {
+            self.per_epoch = ((rate_hz * f64::from(self.epoch_s)).round() as usize).max(1);
+        }
+        self.counter = Some(counter);
+    }
+    fn recorded(&mut self, acc_g: &[[f64; 3]]) {
+        self.stage(acc_g.len(), |i| acc_g[i]);
+    }
+    fn filled(&mut self, acc_g: [f64; 3], n: usize) {
+        // The run's samples in each epoch it covers.
+        let (mut at, end) = (self.samples, self.samples + n);
+        while at < end {
+            let epoch = at / self.per_epoch;
+            let upto = ((epoch + 1) * self.per_epoch).min(end);
+            if self.filled.len() <= epoch {
+                self.filled.resize(epoch + 1, 0);
+            }
+            self.filled[epoch] += (upto - at) as u32;
+            at = upto;
+        }
+        self.filled_total += n;
+        self.stage(n, |_| acc_g);
+    }
+}
+
+/// A raw file and its counts (not its samples: counting streams).
 #[derive(Clone, Debug)]
 pub struct CountsRun {
     /// The file.
     pub path: PathBuf,
-    /// The samples counted.
-    pub raw: RawForCounts,
+    /// Sample rate, start, axis names, time zone and warnings of the file.
+    pub info: RawInfo,
+    /// Raw samples counted, filled ones included.
+    pub samples: usize,
     /// Epoch length, s.
     pub epoch_s: u16,
     /// Counts of axes 1, 2, 3 per complete epoch.
     pub epochs: Vec<[u32; 3]>,
+    /// Raw samples the reader filled in, per epoch (the incomplete last one too; no
+    /// entry for an epoch without any).
+    filled_per_epoch: Vec<u32>,
+    /// Raw samples the reader filled in, in all.
+    filled_total: usize,
 }
 
-/// The counting pipeline: read, reorder the axes, count.
+/// The counting pipeline: stream the file, its axes reordered, into the counter.
 pub fn count_file(path: &Path, settings: &CountsSettings) -> Result<CountsRun, CountsError> {
-    let raw = read_raw(path, settings.axis_order, &settings.read)?;
-    let epochs = counts(&raw, settings.epoch_s).map_err(|source| CountsError::Counter {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    count_file_in_chunks(path, settings, COUNT_CHUNK_SAMPLES)
+}
+
+/// [`count_file`] giving the counter `chunk_samples` samples at a time (any chunk
+/// gives the same counts; tests use small ones to cut records and epochs).
+pub fn count_file_in_chunks(
+    path: &Path,
+    settings: &CountsSettings,
+    chunk_samples: usize,
+) -> Result<CountsRun, CountsError> {
+    let mut counter = EpochCounter::new(settings.epoch_s, chunk_samples);
+    let info = stream_raw(path, settings.axis_order, &settings.read, &mut counter)?;
+    let counted = counter
+        .finish(info.rate_hz)
+        .map_err(|source| CountsError::Counter {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok(CountsRun {
         path: path.to_path_buf(),
-        raw,
+        info,
+        samples: counted.samples,
         epoch_s: settings.epoch_s,
-        epochs,
+        epochs: counted.epochs,
+        filled_per_epoch: counted.filled,
+        filled_total: counted.filled_total,
     })
 }
 
 impl CountsRun {
     /// Device-clock start of epoch `i`, s since 1970.
     pub fn epoch_start_s(&self, i: usize) -> f64 {
-        self.raw.start_s + i as f64 * f64::from(self.epoch_s)
+        self.info.start_s + i as f64 * f64::from(self.epoch_s)
     }
 
     /// Raw samples of epoch `i` that the reader filled in.
     pub fn filled_in_epoch(&self, i: usize) -> u32 {
-        let per_epoch = (self.raw.rate_hz * f64::from(self.epoch_s)).round() as usize;
-        let n = self.raw.filled.len();
-        let span = (i * per_epoch).min(n)..((i + 1) * per_epoch).min(n);
-        self.raw.filled[span].iter().filter(|f| **f).count() as u32
+        self.filled_per_epoch.get(i).copied().unwrap_or(0)
     }
 
     /// Total counts per axis.
@@ -344,17 +584,17 @@ impl CountsRun {
 
     /// Raw samples the reader filled in.
     pub fn filled_samples(&self) -> usize {
-        self.raw.filled.iter().filter(|f| **f).count()
+        self.filled_total
     }
 
     /// The counts as an epoch recording, as if read back from `vestib counts` output
-    /// (the reader's warnings stay in `raw.warnings`).
+    /// (the reader's warnings stay in `info.warnings`).
     pub fn to_epochs(&self) -> EpochRecording {
         let n = self.epochs.len();
         EpochRecording {
             epoch_s: u32::from(self.epoch_s),
-            start_unix_s: self.raw.start_s,
-            timezone: self.raw.timezone.clone(),
+            start_unix_s: self.info.start_s,
+            timezone: self.info.timezone.clone(),
             serial: None,
             axis1: self.epochs.iter().map(|c| c[0]).collect(),
             axis2: self.epochs.iter().map(|c| c[1]).collect(),

@@ -449,7 +449,7 @@ fn epochs_of(path: &Path) -> Result<(EpochRecording, Vec<String>), EpochsError> 
             read: ReadOptions::default(),
         };
         let run = counts::count_file(path, &settings)?;
-        return Ok((run.to_epochs(), run.raw.warnings.clone()));
+        return Ok((run.to_epochs(), run.info.warnings.clone()));
     }
     Ok((devices::read_epochs(path)?, Vec::new()))
 }

@@ -3,7 +3,9 @@
 //! [`read_cwa`] turns a `.cwa` file into a [`CwaRecording`]: one uniform stream of
 //! acceleration in g (and angular rate in deg/s for AX6), shaped like
 //! [`super::RawRecording`], so it can go into the same ActiGraph-style counts
-//! code.
+//! code. It collects [`stream_cwa`], the decoder, which reads the 512-byte blocks in
+//! order through a buffered reader and hands each block's samples (and each filled
+//! gap, as one run) to a [`RawSink`], keeping nothing of the recording.
 //!
 //! # Format, as implemented (OpenMovement `cwa.h`, `cwa-convert` / `omconvert`)
 //!
@@ -64,7 +66,9 @@
 //!   device's clock drift; no resampling).
 //! * No data blocks at all is an error.
 
+use super::{Collected, RawSink};
 use std::fmt::Write as _;
+use std::io::{self, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// Block size of a `.cwa` file.
@@ -157,13 +161,59 @@ pub fn checksum_ok(block: &[u8]) -> bool {
     }) == 0
 }
 
+/// What a `.cwa` file says about its samples, returned by [`stream_cwa`] after the
+/// last one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CwaMeta {
+    /// Sample rate of the data blocks, Hz (as [`CwaRecording::sample_rate_hz`]).
+    pub sample_rate_hz: f64,
+    /// Time of sample 0 (as [`CwaRecording::start_unix_s`]).
+    pub start_unix_s: f64,
+    /// Header device id.
+    pub device_id: u32,
+    /// Header session id.
+    pub session_id: u32,
+    /// Axes of the data blocks: 3 (AX3, AX6 accelerometer only) or 6 (AX6 with gyro).
+    pub axes: u8,
+    /// Samples given to the sink, filled ones included.
+    pub samples: usize,
+    /// Of them, samples filled in over gaps.
+    pub filled_samples: usize,
+    /// Problems the reader got past.
+    pub warnings: Vec<String>,
+}
+
 /// Read and decode a `.cwa` file. See the module docs for the format and policy.
+/// [`stream_cwa`], collected.
 pub fn read_cwa(path: &Path) -> Result<CwaRecording, CwaError> {
-    let bytes = std::fs::read(path).map_err(|source| CwaError::Io {
+    let mut all = Collected::default();
+    let m = stream_cwa(path, &mut all)?;
+    Ok(collected(m, all))
+}
+
+/// Decodes a `.cwa` file into `sink`, block by block from a buffered reader: the
+/// same checks and warnings as [`read_cwa`], in the memory of one block.
+pub fn stream_cwa<S: RawSink + ?Sized>(path: &Path, sink: &mut S) -> Result<CwaMeta, CwaError> {
+    let io_err = |source| CwaError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    decode_cwa(path, &bytes)
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let len = file.metadata().map_err(io_err)?.len();
+    decode_blocks(path, BufReader::with_capacity(1 << 16, file), len, sink)
+}
+
+fn collected(m: CwaMeta, all: Collected) -> CwaRecording {
+    CwaRecording {
+        sample_rate_hz: m.sample_rate_hz,
+        start_unix_s: m.start_unix_s,
+        device_id: Some(m.device_id),
+        session_id: Some(m.session_id),
+        acc_g: all.acc_g,
+        gyro_dps: (m.axes == 6).then_some(all.gyro_dps),
+        filled: all.filled,
+        warnings: m.warnings,
+    }
 }
 
 #[derive(Default)]
@@ -186,9 +236,40 @@ impl Skips {
     }
 }
 
-/// Decode `.cwa` bytes; `path` is only used in messages. The header, then every data
-/// block in order through a `Decoder`, then the warnings of what was skipped.
+/// Decode `.cwa` bytes; `path` is only used in messages.
 pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
+    let mut all = Collected::default();
+    let m = decode_blocks(path, bytes, bytes.len() as u64, &mut all)?;
+    Ok(collected(m, all))
+}
+
+/// Reads until `buf` is full or the input ends; returns the bytes read.
+fn read_block<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+/// The header, then every data block in order through a `Decoder` into `sink`, then
+/// the warnings of what was skipped. `len` is the file's length in bytes (for the
+/// partial-block warning, given first as the whole-file reader did).
+fn decode_blocks<R: Read, S: RawSink + ?Sized>(
+    path: &Path,
+    mut reader: R,
+    len: u64,
+    sink: &mut S,
+) -> Result<CwaMeta, CwaError> {
+    let io_err = |source| CwaError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let fmt_err = |block: usize, expected: &str, found: String, hint: &str| CwaError::Format {
         path: path.to_path_buf(),
         block: block as u64,
@@ -197,23 +278,27 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
         hint: hint.to_string(),
     };
     let mut warnings = Vec::new();
-    let header = Header::parse(bytes, &mut warnings)
+    let mut blk = [0u8; BLOCK_LEN];
+    let got = read_block(&mut reader, &mut blk).map_err(io_err)?;
+    let header = Header::parse(&blk[..got], &mut warnings)
         .map_err(|(expected, found, hint)| fmt_err(0, expected, found, hint))?;
-    let n_full = bytes.len() / BLOCK_LEN;
-    if bytes.len() % BLOCK_LEN != 0 {
+    let n_full = usize::try_from(len / BLOCK_LEN as u64).unwrap_or(usize::MAX);
+    if len % BLOCK_LEN as u64 != 0 {
         warnings.push(format!(
             "file ends with a partial block {} ({} of 512 bytes); dropped (truncated file)",
             n_full,
-            bytes.len() % BLOCK_LEN
+            len % BLOCK_LEN as u64
         ));
     }
     let mut d = Decoder::new(&header);
-    for bi in header.first_data_block..n_full {
-        d.block(
-            bi,
-            &bytes[bi * BLOCK_LEN..(bi + 1) * BLOCK_LEN],
-            &mut warnings,
-        );
+    // Blocks 1.. in order; a short read is the partial block (or a file that changed).
+    for bi in 1.. {
+        if read_block(&mut reader, &mut blk).map_err(io_err)? < BLOCK_LEN {
+            break;
+        }
+        if bi >= header.first_data_block {
+            d.block(bi, &blk, &mut warnings, sink);
+        }
     }
     d.warn(&mut warnings);
     let Some((_, axes, _)) = d.layout else {
@@ -230,14 +315,14 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
             "the device may not have recorded, or the file is truncated/corrupt",
         ));
     };
-    Ok(CwaRecording {
+    Ok(CwaMeta {
         sample_rate_hz: d.rate_hz,
         start_unix_s: d.start_unix_s,
-        device_id: Some(header.device_id),
-        session_id: Some(header.session_id),
-        acc_g: d.acc,
-        gyro_dps: (axes == 6).then_some(d.gyro),
-        filled: d.filled,
+        device_id: header.device_id,
+        session_id: header.session_id,
+        axes,
+        samples: d.samples,
+        filled_samples: d.filled_samples,
         warnings,
     })
 }
@@ -383,9 +468,14 @@ struct Decoder {
     layout: Option<(u8, u8, u8)>,
     rate_hz: f64,
     start_unix_s: f64,
-    acc: Vec<[f32; 3]>,
-    gyro: Vec<[f32; 3]>,
-    filled: Vec<bool>,
+    /// Samples given to the sink so far, and of them filled in.
+    samples: usize,
+    filled_samples: usize,
+    /// The last sample given, g (what a gap is filled with).
+    last: Option<[f64; 3]>,
+    /// One block's acceleration (g) and angular rate (deg/s), reused.
+    acc: Vec<[f64; 3]>,
+    gyro: Vec<[f64; 3]>,
     /// (t0, count, seq) of the previous kept block.
     prev: Option<(f64, usize, u32)>,
     gyro_default_used: bool,
@@ -409,16 +499,24 @@ impl Decoder {
             layout: None,
             rate_hz: 0.0,
             start_unix_s: 0.0,
-            acc: Vec::new(),
-            gyro: Vec::new(),
-            filled: Vec::new(),
+            samples: 0,
+            filled_samples: 0,
+            last: None,
+            acc: Vec::with_capacity(120),
+            gyro: Vec::with_capacity(40),
             prev: None,
             gyro_default_used: false,
         }
     }
 
-    /// One 512-byte block: skipped (counted), or its samples appended.
-    fn block(&mut self, bi: usize, blk: &[u8], warnings: &mut Vec<String>) {
+    /// One 512-byte block: skipped (counted), or its samples given to the sink.
+    fn block<S: RawSink + ?Sized>(
+        &mut self,
+        bi: usize,
+        blk: &[u8],
+        warnings: &mut Vec<String>,
+        sink: &mut S,
+    ) {
         let b = match DataBlock::parse(blk) {
             Ok(b) => b,
             Err(Skip::NotAx) => return self.not_ax.add(bi),
@@ -430,6 +528,7 @@ impl Decoder {
             None => {
                 self.layout = Some(this_layout);
                 self.rate_hz = decode_rate_code(b.rate_code).0;
+                sink.rate(self.rate_hz);
                 let hc = self.header_rate_code;
                 if hc != 0 && (hc & 0x0f) != (b.rate_code & 0x0f) {
                     warnings.push(format!(
@@ -446,14 +545,21 @@ impl Decoder {
         if b.session != 0 && b.session != self.session_id {
             self.other_session.add(bi);
         }
-        self.timing(bi, &b);
-        self.samples(&b, &blk[30..510]);
-        self.filled.resize(self.acc.len(), false);
+        self.timing(bi, &b, sink);
+        self.unpack(&b, &blk[30..510]);
+        if !self.acc.is_empty() {
+            if b.axes == 6 {
+                sink.recorded_gyro(&self.gyro);
+            }
+            sink.recorded(&self.acc);
+            self.samples += self.acc.len();
+            self.last = self.acc.last().copied();
+        }
     }
 
     /// The block's first-sample time; a jump from where the previous block ended is a
     /// gap, forward gaps of up to two weeks filled with the last sample.
-    fn timing(&mut self, bi: usize, b: &DataBlock) {
+    fn timing<S: RawSink + ?Sized>(&mut self, bi: usize, b: &DataBlock, sink: &mut S) {
         let rate_hz = self.rate_hz;
         let mut ts_offset = b.ts_offset;
         let mut t = match decode_timestamp(b.ts) {
@@ -479,7 +585,7 @@ impl Decoder {
                 let jump = t0 - (pt0 + pc as f64 / rate_hz);
                 let seq_jump = b.seq != pseq.wrapping_add(1);
                 if jump.abs() > 1.0 + 2.0 / rate_hz || seq_jump {
-                    self.gap(bi, jump, seq_jump.then_some((pseq, b.seq)));
+                    self.gap(bi, jump, seq_jump.then_some((pseq, b.seq)), sink);
                 }
             }
         }
@@ -489,7 +595,13 @@ impl Decoder {
     /// A gap of `jump` s before block `bi`: counted, described (the first ten), and a
     /// forward one of up to two weeks filled with the last sample so that time stays
     /// uniform; a backward or absurd jump is not.
-    fn gap(&mut self, bi: usize, jump: f64, seq: Option<(u32, u32)>) {
+    fn gap<S: RawSink + ?Sized>(
+        &mut self,
+        bi: usize,
+        jump: f64,
+        seq: Option<(u32, u32)>,
+        sink: &mut S,
+    ) {
         self.n_gaps += 1;
         self.gap_total_s += jump;
         let fill = if jump > 0.0 && jump < 14.0 * 86_400.0 {
@@ -497,20 +609,16 @@ impl Decoder {
         } else {
             0
         };
-        if let (Some(&a), true) = (self.acc.last(), fill > 0) {
-            let g = self.gyro.last().copied();
-            for _ in 0..fill {
-                self.acc.push(a);
-                if let Some(g) = g {
-                    self.gyro.push(g);
-                }
-                self.filled.push(true);
-            }
+        let before = self.samples;
+        if let (Some(a), true) = (self.last, fill > 0) {
+            sink.filled(a, fill);
+            self.samples += fill;
+            self.filled_samples += fill;
         }
         if self.gaps.len() < 10 {
             let mut g = format!(
                 "gap before block {bi}: timestamp {jump:+.3} s from the previous block's end (sample {}), {}",
-                self.acc.len() - fill.min(self.acc.len()),
+                before,
                 if fill > 0 { format!("filled with {fill} copies of the last sample") } else { "not filled".to_string() }
             );
             if let Some((pseq, seq)) = seq {
@@ -520,19 +628,23 @@ impl Decoder {
         }
     }
 
-    /// Unpacks the block's samples: packed or unpacked 3-axis, or AX6 6-axis.
-    fn samples(&mut self, b: &DataBlock, data: &[u8]) {
+    /// Unpacks the block's samples into `self.acc` (and `self.gyro`): packed or
+    /// unpacked 3-axis, or AX6 6-axis. Values are rounded to `f32`, the precision of
+    /// [`CwaRecording`].
+    fn unpack(&mut self, b: &DataBlock, data: &[u8]) {
+        self.acc.clear();
+        self.gyro.clear();
         let unit = 1.0 / f64::from(1u32 << (8 + (b.light_scale >> 13)));
         match (b.axes, b.packing) {
             (3, 0) => {
                 for s in 0..b.count {
                     let v = u32_at(data, s * 4);
                     let e = v >> 30;
-                    let mut xyz = [0f32; 3];
+                    let mut xyz = [0f64; 3];
                     for (k, out) in xyz.iter_mut().enumerate() {
                         let raw = ((v >> (10 * k)) & 0x3ff) as u16;
                         let se = i32::from(((raw << 6) as i16) >> 6);
-                        *out = ((se << e) as f64 / 256.0) as f32;
+                        *out = f64::from(((se << e) as f64 / 256.0) as f32);
                     }
                     self.acc.push(xyz);
                 }
@@ -540,8 +652,9 @@ impl Decoder {
             (3, 2) => {
                 for s in 0..b.count {
                     let o = s * 6;
-                    self.acc
-                        .push([0, 2, 4].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
+                    self.acc.push(
+                        [0, 2, 4].map(|k| f64::from((f64::from(i16_at(data, o + k)) * unit) as f32)),
+                    );
                 }
             }
             (6, 2) => {
@@ -558,11 +671,15 @@ impl Decoder {
                     let o = s * 12;
                     self.gyro.push(
                         [0, 2, 4].map(|k| {
-                            (f64::from(i16_at(data, o + k)) * gyro_range / 32768.0) as f32
+                            f64::from(
+                                (f64::from(i16_at(data, o + k)) * gyro_range / 32768.0) as f32,
+                            )
                         }),
                     );
-                    self.acc
-                        .push([6, 8, 10].map(|k| (f64::from(i16_at(data, o + k)) * unit) as f32));
+                    self.acc.push(
+                        [6, 8, 10]
+                            .map(|k| f64::from((f64::from(i16_at(data, o + k)) * unit) as f32)),
+                    );
                 }
             }
             _ => unreachable!("DataBlock::parse keeps these layouts only"),

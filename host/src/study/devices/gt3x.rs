@@ -15,8 +15,13 @@
 //! in idle sleep it writes no activity records; the missing seconds are filled with
 //! the last sample and flagged in [`RawRecording::filled`], as ActiLife and pygt3x
 //! do. [`RawRecording::acc_g`] is always in X, Y, Z order.
+//!
+//! [`stream_gt3x`] is the decoder: it reads `log.bin` (or `activity.bin`) through the
+//! zip entry's reader, record by record, and hands each record's samples, and each
+//! filled gap as one run, to a [`RawSink`]; nothing of the recording is kept.
+//! [`read_gt3x`] collects that stream into a [`RawRecording`].
 
-use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, DeviceFileError, Location};
+use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, Collected, DeviceFileError, Location, RawSink};
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;
@@ -48,6 +53,34 @@ const EVENT_IDLE_SLEEP_EXIT: u8 = 0x09;
 
 /// Individual warnings of one kind listed before only the total is reported.
 const MAX_LISTED: usize = 10;
+
+/// What a `.gt3x` file says about its samples, returned by [`stream_gt3x`] after
+/// the last one.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Gt3xMeta {
+    /// Sample rate from `info.txt`, Hz.
+    pub sample_rate_hz: f64,
+    /// Time of sample 0, local Unix seconds (as [`RawRecording::start_unix_s`]).
+    pub start_unix_s: f64,
+    /// `info.txt` Start Date (the programmed start), local Unix seconds.
+    pub info_start_unix_s: Option<f64>,
+    /// `info.txt` TimeZone as written, e.g. `-05:00:00`.
+    pub timezone: Option<String>,
+    /// `timezone` as seconds east of UTC, when it parses.
+    pub utc_offset_s: Option<i32>,
+    /// `info.txt` Serial Number.
+    pub serial: Option<String>,
+    /// `info.txt` Device Type, e.g. `Link`.
+    pub device_type: Option<String>,
+    /// Counts per g the raw values were divided by.
+    pub acceleration_scale: f64,
+    /// Samples given to the sink, filled ones included.
+    pub samples: usize,
+    /// Of them, samples filled in.
+    pub filled_samples: usize,
+    /// Problems the reader got past: bad checksums, truncation, gaps, defaults used.
+    pub warnings: Vec<String>,
+}
 
 /// Raw acceleration from a `.gt3x` file.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -122,8 +155,32 @@ impl RawRecording {
 /// Reads a `.gt3x` file: `info.txt` for rate, scale, start, serial and time zone, then
 /// every `log.bin` record. Records with a bad checksum are skipped with a warning; a
 /// truncated `log.bin` keeps the complete records and warns; idle-sleep gaps are
-/// filled with the last sample and flagged.
+/// filled with the last sample and flagged. [`stream_gt3x`], collected.
 pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
+    let mut all = Collected::default();
+    let m = stream_gt3x(path, &mut all)?;
+    Ok(RawRecording {
+        sample_rate_hz: m.sample_rate_hz,
+        start_unix_s: m.start_unix_s,
+        info_start_unix_s: m.info_start_unix_s,
+        timezone: m.timezone,
+        utc_offset_s: m.utc_offset_s,
+        serial: m.serial,
+        device_type: m.device_type,
+        acceleration_scale: m.acceleration_scale,
+        acc_g: all.acc_g,
+        filled: all.filled,
+        warnings: m.warnings,
+    })
+}
+
+/// Decodes a `.gt3x` file into `sink` (X, Y, Z in g, a record at a time; gaps as
+/// filled runs) and returns what the file says about the samples. The same reading,
+/// checks and warnings as [`read_gt3x`], in the memory of one record.
+pub fn stream_gt3x<S: RawSink + ?Sized>(
+    path: &Path,
+    sink: &mut S,
+) -> Result<Gt3xMeta, DeviceFileError> {
     let file = File::open(path).map_err(|e| {
         DeviceFileError::new(path, "cannot open the file")
             .caused_by(e)
@@ -152,16 +209,15 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
     let info = Info::parse(path, &info_text)?;
 
     let names: Vec<String> = zip.file_names().map(str::to_owned).collect();
+    let read_error = |e| {
+        DeviceFileError::new(path, "cannot read activity.bin")
+            .at(Location::Entry("activity.bin".into()))
+            .caused_by(e)
+    };
     if !names.iter().any(|n| n == "log.bin") && names.iter().any(|n| n == "activity.bin") {
-        let mut bytes = Vec::new();
-        zip.by_name("activity.bin")
-            .and_then(|mut e| e.read_to_end(&mut bytes).map_err(zip::result::ZipError::Io))
-            .map_err(|e| {
-                DeviceFileError::new(path, "cannot read activity.bin")
-                    .at(Location::Entry("activity.bin".into()))
-                    .caused_by(e)
-            })?;
-        return Ok(decode_activity_bin(&bytes, &info));
+        let entry = zip.by_name("activity.bin").map_err(read_error)?;
+        return decode_activity_bin(entry, &info, sink)
+            .map_err(|e| read_error(zip::result::ZipError::Io(e)));
     }
     let log = match zip.by_name("log.bin") {
         Ok(entry) => entry,
@@ -171,31 +227,44 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
                 .hint("a .gt3x holds info.txt and log.bin (or activity.bin for devices before firmware 2.5); re-export the file"));
         }
     };
-    Ok(decode_log(log, &info))
+    Ok(decode_log(log, &info, sink))
 }
+
+/// Bytes of `activity.bin` read at a time: 9 bytes hold exactly two 36-bit samples.
+const ACTIVITY_BIN_CHUNK: usize = 9 * 1024;
 
 /// Decodes the legacy layout (NHANES-era GT3X, firmware <= 2.5.0): `activity.bin` is
 /// one continuous stream of 12-bit samples stored Y, X, Z (36 bits per sample, no
 /// record headers or timestamps), starting at info.txt's Start Date, at the sample rate.
 /// A trailing partial sample is dropped with a warning.
-fn decode_activity_bin(bytes: &[u8], info: &Info) -> RawRecording {
-    let mut rec = info.empty_recording();
-    let mut raw = Vec::with_capacity(bytes.len() * 2 / 9);
-    unpack_12bit(bytes, STORED_YXZ, &mut raw);
+fn decode_activity_bin<R: Read, S: RawSink + ?Sized>(
+    mut reader: R,
+    info: &Info,
+    sink: &mut S,
+) -> io::Result<Gt3xMeta> {
+    let mut out = Out::new(info, sink);
+    let mut bytes = vec![0u8; ACTIVITY_BIN_CHUNK];
+    let mut raw = Vec::with_capacity(ACTIVITY_BIN_CHUNK * 2 / 9);
+    let mut total_bytes = 0usize;
+    loop {
+        let got = read_up_to(&mut reader, &mut bytes)?;
+        total_bytes += got;
+        raw.clear();
+        // Whole chunks end on a sample boundary; only the last may hold a partial one.
+        unpack_12bit(&bytes[..got], STORED_YXZ, &mut raw);
+        out.recorded(&raw, info.scale);
+        if got < bytes.len() {
+            break;
+        }
+    }
     // Up to 11 bits of byte padding are normal; a whole 12-bit value or more is a cut.
-    let trailing_bits = bytes.len() * 8 - raw.len() * 36;
+    let trailing_bits = total_bytes * 8 - out.meta.samples * 36;
     if trailing_bits >= 12 {
-        rec.warnings.push(format!(
+        out.meta.warnings.push(format!(
             "activity.bin: {trailing_bits} trailing bits do not make a whole sample; dropped (the file may be truncated)"
         ));
     }
-    let inv = 1.0 / info.scale;
-    rec.acc_g = raw
-        .iter()
-        .map(|s| s.map(|v| (v as f64 * inv) as f32))
-        .collect();
-    rec.filled = vec![false; rec.acc_g.len()];
-    rec
+    Ok(out.meta)
 }
 
 /// What `info.txt` says that the decoder needs.
@@ -211,26 +280,61 @@ struct Info {
     device_type: Option<String>,
 }
 
-impl Info {
-    /// A recording with no samples yet and what info.txt says about it.
-    fn empty_recording(&self) -> RawRecording {
-        let mut rec = RawRecording {
-            sample_rate_hz: self.sample_rate_hz,
-            start_unix_s: self.start_unix_s.unwrap_or(0.0),
-            info_start_unix_s: self.start_unix_s,
-            timezone: self.timezone.clone(),
-            utc_offset_s: self.timezone.as_deref().and_then(parse_utc_offset_s),
-            serial: self.serial.clone(),
-            device_type: self.device_type.clone(),
-            acceleration_scale: self.scale,
+/// The decoder's output side: the sink, what has gone into it, and the metadata.
+struct Out<'s, S: RawSink + ?Sized> {
+    sink: &'s mut S,
+    meta: Gt3xMeta,
+    /// The last sample given, g (what a gap is filled with).
+    last: Option<[f64; 3]>,
+    /// One record's samples in g, reused.
+    buf: Vec<[f64; 3]>,
+}
+
+impl<'s, S: RawSink + ?Sized> Out<'s, S> {
+    /// No samples yet, what info.txt says; tells the sink the rate.
+    fn new(info: &Info, sink: &'s mut S) -> Self {
+        let mut meta = Gt3xMeta {
+            sample_rate_hz: info.sample_rate_hz,
+            start_unix_s: info.start_unix_s.unwrap_or(0.0),
+            info_start_unix_s: info.start_unix_s,
+            timezone: info.timezone.clone(),
+            utc_offset_s: info.timezone.as_deref().and_then(parse_utc_offset_s),
+            serial: info.serial.clone(),
+            device_type: info.device_type.clone(),
+            acceleration_scale: info.scale,
             ..Default::default()
         };
-        if let Some(w) = &self.scale_warning {
-            rec.warnings.push(w.clone());
+        if let Some(w) = &info.scale_warning {
+            meta.warnings.push(w.clone());
         }
-        rec
+        sink.rate(info.sample_rate_hz);
+        Self {
+            sink,
+            meta,
+            last: None,
+            buf: Vec::with_capacity(info.samples_per_s),
+        }
     }
 
+    /// Raw values divided by `scale` (as `f32`, the precision the whole-file reader
+    /// keeps) into the sink.
+    fn recorded(&mut self, raw: &[[i16; 3]], scale: f64) {
+        if raw.is_empty() {
+            return;
+        }
+        let inv_scale = 1.0 / scale;
+        self.buf.clear();
+        self.buf.extend(
+            raw.iter()
+                .map(|s| s.map(|v| f64::from((v as f64 * inv_scale) as f32))),
+        );
+        self.sink.recorded(&self.buf);
+        self.meta.samples += raw.len();
+        self.last = self.buf.last().copied();
+    }
+}
+
+impl Info {
     fn parse(path: &Path, text: &str) -> Result<Self, DeviceFileError> {
         let mut info = Info::default();
         let mut rate: Option<(f64, usize)> = None;
@@ -369,7 +473,7 @@ struct LogReader<R: Read> {
 impl<R: Read> LogReader<R> {
     /// The next record, its payload in `self.payload[..size]`; problems that end the
     /// log become warnings in `rec`.
-    fn next(&mut self, rec: &mut RawRecording, tally: &mut Tally) -> Record {
+    fn next(&mut self, warnings: &mut Vec<String>, tally: &mut Tally) -> Record {
         let (offset, index) = (self.offset, self.index);
         // Find the next separator; zero bytes between records do occur and are harmless.
         match skip_to_separator(&mut self.log) {
@@ -380,7 +484,7 @@ impl<R: Read> LogReader<R> {
                 self.offset += n;
             }
             Err(e) => {
-                rec.warnings.push(format!(
+                warnings.push(format!(
                     "log.bin could not be read past byte {offset} ({e}); kept the {index} records before it"
                 ));
                 return Record::End;
@@ -391,7 +495,7 @@ impl<R: Read> LogReader<R> {
         let got = match read_up_to(&mut self.log, &mut header) {
             Ok(n) => n,
             Err(e) => {
-                rec.warnings.push(format!(
+                warnings.push(format!(
                     "log.bin could not be read at byte {offset} ({e}); kept the {index} records before it"
                 ));
                 return Record::End;
@@ -403,7 +507,7 @@ impl<R: Read> LogReader<R> {
         self.index += 1;
         let place = format!("record {} (byte {offset})", self.index);
         if got < HEADER_LEN {
-            rec.warnings.push(format!(
+            warnings.push(format!(
                 "log.bin is truncated: {place} has {got} of {HEADER_LEN} header bytes; kept the {index} complete records before it"
             ));
             return Record::End;
@@ -415,14 +519,14 @@ impl<R: Read> LogReader<R> {
         let got = match read_up_to(&mut self.log, &mut self.payload) {
             Ok(n) => n,
             Err(e) => {
-                rec.warnings.push(format!(
+                warnings.push(format!(
                     "log.bin could not be read in {place} ({e}); kept the {index} records before it"
                 ));
                 return Record::End;
             }
         };
         if got < size + 1 {
-            rec.warnings.push(format!(
+            warnings.push(format!(
                 "log.bin is truncated: {place} (type 0x{kind:02X}, second {second}) declares {size} payload bytes + 1 checksum byte but only {got} remain; kept the {index} complete records before it"
             ));
             return Record::End;
@@ -431,7 +535,7 @@ impl<R: Read> LogReader<R> {
         if self.payload[size] != record_checksum(&header, &self.payload[..size]) {
             tally.bad_checksums += 1;
             if tally.bad_checksums <= MAX_LISTED {
-                rec.warnings.push(format!(
+                warnings.push(format!(
                     "bad checksum in log.bin {place} (type 0x{kind:02X}, second {second}); record skipped"
                 ));
             }
@@ -456,9 +560,10 @@ struct Timeline {
     last_record_s: Option<u32>,
 }
 
-/// Decodes `log.bin` from `reader`. Never fails: problems become warnings.
-fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
-    let mut rec = info.empty_recording();
+/// Decodes `log.bin` from `reader` into `sink`. Never fails: problems become
+/// warnings.
+fn decode_log<R: Read, S: RawSink + ?Sized>(reader: R, info: &Info, sink: &mut S) -> Gt3xMeta {
+    let mut out = Out::new(info, sink);
     let per_s = info.samples_per_s;
     let mut log = LogReader {
         log: BufReader::with_capacity(1 << 16, reader),
@@ -470,7 +575,7 @@ fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
     let mut time = Timeline::default();
     let mut raw: Vec<[i16; 3]> = Vec::with_capacity(per_s);
     loop {
-        let (kind, second, size, place) = match log.next(&mut rec, &mut tally) {
+        let (kind, second, size, place) = match log.next(&mut out.meta.warnings, &mut tally) {
             Record::End => break,
             Record::BadChecksum => continue,
             Record::Good {
@@ -496,20 +601,12 @@ fn decode_log<R: Read>(reader: R, info: &Info) -> RawRecording {
             let expected = format!("{per_s} samples per record, got {}", raw.len());
             note_odd(&mut tally, &place, size, &expected);
         }
-        place_in_time(&mut rec, &mut tally, &mut time, second, per_s, &place);
-        let inv_scale = 1.0 / info.scale;
-        rec.acc_g.extend(raw.iter().map(|s| {
-            [
-                (s[0] as f64 * inv_scale) as f32,
-                (s[1] as f64 * inv_scale) as f32,
-                (s[2] as f64 * inv_scale) as f32,
-            ]
-        }));
-        rec.filled.resize(rec.acc_g.len(), false);
+        place_in_time(&mut out, &mut tally, &mut time, second, per_s, &place);
+        out.recorded(&raw, info.scale);
         time.next_s = Some(second.saturating_add(raw.len().div_ceil(per_s) as u32));
     }
-    finish_log(&mut rec, &mut tally, &time, info);
-    rec
+    finish_log(&mut out, &mut tally, &time, info);
+    out.meta
 }
 
 /// The samples of one record into `raw` (cleared first); events update the idle-sleep
@@ -552,8 +649,8 @@ fn unpack_record(
 
 /// Places a record in time: fills a gap since the last one (explained when the
 /// device announced idle sleep), notes time going back.
-fn place_in_time(
-    rec: &mut RawRecording,
+fn place_in_time<S: RawSink + ?Sized>(
+    out: &mut Out<S>,
     tally: &mut Tally,
     time: &mut Timeline,
     second: u32,
@@ -565,7 +662,7 @@ fn place_in_time(
         Some(next) if second > next => {
             let explained = time.idle_sleep_since.is_some();
             fill_gap(
-                rec,
+                out,
                 tally,
                 (second - next) as usize * per_s,
                 explained,
@@ -586,31 +683,37 @@ fn place_in_time(
 }
 
 /// After the last record: idle sleep left open, the start, the tallies as warnings.
-fn finish_log(rec: &mut RawRecording, tally: &mut Tally, time: &Timeline, info: &Info) {
+fn finish_log<S: RawSink + ?Sized>(
+    out: &mut Out<S>,
+    tally: &mut Tally,
+    time: &Timeline,
+    info: &Info,
+) {
     // Idle sleep entered and never left before the end: fill up to the last record.
     if let (Some(_), Some(next), Some(last)) =
         (time.idle_sleep_since, time.next_s, time.last_record_s)
     {
         if last > next {
             let n = (last - next) as usize * info.samples_per_s;
-            fill_gap(rec, tally, n, true, "the end of log.bin");
+            fill_gap(out, tally, n, true, "the end of log.bin");
         }
     }
+    let meta = &mut out.meta;
     match (time.first_s, info.start_unix_s) {
         (Some(first), Some(start)) => {
-            rec.start_unix_s = first as f64;
+            meta.start_unix_s = first as f64;
             if (first as f64 - start).abs() >= 1.0 {
-                rec.warnings.push(format!(
+                meta.warnings.push(format!(
                     "first activity record is at local Unix second {first}, info.txt Start Date is {start}; samples are timed from the first record"
                 ));
             }
         }
-        (Some(first), None) => rec.start_unix_s = first as f64,
-        (None, _) => rec
+        (Some(first), None) => meta.start_unix_s = first as f64,
+        (None, _) => meta
             .warnings
             .push("log.bin holds no activity samples".into()),
     }
-    push_tally(&mut rec.warnings, tally);
+    push_tally(&mut meta.warnings, tally);
 }
 
 fn note_odd(tally: &mut Tally, place: &str, size: usize, expected: &str) {
@@ -620,9 +723,15 @@ fn note_odd(tally: &mut Tally, place: &str, size: usize, expected: &str) {
         .get_or_insert_with(|| format!("{place}: payload of {size} bytes, expected {expected}"));
 }
 
-/// Appends `n` copies of the last sample, flagged as filled.
-fn fill_gap(rec: &mut RawRecording, tally: &mut Tally, n: usize, explained: bool, place: &str) {
-    let Some(&last) = rec.acc_g.last() else {
+/// Gives the sink `n` copies of the last sample, as one filled run.
+fn fill_gap<S: RawSink + ?Sized>(
+    out: &mut Out<S>,
+    tally: &mut Tally,
+    n: usize,
+    explained: bool,
+    place: &str,
+) {
+    let Some(last) = out.last else {
         tally.no_last_value += 1;
         return;
     };
@@ -631,11 +740,12 @@ fn fill_gap(rec: &mut RawRecording, tally: &mut Tally, n: usize, explained: bool
     if !explained {
         tally.gaps_unexplained += 1;
         tally.gap_first_unexplained.get_or_insert_with(|| {
-            format!("{n} samples before {place} (sample {})", rec.acc_g.len())
+            format!("{n} samples before {place} (sample {})", out.meta.samples)
         });
     }
-    rec.acc_g.resize(rec.acc_g.len() + n, last);
-    rec.filled.resize(rec.acc_g.len(), true);
+    out.sink.filled(last, n);
+    out.meta.samples += n;
+    out.meta.filled_samples += n;
 }
 
 fn push_tally(warnings: &mut Vec<String>, t: &Tally) {

@@ -14,6 +14,12 @@
 //!
 //! Also ActiLife's epoch CSV export ([`read_epoch_csv`]), Axivity's `.cwa` raw files
 //! ([`cwa`]) and vestib's own counts CSV ([`counts_csv`]).
+//!
+//! The raw readers decode as a stream: [`stream_gt3x`], [`cwa::stream_cwa`] and
+//! [`actilife_raw::stream_actilife_raw`] hand their samples, a record or block at a
+//! time, to a [`RawSink`] and keep nothing of the recording, so counting a week of
+//! 100 Hz data takes the memory of one record. The whole-file readers ([`read_gt3x`],
+//! [`cwa::read_cwa`], [`actilife_raw::read_actilife_raw`]) are those streams collected.
 
 mod actilife_header;
 pub mod actilife_raw;
@@ -26,10 +32,62 @@ mod gt3x;
 pub use agd::read_agd;
 pub use counts_csv::read_counts_csv_text;
 pub use epoch_csv::read_epoch_csv;
-pub use gt3x::{read_gt3x, RawRecording, DEFAULT_SCALE_GT3X_PLUS, DEFAULT_SCALE_LINK};
+pub use gt3x::{
+    read_gt3x, stream_gt3x, Gt3xMeta, RawRecording, DEFAULT_SCALE_GT3X_PLUS, DEFAULT_SCALE_LINK,
+};
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+/// Where a streaming raw reader puts its samples, in file order. Sample `i` of the
+/// stream (recorded and filled alike) is at `start + i / rate`.
+pub trait RawSink {
+    /// The sample rate, Hz: called once, before any samples.
+    fn rate(&mut self, rate_hz: f64);
+    /// Samples as the file holds them: acceleration in g, in the reader's axis order
+    /// (X, Y, Z for every device here).
+    fn recorded(&mut self, acc_g: &[[f64; 3]]);
+    /// `n` samples the reader filled in where the file has none (idle sleep, a record
+    /// skipped for its checksum, a gap between blocks), each `acc_g`, the last sample
+    /// before them. Given as a run, never as `n` values.
+    fn filled(&mut self, acc_g: [f64; 3], n: usize);
+    /// Angular rate, deg/s, X, Y, Z, of the samples the next [`RawSink::recorded`]
+    /// call gives (AX6 `.cwa` files only); ignored unless a sink wants it.
+    fn recorded_gyro(&mut self, _gyro_dps: &[[f64; 3]]) {}
+}
+
+/// A [`RawSink`] that keeps every sample, for the whole-file readers (the device
+/// values are `f32` widened to `f64`, so narrowing them back is exact).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Collected {
+    pub rate_hz: f64,
+    pub acc_g: Vec<[f32; 3]>,
+    pub gyro_dps: Vec<[f32; 3]>,
+    pub filled: Vec<bool>,
+}
+
+impl RawSink for Collected {
+    fn rate(&mut self, rate_hz: f64) {
+        self.rate_hz = rate_hz;
+    }
+    fn recorded(&mut self, acc_g: &[[f64; 3]]) {
+        self.acc_g
+            .extend(acc_g.iter().map(|v| v.map(|c| c as f32)));
+        self.filled.resize(self.acc_g.len(), false);
+    }
+    fn filled(&mut self, acc_g: [f64; 3], n: usize) {
+        self.acc_g
+            .resize(self.acc_g.len() + n, acc_g.map(|c| c as f32));
+        self.filled.resize(self.acc_g.len(), true);
+        if let Some(&g) = self.gyro_dps.last() {
+            self.gyro_dps.resize(self.acc_g.len(), g);
+        }
+    }
+    fn recorded_gyro(&mut self, gyro_dps: &[[f64; 3]]) {
+        self.gyro_dps
+            .extend(gyro_dps.iter().map(|v| v.map(|c| c as f32)));
+    }
+}
 
 /// Epoch counts, whichever file they came from (`.agd`, ActiLife epoch CSV, `vestib
 /// counts` output).
