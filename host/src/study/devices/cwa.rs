@@ -653,7 +653,8 @@ impl Decoder {
                 for s in 0..b.count {
                     let o = s * 6;
                     self.acc.push(
-                        [0, 2, 4].map(|k| f64::from((f64::from(i16_at(data, o + k)) * unit) as f32)),
+                        [0, 2, 4]
+                            .map(|k| f64::from((f64::from(i16_at(data, o + k)) * unit) as f32)),
                     );
                 }
             }
@@ -669,13 +670,9 @@ impl Decoder {
                 });
                 for s in 0..b.count {
                     let o = s * 12;
-                    self.gyro.push(
-                        [0, 2, 4].map(|k| {
-                            f64::from(
-                                (f64::from(i16_at(data, o + k)) * gyro_range / 32768.0) as f32,
-                            )
-                        }),
-                    );
+                    self.gyro.push([0, 2, 4].map(|k| {
+                        f64::from((f64::from(i16_at(data, o + k)) * gyro_range / 32768.0) as f32)
+                    }));
                     self.acc.push(
                         [6, 8, 10]
                             .map(|k| f64::from((f64::from(i16_at(data, o + k)) * unit) as f32)),

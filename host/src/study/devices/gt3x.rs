@@ -21,7 +21,9 @@
 //! filled gap as one run, to a [`RawSink`]; nothing of the recording is kept.
 //! [`read_gt3x`] collects that stream into a [`RawRecording`].
 
-use super::{dotnet_ticks_to_unix_s, parse_utc_offset_s, Collected, DeviceFileError, Location, RawSink};
+use super::{
+    dotnet_ticks_to_unix_s, parse_utc_offset_s, Collected, DeviceFileError, Location, RawSink,
+};
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;

@@ -15,11 +15,12 @@
 //! Also ActiLife's epoch CSV export ([`read_epoch_csv`]), Axivity's `.cwa` raw files
 //! ([`cwa`]) and vestib's own counts CSV ([`counts_csv`]).
 //!
-//! The raw readers decode as a stream: [`stream_gt3x`], [`cwa::stream_cwa`] and
-//! [`actilife_raw::stream_actilife_raw`] hand their samples, a record or block at a
-//! time, to a [`RawSink`] and keep nothing of the recording, so counting a week of
-//! 100 Hz data takes the memory of one record. The whole-file readers ([`read_gt3x`],
-//! [`cwa::read_cwa`], [`actilife_raw::read_actilife_raw`]) are those streams collected.
+//! The binary raw readers decode as a stream: [`stream_gt3x`] and [`cwa::stream_cwa`]
+//! hand their samples, a record or block at a time, to a [`RawSink`] and keep nothing
+//! of the recording, so counting a week of 100 Hz data takes the memory of one record.
+//! The whole-file readers ([`read_gt3x`], [`cwa::read_cwa`]) are those streams
+//! collected. The CSV readers ([`actilife_raw`], `crate::recording`) still read the
+//! whole file; `study::counts` hands their rows on in pieces.
 
 mod actilife_header;
 pub mod actilife_raw;
@@ -71,8 +72,7 @@ impl RawSink for Collected {
         self.rate_hz = rate_hz;
     }
     fn recorded(&mut self, acc_g: &[[f64; 3]]) {
-        self.acc_g
-            .extend(acc_g.iter().map(|v| v.map(|c| c as f32)));
+        self.acc_g.extend(acc_g.iter().map(|v| v.map(|c| c as f32)));
         self.filled.resize(self.acc_g.len(), false);
     }
     fn filled(&mut self, acc_g: [f64; 3], n: usize) {
