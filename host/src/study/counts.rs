@@ -7,8 +7,9 @@
 //! chunks of samples straight into the firmware's `ActivityCounter`, keeping only the
 //! counts and the filled-sample tally of each epoch. The result is a [`CountsRun`],
 //! which `vestib counts` writes and the study pipeline turns into epochs
-//! ([`CountsRun::to_epochs`]). Memory does not grow with the recording (BENCHMARKS.md,
-//! "Counts in bounded memory").
+//! ([`CountsRun::to_epochs`]). For `.gt3x` and `.cwa` memory does not grow with the
+//! recording (BENCHMARKS.md, "Counts in bounded memory"); the two CSV readers still
+//! read the whole file first and hand the rows on in pieces (not yet bounded).
 //!
 //! The whole-file route, [`read_raw`] -> [`counts`], collects the same stream into a
 //! [`RawForCounts`]; tests check that both give the same counts.
@@ -611,6 +612,178 @@ impl CountsRun {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::testdata::raw_files::{
+        activity_signal, cwa_block, cwa_header, cwa_timestamp, gt3x_activity2, gt3x_record,
+        write_gt3x,
+    };
+
+    /// Counts, epoch times, filled tallies, rate, start, axes and warnings of the
+    /// streaming path, for chunks of 1, 7 and 4096 samples (cutting records, blocks and
+    /// epochs), equal those of the whole-file path (`read_raw` -> `counts`, the filled
+    /// flags of every sample summed per epoch).
+    fn assert_stream_equals_whole(path: &Path, epoch_s: u16) -> RawForCounts {
+        let settings = CountsSettings {
+            epoch_s,
+            axis_order: None,
+            read: ReadOptions::default(),
+        };
+        let raw = read_raw(path, None, &settings.read).unwrap();
+        let whole = counts(&raw, epoch_s).unwrap();
+        assert!(whole.len() >= 3, "{} epochs", whole.len());
+        assert!(whole.iter().any(|c| c.iter().any(|v| *v > 0)), "{whole:?}");
+        let per_epoch = (raw.rate_hz * f64::from(epoch_s)).round() as usize;
+        for chunk in [1, 7, 4096] {
+            let run = count_file_in_chunks(path, &settings, chunk).unwrap();
+            assert_eq!(run.epochs, whole, "chunk {chunk}");
+            assert_eq!(run.samples, raw.samples_g.len(), "chunk {chunk}");
+            assert_eq!(run.info.rate_hz, raw.rate_hz);
+            assert_eq!(run.info.start_s, raw.start_s);
+            assert_eq!(run.info.axis_names, raw.axis_names);
+            assert_eq!(run.info.timezone, raw.timezone);
+            assert_eq!(run.info.warnings, raw.warnings);
+            let n_filled = raw.filled.iter().filter(|f| **f).count();
+            assert_eq!(run.filled_samples(), n_filled, "chunk {chunk}");
+            let epochs = run.to_epochs();
+            for i in 0..whole.len() {
+                assert_eq!(
+                    epochs.timestamps_unix_s[i],
+                    raw.start_s + (i * usize::from(epoch_s)) as f64
+                );
+                let span = i * per_epoch..((i + 1) * per_epoch).min(raw.filled.len());
+                let want = raw.filled[span].iter().filter(|f| **f).count() as u32;
+                assert_eq!(run.filled_in_epoch(i), want, "chunk {chunk}, epoch {i}");
+            }
+        }
+        raw
+    }
+
+    #[test]
+    fn gt3x_counts_stream_with_idle_sleep_and_a_bad_checksum_record() {
+        let (rate, t0) = (30u32, 1_686_643_200u32);
+        let second = |s: u32| -> Vec<u8> {
+            let i0 = u64::from(s) * u64::from(rate);
+            let v: Vec<[i16; 3]> = (0..u64::from(rate))
+                .map(|k| activity_signal(i0 + k, rate))
+                .map(|[x, y, z]| [x + (s as i16 % 7) * 40, y, z])
+                .collect();
+            gt3x_activity2(&v)
+        };
+        let mut log = Vec::new();
+        for s in 0..40 {
+            match s {
+                // Idle sleep from second 4 to 8: no activity records.
+                4 => log.extend(gt3x_record(0x03, t0 + s, &[0x08], false)),
+                5..=7 => {}
+                8 => {
+                    log.extend(gt3x_record(0x03, t0 + s, &[0x09], false));
+                    log.extend(gt3x_record(0x1A, t0 + s, &second(s), false));
+                }
+                // Second 10's record is damaged: skipped, then filled.
+                10 => log.extend(gt3x_record(0x1A, t0 + s, &second(s), true)),
+                _ => log.extend(gt3x_record(0x1A, t0 + s, &second(s), false)),
+            }
+        }
+        let ticks = (i64::from(t0) + devices::DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;
+        let info = format!("Sample Rate: {rate}\nStart Date: {ticks}\nAcceleration Scale: 256.0\nTimeZone: 02:00:00\n");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sleep.gt3x");
+        write_gt3x(std::fs::File::create(&path).unwrap(), &info, |w| {
+            std::io::Write::write_all(w, &log)
+        })
+        .unwrap();
+        let raw = assert_stream_equals_whole(&path, 5);
+        // Known from the layout: 40 s, of them 3 s asleep and 1 s skipped, filled.
+        assert_eq!(raw.samples_g.len(), 40 * 30);
+        assert_eq!(raw.filled.iter().filter(|f| **f).count(), 4 * 30);
+        assert_eq!(raw.start_s, f64::from(t0));
+        assert_eq!(raw.axis_names, ["y", "x", "z"]);
+        assert!(
+            raw.warnings
+                .iter()
+                .any(|w| w.contains("bad checksum in log.bin")),
+            "{:?}",
+            raw.warnings
+        );
+        assert!(
+            raw.warnings
+                .iter()
+                .any(|w| w.contains("filled 2 gap(s) (120 samples)")),
+            "{:?}",
+            raw.warnings
+        );
+    }
+
+    #[test]
+    fn cwa_counts_stream_across_a_gap_and_a_bad_block() {
+        let code = 0x4A; // 100 Hz
+        let mut bytes = cwa_header(code);
+        for seq in 0..90u32 {
+            if (30..35).contains(&seq) {
+                continue; // 4 s missing: a gap, filled
+            }
+            let i = u64::from(seq) * 80;
+            let v: Vec<[i16; 3]> = (i..i + 80)
+                .map(|k| activity_signal(k + 600_000, 100))
+                .collect();
+            let whole = i.div_ceil(100);
+            let offset = (whole * 100 - i) as i16;
+            let ts = cwa_timestamp(2023, 6, 13, 8, (whole / 60) as u32, (whole % 60) as u32);
+            let mut blk = cwa_block(seq, ts, offset, code, &v);
+            if seq == 60 {
+                blk[100] ^= 0x11; // bad checksum: skipped
+            }
+            bytes.extend_from_slice(&blk);
+        }
+        bytes.extend_from_slice(&[0u8; 100]); // a partial block at the end
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("gap.cwa");
+        std::fs::write(&path, &bytes).unwrap();
+        let raw = assert_stream_equals_whole(&path, 5);
+        assert_eq!(raw.samples_g.len(), 90 * 80);
+        assert_eq!(raw.filled.iter().filter(|f| **f).count(), 6 * 80);
+        assert_eq!(raw.start_s, 1_686_643_200.0);
+        for w in ["bad checksum", "partial block", "gap before block"] {
+            assert!(
+                raw.warnings.iter().any(|x| x.contains(w)),
+                "{w}: {:?}",
+                raw.warnings
+            );
+        }
+    }
+
+    #[test]
+    fn actilife_raw_and_generic_csv_counts_stream() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from(
+            "------------ Data File Created By ActiGraph GT3X+ ActiLife v6.13.4 Firmware v1.7.2 date format M/d/yyyy at 30 Hz  Filter Normal -----------\r\n\
+             Serial Number: CLE2B21130054\r\nStart Time 08:00:00\r\nStart Date 6/13/2023\r\nEpoch Period (hh:mm:ss) 00:00:00\r\n\
+             Download Time 10:00:00\r\nDownload Date 6/13/2023\r\nCurrent Memory Address: 0\r\n\
+             Current Battery Voltage: 4.1     Mode = 12\r\n--------------------------------------------------\r\n\
+             Accelerometer X,Accelerometer Y,Accelerometer Z\r\n",
+        );
+        let mut generic = String::from("t_ms,acc_x_g,acc_y_g,acc_z_g\n");
+        for i in 0..1800u64 {
+            let [x, y, z] = activity_signal(i, 30).map(|v| f64::from(v) / 256.0);
+            text += &format!("{x:.4},{y:.4},{z:.4}\r\n");
+            // At 100 Hz, still for the last 6 s, so the unit check finds 1 g at rest.
+            let (x, y, z) = if i >= 1200 {
+                (0.0, 0.0, 1.0)
+            } else {
+                (x, y, z)
+            };
+            generic += &format!("{},{x:.4},{y:.4},{z:.4}\n", i * 10);
+        }
+        let p = dir.path().join("raw.csv");
+        std::fs::write(&p, text).unwrap();
+        let raw = assert_stream_equals_whole(&p, 5);
+        assert_eq!((raw.rate_hz, raw.samples_g.len()), (30.0, 1800));
+        let p = dir.path().join("generic.csv");
+        std::fs::write(&p, generic).unwrap();
+        let raw = assert_stream_equals_whole(&p, 5);
+        assert_eq!(raw.samples_g.len(), 1800);
+        assert_eq!(raw.rate_hz, 100.0);
+    }
 
     #[test]
     fn actilife_raw_csv_is_read_with_its_rate() {
