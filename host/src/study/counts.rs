@@ -693,9 +693,9 @@ mod tests {
         })
         .unwrap();
         let raw = assert_stream_equals_whole(&path, 5);
-        // Known from the layout: 40 s, of them 3 s asleep and 1 s skipped, filled.
+        // Known from the layout: 40 s, of them 4 s asleep (4-7) and 1 s skipped, filled.
         assert_eq!(raw.samples_g.len(), 40 * 30);
-        assert_eq!(raw.filled.iter().filter(|f| **f).count(), 4 * 30);
+        assert_eq!(raw.filled.iter().filter(|f| **f).count(), 5 * 30);
         assert_eq!(raw.start_s, f64::from(t0));
         assert_eq!(raw.axis_names, ["y", "x", "z"]);
         assert!(
@@ -708,7 +708,7 @@ mod tests {
         assert!(
             raw.warnings
                 .iter()
-                .any(|w| w.contains("filled 2 gap(s) (120 samples)")),
+                .any(|w| w.contains("filled 2 gap(s) (150 samples)")),
             "{:?}",
             raw.warnings
         );
