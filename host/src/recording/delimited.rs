@@ -26,6 +26,7 @@ use super::{
 };
 use crate::table::cells::{parse_sample_value, unquote, LIST_SEPARATOR};
 use crate::table::delimiter::{Delimiter, DelimiterError, RECORDING_DELIMITERS};
+use crate::table::{for_each_chunk, ChunkError};
 use std::convert::Infallible;
 use std::fmt;
 use std::path::Path;
@@ -1042,6 +1043,29 @@ pub fn read_delimited(
         );
     }
     check_rate_option(path, opts)?;
+    with_layout(path, text, opts, |s| whole_file(path, text, opts, s))
+}
+
+/// What reading a delimited text settles before its rows: the layout, the columns,
+/// the units, the options with the preamble's rate. [`read_delimited`] and
+/// [`DelimitedStream`] both go through it.
+struct Settled<'c, 'p, 'l> {
+    ctx: &'c Context<'p, 'l>,
+    cols: Columns,
+    acc_unit: AccUnit,
+    gyro_unit: Option<GyroUnit>,
+    time_unit: Option<TimeUnit>,
+    /// The options, with the rate the preamble states when the user gives none.
+    stated: DelimitedOptions,
+}
+
+/// Detects the layout of `text`, resolves its columns and units, and runs `f` on them.
+fn with_layout<T>(
+    path: &Path,
+    text: &str,
+    opts: &DelimitedOptions,
+    f: impl FnOnce(&Settled) -> Result<T, ReadError>,
+) -> Result<T, ReadError> {
     let layout = detect_layout(path, text, opts)?;
     // A rate the preamble states (`// Sample rate: 50.0Hz`, `Sample Rate: 100 Hz`,
     // ActiLife's `at 30 Hz`) when the user gives none.
@@ -1049,10 +1073,8 @@ pub fn read_delimited(
         .header
         .as_ref()
         .map_or(layout.first_row.number, |h| h.line);
-    let given_rate_hz = opts.rate_hz;
     let mut stated = opts.clone();
     stated.rate_hz = opts.rate_hz.or_else(|| preamble_rate_hz(text, data_line));
-    let opts = &stated;
     let infos = match &layout.header {
         Some(h) => h.names.iter().map(|n| name_info(n)).collect(),
         None => Vec::new(),
@@ -1062,9 +1084,29 @@ pub fn read_delimited(
         layout: &layout,
         infos,
     };
-    let cols = ctx.columns(opts)?;
-    let (acc_unit, gyro_unit, time_unit) = ctx.units(&cols, opts)?;
-    let rows = parse_rows(&ctx, text, &cols, time_unit)?;
+    let cols = ctx.columns(&stated)?;
+    let (acc_unit, gyro_unit, time_unit) = ctx.units(&cols, &stated)?;
+    f(&Settled {
+        ctx: &ctx,
+        cols,
+        acc_unit,
+        gyro_unit,
+        time_unit,
+        stated,
+    })
+}
+
+/// The rows of a whole text, as a recording.
+fn whole_file(
+    path: &Path,
+    text: &str,
+    given: &DelimitedOptions,
+    s: &Settled,
+) -> Result<Recording, ReadError> {
+    let (ctx, cols, opts) = (s.ctx, &s.cols, &s.stated);
+    let (acc_unit, gyro_unit, time_unit) = (s.acc_unit, s.gyro_unit, s.time_unit);
+    let given_rate_hz = given.rate_hz;
+    let rows = parse_rows(ctx, text, cols, time_unit)?;
     let t_s = match cols.time {
         Some(_) => rows.t,
         None => {
@@ -1096,7 +1138,7 @@ pub fn read_delimited(
         rate_hz,
         acc_unit: Some(acc_unit),
         gyro_unit,
-        extra: vec![("source_columns".to_string(), ctx.source_columns(&cols))],
+        extra: vec![("source_columns".to_string(), ctx.source_columns(cols))],
         ..RecordingMeta::default()
     };
     Ok(Recording {
@@ -1108,6 +1150,73 @@ pub fn read_delimited(
         timing,
         skipped: rows.skipped,
     })
+}
+
+/// The rest of a delimited file after its first bytes, parsed with their layout a
+/// chunk at a time (see [`super::RecordingStream`]).
+#[derive(Clone, Debug)]
+pub struct DelimitedRest {
+    /// The first bytes, to a line end, whose layout the rest follows.
+    prefix: String,
+    opts: DelimitedOptions,
+    /// Byte offset in the file where the rest starts.
+    at: u64,
+    /// 1-based number of the rest's first line.
+    first_line: usize,
+}
+
+impl DelimitedRest {
+    pub(super) fn new(prefix: String, opts: DelimitedOptions, at: u64) -> Self {
+        let first_line = prefix.bytes().filter(|b| *b == b'\n').count() + 1;
+        Self {
+            prefix,
+            opts,
+            at,
+            first_line,
+        }
+    }
+
+    /// Hands the accelerometer values of every row after the prefix to `f`, in file
+    /// order, up to `chunk_bytes` of text at a time (values in the file's unit; the
+    /// time column is not read: the prefix gives the rate). Rows the whole-file reader
+    /// would stop at stop this one with the same error; a last row cut short is
+    /// skipped and returned.
+    pub fn for_each(
+        &self,
+        path: &Path,
+        chunk_bytes: usize,
+        f: &mut dyn FnMut(&[[f64; 3]]),
+    ) -> Result<Vec<SkippedRecord>, ReadError> {
+        let text = strip_bom(&self.prefix);
+        with_layout(path, text, &self.opts, |s| {
+            let mut samples = Vec::new();
+            let mut skipped = Vec::new();
+            let read = for_each_chunk(path, self.at, chunk_bytes, self.first_line, |text, line| {
+                samples.clear();
+                let mut fields: Vec<&str> = Vec::with_capacity(s.ctx.layout.fields);
+                for l in Lines::from(text, 0, line) {
+                    if is_skippable(l.text) {
+                        continue;
+                    }
+                    s.ctx.layout.delim.split(l.text, &mut fields);
+                    match parse_row(s.ctx, &l, &fields, &s.cols) {
+                        Ok((_, acc, _)) => samples.push(acc),
+                        Err(RowProblem::Truncated(r)) => skipped.push(r),
+                        Err(RowProblem::Error(e)) => return Err(e),
+                    }
+                }
+                if !samples.is_empty() {
+                    f(&samples);
+                }
+                Ok(())
+            });
+            match read {
+                Ok(()) => Ok(skipped),
+                Err(ChunkError::Rows(e)) => Err(e),
+                Err(ChunkError::Table(e)) => Err(ReadError::from_table(path, e)),
+            }
+        })
+    }
 }
 
 /// The sample rate stated in the lines before line `before` (1-based): a line that

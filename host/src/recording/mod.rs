@@ -6,7 +6,7 @@ mod delimited;
 mod vestib_csv;
 mod wav;
 
-pub use delimited::{read_delimited, ColumnSpec, ColumnSpecError, DelimitedOptions};
+pub use delimited::{read_delimited, ColumnSpec, ColumnSpecError, DelimitedOptions, DelimitedRest};
 pub use vestib_csv::{read_vestib_csv, write_vestib_csv, VESTIB_FORMAT_TAG};
 pub use wav::{read_wav, write_wav, WavSidecar};
 
@@ -208,6 +208,34 @@ impl ReadError {
             hint: None,
         }
     }
+    /// A reading error of the table layer ([`crate::table::for_each_chunk`]) in this
+    /// type's terms.
+    pub fn from_table(path: &Path, e: crate::table::TableError) -> Self {
+        use crate::table::TableError as T;
+        match e {
+            T::Read { path, source } => {
+                ReadError::new(&path, format!("cannot read the file: {source}"))
+                    .hint("check the path and that you may read it")
+            }
+            T::NotUtf8 { path, line } => ReadError::new(&path, "the file is not UTF-8 text")
+                .at_line(line)
+                .hint("re-export the recording as UTF-8 text"),
+            T::Syntax {
+                path,
+                line,
+                message,
+            } => {
+                let e = ReadError::new(&path, message)
+                    .hint("this is not a delimited text file of samples");
+                match line {
+                    Some(l) => e.at_line(l),
+                    None => e,
+                }
+            }
+            other => ReadError::new(path, other.to_string()),
+        }
+    }
+
     pub fn at_line(mut self, line: usize) -> Self {
         self.line = Some(line);
         self
@@ -311,6 +339,78 @@ fn activity_file(bytes: &[u8]) -> Option<(&'static str, &'static str)> {
         return Some(("an ActiLife epoch CSV export (activity counts)", "epochs"));
     }
     None
+}
+
+/// A recording read as a stream, for passes over a long file that need only its
+/// accelerometer in order (`vestib counts` of a week): its first bytes are read as a
+/// whole file is ([`read_recording`]: layout, columns, units, rate, every check), and
+/// the rows after them, parsed with that layout, are handed on a chunk at a time by
+/// [`DelimitedRest::for_each`]. A file of at most `head_bytes` is read whole. vestib's
+/// own CSV (session-length recordings) and WAV files are always read whole.
+#[derive(Debug)]
+pub struct RecordingStream {
+    /// The first bytes of the file as a recording (all of it when it is short).
+    pub head: Recording,
+    /// The rows after them, when the file is longer.
+    pub rest: Option<DelimitedRest>,
+}
+
+/// How much of a long file [`open_stream`] reads whole: 8 MiB, about 50 minutes of a
+/// 100 Hz file with a time column and three axes.
+pub const STREAM_HEAD_BYTES: usize = 8 << 20;
+
+/// Opens `path` as a [`RecordingStream`] whose head is its first `head_bytes` (to a
+/// line end).
+pub fn open_stream(
+    path: &Path,
+    opts: &ReadOptions,
+    head_bytes: usize,
+) -> Result<RecordingStream, ReadError> {
+    use std::io::Read;
+    let whole = |opts| {
+        Ok(RecordingStream {
+            head: read_samples(path, opts)?,
+            rest: None,
+        })
+    };
+    let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let is_wav = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("wav"));
+    if is_wav || len <= head_bytes as u64 {
+        return whole(opts);
+    }
+    let mut bytes = Vec::with_capacity(head_bytes);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(head_bytes as u64).read_to_end(&mut bytes))
+        .map_err(|e| {
+            ReadError::new(path, format!("cannot read the file: {e}"))
+                .hint("check the path and that you may read it")
+        })?;
+    let head_is_vestib = String::from_utf8_lossy(&bytes[..bytes.len().min(256)])
+        .trim_start_matches('\u{feff}')
+        .trim_start()
+        .starts_with(VESTIB_FORMAT_TAG);
+    let cut = bytes.iter().rposition(|b| *b == b'\n');
+    if activity_file(&bytes).is_some() || head_is_vestib || cut.is_none() {
+        // The whole-file reader says what the file is, or reads it.
+        return whole(opts);
+    }
+    bytes.truncate(cut.map_or(0, |i| i + 1));
+    let at = bytes.len() as u64;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = upto.iter().filter(|b| **b == b'\n').count() + 1;
+        ReadError::new(path, "the file is not UTF-8 text")
+            .at_line(line)
+            .hint("binary recordings other than WAV are not supported; export CSV")
+    })?;
+    let head = read_delimited(path, &text, &opts.delimited)?;
+    Ok(RecordingStream {
+        head,
+        rest: Some(DelimitedRest::new(text, opts.delimited.clone(), at)),
+    })
 }
 
 /// Reads a recording of any supported layout: `.wav` -> [`read_wav`]; a text file whose

@@ -188,6 +188,40 @@ pub fn stream_raw(
     read: &ReadOptions,
     sink: &mut dyn RawSink,
 ) -> Result<RawInfo, CountsError> {
+    stream_raw_sized(path, axis_order, read, sink, StreamSizes::default())
+}
+
+/// How a stream is cut: samples per call of the counter, and for text files the bytes
+/// read whole at the start (layout, units, rate) and the bytes read at a time after
+/// them. Any sizes give the same counts; tests use small ones to cut records, rows
+/// and epochs.
+#[derive(Clone, Copy, Debug)]
+pub struct StreamSizes {
+    /// Samples handed to the counter at a time.
+    pub samples: usize,
+    /// A text file's first bytes, read whole ([`recording::STREAM_HEAD_BYTES`]).
+    pub head_bytes: usize,
+    /// Text read at a time after them.
+    pub chunk_bytes: usize,
+}
+
+impl Default for StreamSizes {
+    fn default() -> Self {
+        Self {
+            samples: COUNT_CHUNK_SAMPLES,
+            head_bytes: recording::STREAM_HEAD_BYTES,
+            chunk_bytes: CSV_CHUNK_BYTES,
+        }
+    }
+}
+
+fn stream_raw_sized(
+    path: &Path,
+    axis_order: Option<AxisOrder>,
+    read: &ReadOptions,
+    sink: &mut dyn RawSink,
+    sizes: StreamSizes,
+) -> Result<RawInfo, CountsError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -224,8 +258,8 @@ pub fn stream_raw(
     let mut info = match kind {
         RawKind::Cwa => stream_cwa(path, &mut sink)?,
         RawKind::Gt3x => stream_gt3x(path, &mut sink)?,
-        RawKind::ActiLifeRaw => stream_actilife_raw(path, read, &mut sink)?,
-        RawKind::Csv => stream_raw_csv(path, read, &mut sink)?,
+        RawKind::ActiLifeRaw => stream_actilife_raw(path, read, &mut sink, sizes)?,
+        RawKind::Csv => stream_raw_csv(path, read, &mut sink, sizes)?,
     };
     info.axis_names = order.names().map(String::from);
     Ok(info)
@@ -312,20 +346,28 @@ fn actilife_export(path: &Path) -> Option<ActiLifeExport> {
     })
 }
 
+/// Text read at a time from the rest of a long CSV, bytes.
+const CSV_CHUNK_BYTES: usize = 1 << 20;
+
 /// Rows handed to the sink at a time by the CSV readers.
 const CSV_ROWS_PER_CALL: usize = 4096;
 
-/// An ActiLife RAW CSV export: its header's start, rate and serial; X, Y, Z in g.
+/// An ActiLife RAW CSV export: its header's start, rate and serial; X, Y, Z in g; its
+/// first bytes read whole, the rows after them streamed.
 fn stream_actilife_raw(
     path: &Path,
     read: &ReadOptions,
     sink: &mut dyn RawSink,
+    sizes: StreamSizes,
 ) -> Result<RawInfo, CountsError> {
-    let r = devices::actilife_raw::read_actilife_raw(path, read.delimited.rate_hz)?;
-    sink.rate(r.sample_rate_hz);
-    for rows in r.acc_g.chunks(CSV_ROWS_PER_CALL) {
-        sink.recorded(rows);
-    }
+    let (head_bytes, chunk_bytes) = (sizes.head_bytes, sizes.chunk_bytes);
+    let r = devices::actilife_raw::stream_actilife_raw(
+        path,
+        read.delimited.rate_hz,
+        head_bytes,
+        chunk_bytes,
+        sink,
+    )?;
     Ok(RawInfo {
         rate_hz: r.sample_rate_hz,
         start_s: r.start_unix_s,
@@ -335,14 +377,19 @@ fn stream_actilife_raw(
     })
 }
 
-/// Any other delimited raw file, in g or m/s^2.
+/// Any other delimited raw file, in g or m/s^2: its first
+/// [`recording::STREAM_HEAD_BYTES`] read as a whole file is (layout, unit, rate, the
+/// unit check on its still windows), the rows after them streamed.
 fn stream_raw_csv(
     path: &Path,
     read: &ReadOptions,
     sink: &mut dyn RawSink,
+    sizes: StreamSizes,
 ) -> Result<RawInfo, CountsError> {
-    let rec = recording::read_samples(path, read)?;
-    let unit = read.delimited.acc_unit.or(rec.meta.acc_unit);
+    let (head_bytes, chunk_bytes) = (sizes.head_bytes, sizes.chunk_bytes);
+    let recording::RecordingStream { mut head, rest } =
+        recording::open_stream(path, read, head_bytes)?;
+    let unit = read.delimited.acc_unit.or(head.meta.acc_unit);
     let scale = match unit {
         Some(AccUnit::G) | None => 1.0,
         Some(AccUnit::Mps2) => 1.0 / STANDARD_GRAVITY_MPS2 as f64,
@@ -356,28 +403,37 @@ fn stream_raw_csv(
     // Counts need g: the data must read 1 g at rest in the unit they are taken in.
     let declared = unit.unwrap_or(AccUnit::G);
     let cal = vestib_firmware::Calibration::for_unit(declared);
-    let mut warnings = rec.warnings();
-    warnings.extend(
-        crate::motion::calibration::check_units(&rec, &cal, declared, read.force_unit)
-            .map_err(|source| CountsError::Units { source })?,
-    );
-    let rate_hz = rec
+    let unit_warnings =
+        crate::motion::calibration::check_units(&head, &cal, declared, read.force_unit)
+            .map_err(|source| CountsError::Units { source })?;
+    let rate_hz = head
         .meta
         .rate_hz
-        .or_else(|| recording::median_step_s(&rec.t_s).map(|h| 1.0 / h))
+        .or_else(|| recording::median_step_s(&head.t_s).map(|h| 1.0 / h))
         .ok_or_else(|| CountsError::NoRate {
             path: path.to_path_buf(),
         })?;
     sink.rate(rate_hz);
     let mut rows = Vec::with_capacity(CSV_ROWS_PER_CALL);
-    for part in rec.acc.chunks(CSV_ROWS_PER_CALL) {
-        rows.clear();
-        rows.extend(part.iter().map(|v| v.map(|c| c * scale)));
-        sink.recorded(&rows);
+    let mut pass = |part: &[[f64; 3]]| {
+        for p in part.chunks(CSV_ROWS_PER_CALL) {
+            rows.clear();
+            rows.extend(p.iter().map(|v| v.map(|c| c * scale)));
+            sink.recorded(&rows);
+        }
+    };
+    pass(&head.acc);
+    let start_s = head.t_s.first().copied().unwrap_or(0.0);
+    head.acc = Vec::new();
+    if let Some(rest) = rest {
+        let skipped = rest.for_each(path, chunk_bytes, &mut pass)?;
+        head.skipped.extend(skipped);
     }
+    let mut warnings = head.warnings();
+    warnings.extend(unit_warnings);
     Ok(RawInfo {
         rate_hz,
-        start_s: rec.t_s.first().copied().unwrap_or(0.0),
+        start_s,
         axis_names: AxisOrder::XYZ.names().map(String::from),
         timezone: None,
         warnings,
@@ -542,8 +598,27 @@ pub fn count_file_in_chunks(
     settings: &CountsSettings,
     chunk_samples: usize,
 ) -> Result<CountsRun, CountsError> {
-    let mut counter = EpochCounter::new(settings.epoch_s, chunk_samples);
-    let info = stream_raw(path, settings.axis_order, &settings.read, &mut counter)?;
+    let sizes = StreamSizes {
+        samples: chunk_samples,
+        ..StreamSizes::default()
+    };
+    count_file_sized(path, settings, sizes)
+}
+
+/// [`count_file`] with the stream cut as `sizes` says.
+pub fn count_file_sized(
+    path: &Path,
+    settings: &CountsSettings,
+    sizes: StreamSizes,
+) -> Result<CountsRun, CountsError> {
+    let mut counter = EpochCounter::new(settings.epoch_s, sizes.samples);
+    let info = stream_raw_sized(
+        path,
+        settings.axis_order,
+        &settings.read,
+        &mut counter,
+        sizes,
+    )?;
     let counted = counter
         .finish(info.rate_hz)
         .map_err(|source| CountsError::Counter {
@@ -633,11 +708,26 @@ mod tests {
         assert!(whole.len() >= 3, "{} epochs", whole.len());
         assert!(whole.iter().any(|c| c.iter().any(|v| *v > 0)), "{whole:?}");
         let per_epoch = (raw.rate_hz * f64::from(epoch_s)).round() as usize;
-        for chunk in [1, 7, 4096] {
-            let run = count_file_in_chunks(path, &settings, chunk).unwrap();
+        // Text files: also read whole only to 2 KiB, then 7 bytes (less than a row)
+        // or 1 KiB at a time, so rows and the head's end fall anywhere.
+        let sizes = [(1, 8 << 20, 1 << 20), (7, 2048, 7), (4096, 2048, 1024)];
+        for (chunk, head_bytes, chunk_bytes) in sizes {
+            let sizes = StreamSizes {
+                samples: chunk,
+                head_bytes,
+                chunk_bytes,
+            };
+            let run = count_file_sized(path, &settings, sizes).unwrap();
             assert_eq!(run.epochs, whole, "chunk {chunk}");
             assert_eq!(run.samples, raw.samples_g.len(), "chunk {chunk}");
-            assert_eq!(run.info.rate_hz, raw.rate_hz);
+            // A CSV's rate is the median step of its head's times: the same rate
+            // to rounding (the counter takes it as a whole number of Hz).
+            assert!(
+                (run.info.rate_hz - raw.rate_hz).abs() < 1e-9 * raw.rate_hz,
+                "{} vs {}",
+                run.info.rate_hz,
+                raw.rate_hz
+            );
             assert_eq!(run.info.start_s, raw.start_s);
             assert_eq!(run.info.axis_names, raw.axis_names);
             assert_eq!(run.info.timezone, raw.timezone);
@@ -724,7 +814,7 @@ mod tests {
             }
             let i = u64::from(seq) * 80;
             let v: Vec<[i16; 3]> = (i..i + 80)
-                .map(|k| activity_signal(k + 600_000, 100))
+                .map(|k| activity_signal(k + 3 * 60 * 100, 100)) // minute 3: active
                 .collect();
             let whole = i.div_ceil(100);
             let offset = (whole * 100 - i) as i16;
@@ -764,7 +854,8 @@ mod tests {
         );
         let mut generic = String::from("t_ms,acc_x_g,acc_y_g,acc_z_g\n");
         for i in 0..1800u64 {
-            let [x, y, z] = activity_signal(i, 30).map(|v| f64::from(v) / 256.0);
+            // Minute 3 of the signal: active (its first minute is still).
+            let [x, y, z] = activity_signal(i + 3 * 60 * 30, 30).map(|v| f64::from(v) / 256.0);
             text += &format!("{x:.4},{y:.4},{z:.4}\r\n");
             // At 100 Hz, still for the last 6 s, so the unit check finds 1 g at rest.
             let (x, y, z) = if i >= 1200 {
@@ -782,7 +873,56 @@ mod tests {
         std::fs::write(&p, generic).unwrap();
         let raw = assert_stream_equals_whole(&p, 5);
         assert_eq!(raw.samples_g.len(), 1800);
-        assert_eq!(raw.rate_hz, 100.0);
+        assert!((raw.rate_hz - 100.0).abs() < 1e-9, "{}", raw.rate_hz);
+    }
+
+    /// A bad row after a streamed file's head stops it with the whole-file reader's
+    /// error (same line, same words); a last row cut short is skipped with its warning.
+    #[test]
+    fn streamed_csv_rows_fail_and_skip_as_the_whole_file_does() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from("t_s,acc_x_g,acc_y_g,acc_z_g\n");
+        for i in 0..3000 {
+            let cell = if i == 2500 {
+                "x1".to_string()
+            } else {
+                "0.0".into()
+            };
+            text += &format!("{},{cell},0.0,1.0\n", i as f64 / 100.0);
+        }
+        let bad = dir.path().join("bad.csv");
+        std::fs::write(&bad, &text).unwrap();
+        let settings = CountsSettings {
+            epoch_s: 5,
+            axis_order: None,
+            read: ReadOptions::default(),
+        };
+        let whole = read_raw(&bad, None, &settings.read)
+            .unwrap_err()
+            .to_string();
+        let sizes = StreamSizes {
+            samples: 7,
+            head_bytes: 4096,
+            chunk_bytes: 100,
+        };
+        let streamed = count_file_sized(&bad, &settings, sizes)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(streamed, whole);
+        assert!(whole.contains("line 2502"), "{whole}");
+        // Cut short: the last row lacks its last field and its line end.
+        let cut = text.replace("x1", "0.0") + "30.0,0.0,0.0";
+        let p = dir.path().join("cut.csv");
+        std::fs::write(&p, cut).unwrap();
+        let raw = read_raw(&p, None, &settings.read).unwrap();
+        let run = count_file_sized(&p, &settings, sizes).unwrap();
+        assert_eq!(run.info.warnings, raw.warnings);
+        assert!(
+            raw.warnings.iter().any(|w| w.contains("skipped")),
+            "{:?}",
+            raw.warnings
+        );
+        assert_eq!(run.samples, 3000);
     }
 
     #[test]

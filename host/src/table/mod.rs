@@ -186,6 +186,77 @@ pub fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String, TableError> {
     }
 }
 
+/// Longest line [`for_each_chunk`] holds, bytes (a longer one is not a table's row).
+pub const MAX_CHUNK_LINE: usize = 16 << 20;
+
+/// Why [`for_each_chunk`] stopped: the file (reading, UTF-8, a line too long), or the
+/// caller's error on a chunk.
+#[derive(Debug)]
+pub enum ChunkError<E> {
+    /// Reading the text failed.
+    Table(TableError),
+    /// The caller's function failed.
+    Rows(E),
+}
+
+/// The text of `path` from byte `at` (a line start) to its end, in pieces of about
+/// `chunk_bytes` that end at a line end (the last may not), each handed to `f` with the
+/// 1-based number of its first line (`first_line` for the first). Memory stays at a
+/// few pieces whatever the file's size: the readers that stream a long file (counts of
+/// a week-long CSV) use it.
+pub fn for_each_chunk<E>(
+    path: &Path,
+    at: u64,
+    chunk_bytes: usize,
+    first_line: usize,
+    mut f: impl FnMut(&str, usize) -> Result<(), E>,
+) -> Result<(), ChunkError<E>> {
+    use std::io::{Read, Seek, SeekFrom};
+    let io = |source| {
+        ChunkError::Table(TableError::Read {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    file.seek(SeekFrom::Start(at)).map_err(io)?;
+    let chunk_bytes = chunk_bytes.max(1);
+    let mut carry: Vec<u8> = Vec::with_capacity(2 * chunk_bytes);
+    let mut buf = vec![0u8; chunk_bytes];
+    let mut line = first_line;
+    loop {
+        let n = file.read(&mut buf).map_err(io)?;
+        carry.extend_from_slice(&buf[..n]);
+        let end = match (n, carry.iter().rposition(|b| *b == b'\n')) {
+            (0, _) => carry.len(),
+            (_, Some(i)) => i + 1,
+            (_, None) if carry.len() > MAX_CHUNK_LINE => {
+                return Err(ChunkError::Table(TableError::Syntax {
+                    path: path.to_path_buf(),
+                    line: Some(line),
+                    message: format!("a line longer than {} MiB", MAX_CHUNK_LINE >> 20),
+                }));
+            }
+            (_, None) => continue,
+        };
+        let text = std::str::from_utf8(&carry[..end]).map_err(|e| {
+            let upto = &carry[..e.valid_up_to()];
+            ChunkError::Table(TableError::NotUtf8 {
+                path: path.to_path_buf(),
+                line: line + upto.iter().filter(|b| **b == b'\n').count(),
+            })
+        })?;
+        if !text.is_empty() {
+            f(text, line).map_err(ChunkError::Rows)?;
+        }
+        line += text.bytes().filter(|b| *b == b'\n').count();
+        carry.drain(..end);
+        if n == 0 {
+            return Ok(());
+        }
+    }
+}
+
 /// The rows of a table, one at a time.
 pub struct Reader<'t> {
     path: &'t Path,

@@ -118,6 +118,83 @@ pub fn read_actilife_raw_text(
     Ok(raw)
 }
 
+/// Reads a RAW CSV export as a stream (`vestib counts` of a week-long export): its first
+/// `head_bytes`, to a line end, as [`read_actilife_raw_text`] reads a file (header,
+/// columns, rate, start, every check), then the rows after them with the same columns,
+/// `chunk_bytes` of text at a time. The rate goes to `sink` first, then every row's X,
+/// Y, Z (g) in file order; the export returned holds no samples. A file of at most
+/// `head_bytes` is read whole.
+pub fn stream_actilife_raw(
+    path: &Path,
+    rate_hz: Option<f64>,
+    head_bytes: usize,
+    chunk_bytes: usize,
+    sink: &mut dyn super::RawSink,
+) -> Result<ActiLifeRaw, DeviceFileError> {
+    use std::io::Read;
+    let cannot_read = |e: std::io::Error| {
+        DeviceFileError::new(path, "cannot read the file")
+            .caused_by(e)
+            .hint("check the path and that the file is readable")
+    };
+    let len = std::fs::metadata(path).map_err(cannot_read)?.len();
+    if len <= head_bytes as u64 {
+        let mut raw = read_actilife_raw(path, rate_hz)?;
+        sink.rate(raw.sample_rate_hz);
+        sink.recorded(&raw.acc_g);
+        raw.acc_g = Vec::new();
+        return Ok(raw);
+    }
+    let mut bytes = Vec::with_capacity(head_bytes);
+    std::fs::File::open(path)
+        .and_then(|file| file.take(head_bytes as u64).read_to_end(&mut bytes))
+        .map_err(cannot_read)?;
+    let cut = bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+    bytes.truncate(cut);
+    let at = bytes.len() as u64;
+    let text = table::text_of(path, bytes).map_err(|e| table_error(path, e))?;
+    let mut raw = read_actilife_raw_text(path, &text, rate_hz)?;
+    sink.rate(raw.sample_rate_hz);
+    sink.recorded(&raw.acc_g);
+    raw.acc_g = Vec::new();
+    // The same columns and header for the rest (read again from the head: cheap).
+    let (preamble, body_offset) = split_preamble(path, &text, "RAW")?;
+    let header = read_header(path, &preamble)?;
+    let Some(reader) = rows_reader(path, &text[body_offset..])? else {
+        return Err(DeviceFileError::new(
+            path,
+            format!("no data rows in the first {} MiB", head_bytes >> 20),
+        )
+        .hint("this does not look like an ActiLife RAW export"));
+    };
+    let layout = columns(path, &reader)?;
+    let delimiter = reader.delimiter();
+    let first_line = text.bytes().filter(|b| *b == b'\n').count() + 1;
+    let (mut acc, mut times) = (Vec::new(), Vec::new());
+    let read = table::for_each_chunk(path, at, chunk_bytes, first_line, |chunk, line| {
+        if chunk.trim().is_empty() {
+            return Ok(());
+        }
+        let opts = table::Options {
+            delimiter: Some(delimiter),
+            no_header: true,
+            ..table::Options::default()
+        };
+        let mut reader =
+            table::Reader::new(path, chunk, line, opts).map_err(|e| table_error(path, e))?;
+        acc.clear();
+        times.clear();
+        read_rows(path, &mut reader, &layout, &header, &mut acc, &mut times)?;
+        sink.recorded(&acc);
+        Ok(())
+    });
+    match read {
+        Ok(()) => Ok(raw),
+        Err(table::ChunkError::Rows(e)) => Err(e),
+        Err(table::ChunkError::Table(e)) => Err(table_error(path, e)),
+    }
+}
+
 /// Where the timestamp and X, Y, Z are.
 struct Layout {
     time: Option<usize>,
