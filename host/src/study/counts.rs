@@ -7,9 +7,10 @@
 //! chunks of samples straight into the firmware's `ActivityCounter`, keeping only the
 //! counts and the filled-sample tally of each epoch. The result is a [`CountsRun`],
 //! which `vestib counts` writes and the study pipeline turns into epochs
-//! ([`CountsRun::to_epochs`]). For `.gt3x` and `.cwa` memory does not grow with the
-//! recording (BENCHMARKS.md, "Counts in bounded memory"); the two CSV readers still
-//! read the whole file first and hand the rows on in pieces (not yet bounded).
+//! ([`CountsRun::to_epochs`]). Memory does not grow with the recording (BENCHMARKS.md,
+//! "Counts in bounded memory"): a CSV's first 8 MiB settle its layout, unit and rate
+//! (and are checked against the unit), the rest is parsed a MiB at a time. vestib's own
+//! CSV recordings (session-length) are read whole.
 //!
 //! The whole-file route, [`read_raw`] -> [`counts`], collects the same stream into a
 //! [`RawForCounts`]; tests check that both give the same counts.

@@ -19,8 +19,10 @@
 //! hand their samples, a record or block at a time, to a [`RawSink`] and keep nothing
 //! of the recording, so counting a week of 100 Hz data takes the memory of one record.
 //! The whole-file readers ([`read_gt3x`], [`cwa::read_cwa`]) are those streams
-//! collected. The CSV readers ([`actilife_raw`], `crate::recording`) still read the
-//! whole file; `study::counts` hands their rows on in pieces.
+//! collected. The CSV readers stream too: their first 8 MiB are read as a whole file
+//! is (header, columns, units, rate, every check), the rows after them parsed with
+//! that layout a MiB at a time ([`actilife_raw::stream_actilife_raw`],
+//! `crate::recording::open_stream`, both on `crate::table::for_each_chunk`).
 
 mod actilife_header;
 pub mod actilife_raw;
