@@ -93,7 +93,11 @@ impl plot::Figure for WorkPrecision<'_> {
             y0 = y0.min(r.1);
             y1 = y1.max(r.1);
         }
-        let (x, y) = (x0 * 0.7..x1 * 1.4, y0 * 0.5..y1 * 2.0);
+        // The time axis starts just below a decade, so it has a labelled tick left of
+        // the data (plotters labels a log axis from the first decade inside it, and
+        // ln(1e-3) / ln(10) rounds to just above -3).
+        let x_start = 0.999 * 10f64.powf((x0 * 0.7).log10().floor());
+        let (x, y) = (x_start..x1 * 1.4, y0 * 0.5..y1 * 2.0);
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -105,10 +109,15 @@ impl plot::Figure for WorkPrecision<'_> {
             .y_label_area_size(70)
             .build_cartesian_2d(x.clone().log_scale(), y.clone().log_scale())
             .map_err(err)?;
+        // Decades as 1e-7, not as plotters' long decimals (which the label area cuts).
+        let decade = |v: &f64| format!("{v:.0e}");
         chart
             .configure_mesh()
             .x_desc("wall time (s)")
             .y_desc("relative error")
+            .x_labels(4)
+            .x_label_formatter(&decade)
+            .y_label_formatter(&decade)
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(err)?;
