@@ -399,17 +399,23 @@ pub fn open_stream(
     }
     bytes.truncate(cut.map_or(0, |i| i + 1));
     let at = bytes.len() as u64;
-    let text = String::from_utf8(bytes).map_err(|e| {
+    let text = utf8_text(path, bytes)?;
+    let head = read_delimited(path, &text, &opts.delimited)?;
+    Ok(RecordingStream {
+        head,
+        rest: Some(DelimitedRest::new(text, opts.delimited.clone(), at)),
+    })
+}
+
+/// The bytes of a recording as text, or an error naming the line of the first byte
+/// that is not UTF-8.
+fn utf8_text(path: &Path, bytes: Vec<u8>) -> Result<String, ReadError> {
+    String::from_utf8(bytes).map_err(|e| {
         let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         let line = upto.iter().filter(|b| **b == b'\n').count() + 1;
         ReadError::new(path, "the file is not UTF-8 text")
             .at_line(line)
             .hint("binary recordings other than WAV are not supported; export CSV")
-    })?;
-    let head = read_delimited(path, &text, &opts.delimited)?;
-    Ok(RecordingStream {
-        head,
-        rest: Some(DelimitedRest::new(text, opts.delimited.clone(), at)),
     })
 }
 
@@ -435,13 +441,7 @@ pub fn read_recording(path: &Path, opts: &ReadOptions) -> Result<Recording, Read
             ),
         );
     }
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let line = upto.iter().filter(|b| **b == b'\n').count() + 1;
-        ReadError::new(path, "the file is not UTF-8 text")
-            .at_line(line)
-            .hint("binary recordings other than WAV are not supported; export CSV")
-    })?;
+    let text = utf8_text(path, bytes)?;
     if text.trim().is_empty() {
         return Err(
             ReadError::new(path, "the file is empty: expected a header and samples")

@@ -361,12 +361,11 @@ fn stream_actilife_raw(
     sink: &mut dyn RawSink,
     sizes: StreamSizes,
 ) -> Result<RawInfo, CountsError> {
-    let (head_bytes, chunk_bytes) = (sizes.head_bytes, sizes.chunk_bytes);
     let r = devices::actilife_raw::stream_actilife_raw(
         path,
         read.delimited.rate_hz,
-        head_bytes,
-        chunk_bytes,
+        sizes.head_bytes,
+        sizes.chunk_bytes,
         sink,
     )?;
     Ok(RawInfo {
@@ -589,24 +588,11 @@ pub struct CountsRun {
 
 /// The counting pipeline: stream the file, its axes reordered, into the counter.
 pub fn count_file(path: &Path, settings: &CountsSettings) -> Result<CountsRun, CountsError> {
-    count_file_in_chunks(path, settings, COUNT_CHUNK_SAMPLES)
+    count_file_sized(path, settings, StreamSizes::default())
 }
 
-/// [`count_file`] giving the counter `chunk_samples` samples at a time (any chunk
-/// gives the same counts; tests use small ones to cut records and epochs).
-pub fn count_file_in_chunks(
-    path: &Path,
-    settings: &CountsSettings,
-    chunk_samples: usize,
-) -> Result<CountsRun, CountsError> {
-    let sizes = StreamSizes {
-        samples: chunk_samples,
-        ..StreamSizes::default()
-    };
-    count_file_sized(path, settings, sizes)
-}
-
-/// [`count_file`] with the stream cut as `sizes` says.
+/// [`count_file`] with the stream cut as `sizes` says (any cut gives the same counts;
+/// tests use small ones to cut records, rows and epochs).
 pub fn count_file_sized(
     path: &Path,
     settings: &CountsSettings,

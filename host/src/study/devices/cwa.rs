@@ -68,7 +68,7 @@
 
 use super::{Collected, RawSink};
 use std::fmt::Write as _;
-use std::io::{self, BufReader, Read};
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// Block size of a `.cwa` file.
@@ -243,20 +243,6 @@ pub fn decode_cwa(path: &Path, bytes: &[u8]) -> Result<CwaRecording, CwaError> {
     Ok(collected(m, all))
 }
 
-/// Reads until `buf` is full or the input ends; returns the bytes read.
-fn read_block<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize> {
-    let mut n = 0;
-    while n < buf.len() {
-        match r.read(&mut buf[n..]) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(n)
-}
-
 /// The header, then every data block in order through a `Decoder` into `sink`, then
 /// the warnings of what was skipped. `len` is the file's length in bytes (for the
 /// partial-block warning, given first as the whole-file reader did).
@@ -279,7 +265,7 @@ fn decode_blocks<R: Read, S: RawSink + ?Sized>(
     };
     let mut warnings = Vec::new();
     let mut blk = [0u8; BLOCK_LEN];
-    let got = read_block(&mut reader, &mut blk).map_err(io_err)?;
+    let got = super::read_full(&mut reader, &mut blk).map_err(io_err)?;
     let header = Header::parse(&blk[..got], &mut warnings)
         .map_err(|(expected, found, hint)| fmt_err(0, expected, found, hint))?;
     let n_full = usize::try_from(len / BLOCK_LEN as u64).unwrap_or(usize::MAX);
@@ -293,7 +279,7 @@ fn decode_blocks<R: Read, S: RawSink + ?Sized>(
     let mut d = Decoder::new(&header);
     // Blocks 1.. in order; a short read is the partial block (or a file that changed).
     for bi in 1.. {
-        if read_block(&mut reader, &mut blk).map_err(io_err)? < BLOCK_LEN {
+        if super::read_full(&mut reader, &mut blk).map_err(io_err)? < BLOCK_LEN {
             break;
         }
         if bi >= header.first_data_block {

@@ -62,7 +62,8 @@ const MAX_LISTED: usize = 10;
 pub struct Gt3xMeta {
     /// Sample rate from `info.txt`, Hz.
     pub sample_rate_hz: f64,
-    /// Time of sample 0, local Unix seconds (as [`RawRecording::start_unix_s`]).
+    /// Time of sample 0 (the first activity record's second), local Unix seconds: the
+    /// device's local clock as stated, not converted to UTC.
     pub start_unix_s: f64,
     /// `info.txt` Start Date (the programmed start), local Unix seconds.
     pub info_start_unix_s: Option<f64>,
@@ -84,35 +85,33 @@ pub struct Gt3xMeta {
     pub warnings: Vec<String>,
 }
 
-/// Raw acceleration from a `.gt3x` file.
+/// Raw acceleration from a `.gt3x` file: what the file says ([`Gt3xMeta`], reached
+/// through this type as if its own fields) and every sample. Sample `i` is at
+/// `start_unix_s + i / sample_rate_hz`, on the device's local clock as stated (the
+/// first activity record's second), not converted to UTC.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawRecording {
-    /// Sample rate from `info.txt`, Hz.
-    pub sample_rate_hz: f64,
-    /// Time of sample 0 (the first activity record's second), local Unix seconds:
-    /// the device's local clock as stated, not converted to UTC. Sample `i` is at
-    /// `start_unix_s + i / sample_rate_hz`.
-    pub start_unix_s: f64,
-    /// `info.txt` Start Date (the programmed start), local Unix seconds.
-    pub info_start_unix_s: Option<f64>,
-    /// `info.txt` TimeZone as written, e.g. `-05:00:00`.
-    pub timezone: Option<String>,
-    /// `timezone` as seconds east of UTC, when it parses.
-    pub utc_offset_s: Option<i32>,
-    /// `info.txt` Serial Number.
-    pub serial: Option<String>,
-    /// `info.txt` Device Type, e.g. `Link`.
-    pub device_type: Option<String>,
-    /// Counts per g the raw values were divided by.
-    pub acceleration_scale: f64,
+    /// Rate, start, time zone, serial, scale and warnings.
+    pub meta: Gt3xMeta,
     /// Acceleration, g, in **X, Y, Z** order (the 0x00 payload's Y, X, Z is
     /// reordered). ActiLife's Axis1, Axis2, Axis3 are Y, X, Z of these.
     pub acc_g: Vec<[f32; 3]>,
     /// `filled[i]` is true when sample `i` was not in the file but repeated from the
     /// last sample to fill an idle-sleep gap (or a record skipped for a bad checksum).
     pub filled: Vec<bool>,
-    /// Problems the reader got past: bad checksums, truncation, gaps, defaults used.
-    pub warnings: Vec<String>,
+}
+
+impl std::ops::Deref for RawRecording {
+    type Target = Gt3xMeta;
+    fn deref(&self) -> &Gt3xMeta {
+        &self.meta
+    }
+}
+
+impl std::ops::DerefMut for RawRecording {
+    fn deref_mut(&mut self) -> &mut Gt3xMeta {
+        &mut self.meta
+    }
 }
 
 impl RawRecording {
@@ -162,17 +161,9 @@ pub fn read_gt3x(path: &Path) -> Result<RawRecording, DeviceFileError> {
     let mut all = Collected::default();
     let m = stream_gt3x(path, &mut all)?;
     Ok(RawRecording {
-        sample_rate_hz: m.sample_rate_hz,
-        start_unix_s: m.start_unix_s,
-        info_start_unix_s: m.info_start_unix_s,
-        timezone: m.timezone,
-        utc_offset_s: m.utc_offset_s,
-        serial: m.serial,
-        device_type: m.device_type,
-        acceleration_scale: m.acceleration_scale,
+        meta: m,
         acc_g: all.acc_g,
         filled: all.filled,
-        warnings: m.warnings,
     })
 }
 
@@ -249,7 +240,7 @@ fn decode_activity_bin<R: Read, S: RawSink + ?Sized>(
     let mut raw = Vec::with_capacity(ACTIVITY_BIN_CHUNK * 2 / 9);
     let mut total_bytes = 0usize;
     loop {
-        let got = read_up_to(&mut reader, &mut bytes)?;
+        let got = super::read_full(&mut reader, &mut bytes)?;
         total_bytes += got;
         raw.clear();
         // Whole chunks end on a sample boundary; only the last may hold a partial one.
@@ -494,7 +485,7 @@ impl<R: Read> LogReader<R> {
         }
         let offset = self.offset;
         let mut header = [0u8; HEADER_LEN];
-        let got = match read_up_to(&mut self.log, &mut header) {
+        let got = match super::read_full(&mut self.log, &mut header) {
             Ok(n) => n,
             Err(e) => {
                 warnings.push(format!(
@@ -518,7 +509,7 @@ impl<R: Read> LogReader<R> {
         let second = u32::from_le_bytes([header[2], header[3], header[4], header[5]]);
         let size = u16::from_le_bytes([header[6], header[7]]) as usize;
         self.payload.resize(size + 1, 0);
-        let got = match read_up_to(&mut self.log, &mut self.payload) {
+        let got = match super::read_full(&mut self.log, &mut self.payload) {
             Ok(n) => n,
             Err(e) => {
                 warnings.push(format!(
@@ -823,20 +814,6 @@ fn skip_to_separator<R: BufRead>(r: &mut R) -> io::Result<u64> {
             }
         }
     }
-}
-
-/// Reads until `buf` is full or the input ends; returns the bytes read.
-fn read_up_to<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize> {
-    let mut n = 0;
-    while n < buf.len() {
-        match r.read(&mut buf[n..]) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(n)
 }
 
 /// One's complement of the XOR of header and payload bytes.

@@ -91,6 +91,21 @@ impl RawSink for Collected {
     }
 }
 
+/// Reads from `r` until `buf` is full or the input ends (a short read is not the end);
+/// returns the bytes read. The binary readers' one way to take a record or block.
+pub(crate) fn read_full<R: std::io::Read>(r: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
 /// Epoch counts, whichever file they came from (`.agd`, ActiLife epoch CSV, `vestib
 /// counts` output).
 #[derive(Clone, Debug, Default, PartialEq)]
