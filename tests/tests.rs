@@ -15,6 +15,7 @@ mod long_replay;
 mod maneuvers;
 mod modal_scenes;
 mod motion_ground_truth;
+mod nystagmus;
 mod serial_stream;
 mod sph_scenes;
 mod study_pipeline;

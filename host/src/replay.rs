@@ -9,12 +9,13 @@
 use crate::motion::{self, CalibrationOverrides, Method, MotionError, MotionRun, MotionSummary};
 use crate::recording::{self, ReadError, ReadOptions, Recording};
 use std::path::PathBuf;
+use vestib_sim::eye::{EyeParams, EyeTrace};
 use vestib_sim::geometry::{CanalDimensions, CanalId};
 use vestib_sim::integrate::IntegratorKind;
 use vestib_sim::motion::HeadMotion;
 use vestib_sim::scene::{Scene, SceneError, SceneMotion};
 use vestib_sim::simulation::{simulate, SimError, SimOutput, SimulationSetup};
-use vestib_sim::summary::{summarize, Summary};
+use vestib_sim::summary::{clinical, Summary};
 
 /// The positional-response threshold of a replay without a scene, pL.
 pub const DEFAULT_THRESHOLD_PL: f64 = 30.0;
@@ -70,6 +71,8 @@ pub struct CanalRun {
     pub out: SimOutput,
     /// What a clinician reads of them.
     pub summary: Summary,
+    /// The eyes' slow phase over the run (`eye.csv`).
+    pub eye: EyeTrace,
     /// The title of the outputs (the scene's name, or `replay`).
     pub title: String,
     /// What the recording's reader got past (a scene whose motion is a recording).
@@ -89,16 +92,17 @@ pub struct Replay {
 /// Replays `rec` through the head-motion pipeline and the canal simulator.
 pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError> {
     let (motion, run) = motion::sampled_motion(rec, s.method, &s.calibration, s.lowpass_hz)?;
-    let (setup, threshold, title) = match &s.scene {
+    let (setup, threshold, eye, title) = match &s.scene {
         Some(p) => {
             let scene = Scene::from_file(p)?;
             let mut setup = scene.setup(&motion);
             setup.duration_s = motion.duration_s();
-            (setup, scene.threshold_pl, scene.name.clone())
+            (setup, scene.threshold_pl, scene.eye, scene.name.clone())
         }
         None => (
             default_setup(rec, motion.duration_s()),
             DEFAULT_THRESHOLD_PL,
+            EyeParams::default(),
             "replay".to_string(),
         ),
     };
@@ -106,7 +110,7 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError
         path: rec.source.clone(),
         source,
     })?;
-    let mut summary = summarize(&out, threshold);
+    let (mut summary, eye) = clinical(&out, threshold, &eye);
     if !run.has_gyro {
         summary.notes.push(
             "no gyroscope: yaw (turning about the vertical) is not observable, and the \
@@ -120,6 +124,7 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError
         canals: CanalRun {
             out,
             summary,
+            eye,
             title,
             warnings: Vec::new(),
         },
@@ -180,10 +185,11 @@ pub fn run_canal_scene(scene: &Scene) -> Result<(CanalRun, String), ReplayError>
         path: scene.source.clone(),
         source,
     })?;
-    let summary = summarize(&out, scene.threshold_pl);
+    let (summary, eye) = clinical(&out, scene.threshold_pl, &scene.eye);
     let run = CanalRun {
         out,
         summary,
+        eye,
         title: scene.name.clone(),
         warnings,
     };

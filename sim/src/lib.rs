@@ -29,6 +29,7 @@
 pub mod constants;
 pub mod convergence;
 pub mod cupula;
+pub mod eye;
 pub mod geometry;
 pub mod integrate;
 pub mod live;

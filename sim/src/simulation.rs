@@ -109,6 +109,8 @@ pub struct SimOutput {
     /// The effective gravity the otoconia feel (minus the specific force), head
     /// frame, m/s^2, at each output time: where "down" is for the figures.
     pub gravity_head_mps2: Vec<Vector>,
+    /// The head's orientation (head -> earth) at each output time.
+    pub head_orientation: Vec<crate::math::UnitQuat>,
     /// Integrator steps taken.
     pub steps: usize,
     /// Time step, s.
@@ -457,6 +459,7 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
         events: Vec::new(),
         head_speed_dps: Vec::new(),
         gravity_head_mps2: Vec::new(),
+        head_orientation: Vec::new(),
         steps: n_steps,
         dt_s: setup.dt_s,
         integrator: stepper.integrator_name(),
@@ -541,6 +544,8 @@ fn record(
     let w = head.omega_rad_s;
     out.head_speed_dps.push(w.norm().to_degrees());
     out.gravity_head_mps2.push(-head.specific_force_mps2);
+    out.head_orientation
+        .push(crate::math::UnitQuat::from_rotation_matrix(&head.rotation));
     for (trace, c) in out.canals.iter_mut().zip(canals) {
         let r = c.reading(velocity_per_volume);
         trace.volume_m3.push(r.volume_m3);

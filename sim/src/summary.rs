@@ -97,6 +97,9 @@ pub struct Summary {
     pub canals: Vec<CanalSummary>,
     /// One summary per otoconium, by id.
     pub otoconia: Vec<OtoconiumSummary>,
+    /// The positional nystagmus: the eyes' slow phase above its threshold while the
+    /// head is held still ([`crate::eye`]); filled by [`clinical`].
+    pub nystagmus: Vec<crate::eye::Nystagmus>,
     /// What the reader of the results should know about where the head motion came
     /// from (e.g. no gyroscope: yaw not observable); not written when empty.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -133,6 +136,19 @@ fn verdict(attached: bool, radius_m: f64, last: Option<&Location>, events: &[&Ev
         }
         None => "no trajectory".to_string(),
     }
+}
+
+/// A run as a clinician reads it: the [`summarize`] summary with its positional
+/// nystagmus, and the eyes' slow phase over the whole run (`eye.csv`).
+pub fn clinical(
+    out: &SimOutput,
+    threshold_pl: f64,
+    eye: &crate::eye::EyeParams,
+) -> (Summary, crate::eye::EyeTrace) {
+    let mut s = summarize(out, threshold_pl);
+    let trace = crate::eye::slow_phase(out, eye);
+    s.nystagmus = crate::eye::nystagmus(out, &trace, eye);
+    (s, trace)
 }
 
 /// Summarises a run: peaks per canal, the positional response of the otoconia's share
@@ -225,6 +241,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
         threshold_pl,
         canals,
         otoconia,
+        nystagmus: Vec::new(),
         notes: Vec::new(),
     }
 }

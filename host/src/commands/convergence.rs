@@ -46,7 +46,7 @@ pub fn run(a: &Convergence) -> CmdResult {
                 .unwrap_or_else(|| PathBuf::from(format!("{}-out", m.head.name)));
             return modal_scene(&m, &a.scene, &dir, false);
         }
-        SceneFile::Canal(scene) => scene,
+        SceneFile::Canal(scene) => *scene,
     };
     if a.vary != "dt" {
         return Err(format!(

@@ -71,8 +71,15 @@ pub fn run(a: &Simulate) -> CmdResult {
 /// Writes a canal run's files into `dir`, the figures under `title`, and prints its
 /// summary (text or JSON).
 pub fn report(r: &CanalRun, title: &str, dir: &Path, json: bool) -> CmdResult {
-    sim::write_all(dir, title, &r.out, &r.summary, CanalDimensions::default())
-        .map_err(|e| e.to_string())?;
+    sim::write_all(
+        dir,
+        title,
+        &r.out,
+        &r.summary,
+        &r.eye,
+        CanalDimensions::default(),
+    )
+    .map_err(|e| e.to_string())?;
     if json {
         println!(
             "{}",
@@ -82,7 +89,7 @@ pub fn report(r: &CanalRun, title: &str, dir: &Path, json: bool) -> CmdResult {
     }
     print!("{}", sim::describe(&r.summary));
     println!(
-        "outputs in {}/ (canals.csv, events.csv, summary.json, cupula.png{})",
+        "outputs in {}/ (canals.csv, eye.csv, events.csv, summary.json, cupula.png, eye.png{})",
         dir.display(),
         if r.out.otoconia.is_empty() {
             ""

@@ -8,6 +8,7 @@ use super::OutputError;
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
+use vestib_sim::eye::EyeTrace;
 use vestib_sim::geometry::{CanalDimensions, CanalId, Labyrinth};
 use vestib_sim::otoconia::Location;
 use vestib_sim::simulation::SimOutput;
@@ -19,11 +20,15 @@ pub fn write_all(
     title: &str,
     out: &SimOutput,
     summary: &Summary,
+    eye: &EyeTrace,
     dims: CanalDimensions,
 ) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(OutputError::write(dir))?;
     let p = dir.join("canals.csv");
     write_canals(&p, out).map_err(OutputError::write(&p))?;
+    let p = dir.join("eye.csv");
+    write_eye(&p, out, eye).map_err(OutputError::write(&p))?;
+    plot_eye(&dir.join("eye.png"), title, eye)?;
     if !out.otoconia.is_empty() {
         let p = dir.join("otoconia.csv");
         write_otoconia(&p, out).map_err(OutputError::write(&p))?;
@@ -94,6 +99,72 @@ pub fn write_canals_row(
         )?;
     }
     writeln!(w)
+}
+
+/// `eye.csv`: per output time the slow-phase eye velocity about the head's x
+/// (torsion), y (vertical) and z (horizontal) axes, deg/s, and its otoconia's part
+/// (`positional_*`: the positional nystagmus), in `vestib_sim::eye`'s
+/// sign convention (right-hand rule about x forward, y left, z up: + torsion = upper
+/// pole toward the right ear, + vertical = down, + horizontal = left), the head's
+/// angular speed, its orientation (head -> earth quaternion w, x, y, z) and gravity's
+/// unit vector in head coordinates.
+pub fn write_eye(path: &Path, out: &SimOutput, eye: &EyeTrace) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        w,
+        "t_s,torsion_dps,vertical_dps,horizontal_dps,positional_torsion_dps,positional_vertical_dps,positional_horizontal_dps,head_speed_dps,head_qw,head_qx,head_qy,head_qz,gravity_x,gravity_y,gravity_z"
+    )?;
+    for (i, t) in eye.t_s.iter().enumerate() {
+        let (e, p) = (eye.slow_phase_dps[i], eye.positional_dps[i]);
+        write!(w, "{t:.5},{:.5},{:.5},{:.5}", e[0], e[1], e[2])?;
+        write!(w, ",{:.5},{:.5},{:.5}", p[0], p[1], p[2])?;
+        write!(
+            w,
+            ",{:.4}",
+            out.head_speed_dps.get(i).copied().unwrap_or(f64::NAN)
+        )?;
+        match out.head_orientation.get(i) {
+            Some(q) => write!(w, ",{:.6},{:.6},{:.6},{:.6}", q.w, q.i, q.j, q.k)?,
+            None => write!(w, ",,,,")?,
+        }
+        match out.gravity_head_mps2.get(i) {
+            Some(g) if g.norm() > 0.0 => {
+                let u = g / g.norm();
+                writeln!(w, ",{:.5},{:.5},{:.5}", u[0], u[1], u[2])?
+            }
+            _ => writeln!(w, ",,,")?,
+        }
+    }
+    w.flush()
+}
+
+/// The slow phase as clinicians plot nystagmus: horizontal, vertical and torsional
+/// slow-phase velocity against time, one panel each.
+pub fn plot_eye(path: &Path, title: &str, eye: &EyeTrace) -> Result<(), OutputError> {
+    let of =
+        |v: &[vestib_sim::math::Vector], k: usize| -> Vec<f64> { v.iter().map(|v| v[k]).collect() };
+    let all: Vec<Vec<f64>> = (0..3).map(|k| of(&eye.slow_phase_dps, k)).collect();
+    let pos: Vec<Vec<f64>> = (0..3).map(|k| of(&eye.positional_dps, k)).collect();
+    let panel = |label, k: usize| {
+        Panel::new(
+            label,
+            vec![
+                Series::line("VOR + otoconia", &eye.t_s, &all[k], plot::BLUE_),
+                Series::line(
+                    "of which otoconia (positional)",
+                    &eye.t_s,
+                    &pos[k],
+                    plot::RED_,
+                ),
+            ],
+        )
+    };
+    let panels = vec![
+        panel("horizontal (deg/s, + leftward)", 2),
+        panel("vertical (deg/s, + downward)", 1),
+        panel("torsional (deg/s, + upper pole to right ear)", 0),
+    ];
+    plot::plot_panels(path, title, &plot::TimeAxis::Seconds, &panels)
 }
 
 /// One row per otoconium and output time: `t_s, otoconium, where, s_mm, x_mm, y_mm, z_mm`.
@@ -496,6 +567,12 @@ pub fn describe(summary: &Summary) -> String {
                 );
             }
             None => {}
+        }
+    }
+    if !summary.nystagmus.is_empty() {
+        s += "predicted nystagmus while the head is held still (fast phase; see eye.csv):\n";
+        for n in &summary.nystagmus {
+            s += &format!("  from {:6.1} s: {}\n", n.start_s, n.description);
         }
     }
     for o in &summary.otoconia {

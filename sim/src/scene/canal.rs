@@ -29,6 +29,10 @@
 //! count = 1                  # identical otoconia at the same place
 //! attached = false           # true: stuck to the cupula (cupulolithiasis)
 //!
+//! [eye]                      # optional: afferents, VOR, velocity storage (`eye`)
+//! velocity_storage = true
+//! vor_gain = [0.6, 0.9, 0.95]  # about the head's x (torsion), y, z
+//!
 //! [motion]                   # see `motion::spec` (maneuver, profile, keyframes,
 //! kind = "maneuver"          # omega-csv) or kind = "recording" (vestib replay)
 //! name = "epley"
@@ -164,6 +168,8 @@ pub struct Scene {
     pub threshold_pl: f64,
     /// What drives the scene.
     pub motion: SceneMotion,
+    /// Afferents, VOR and velocity storage (`[eye]`, optional; [`crate::eye`]).
+    pub eye: crate::eye::EyeParams,
 }
 
 const CANAL_CHOICES: &str = "left-anterior, left-horizontal, left-posterior, right-anterior, \
@@ -208,6 +214,8 @@ impl Scene {
             }
         }
         let motion = scene_motion(raw.motion, path).map_err(err)?;
+        let eye = raw.eye.unwrap_or_default();
+        eye.validate().map_err(err)?;
         Ok(Scene {
             name: raw.head.name,
             description: raw.head.description,
@@ -224,6 +232,7 @@ impl Scene {
             // nystagmus, is about the perception threshold.
             threshold_pl: meta.threshold_pl.unwrap_or(30.0),
             motion,
+            eye,
         })
     }
 

@@ -37,8 +37,8 @@ pub struct SceneHead {
 /// A scene file of any kind.
 #[derive(Clone, Debug)]
 pub enum SceneFile {
-    /// Lumped canals under a head motion (`[labyrinth]`).
-    Canal(Scene),
+    /// Lumped canals under a head motion (`[labyrinth]`); boxed, as the SPH case.
+    Canal(Box<Scene>),
     /// Cupula free vibration (`[modal]`).
     Modal(ModalScene),
     /// SPH endolymph flow (`[sph]`); boxed, its case is the largest of the three.
@@ -123,6 +123,7 @@ struct RawFile {
     #[serde(default)]
     otoconia: Vec<canal::RawOtoconium>,
     motion: Option<toml::Table>,
+    eye: Option<crate::eye::EyeParams>,
     modal: Option<ModalSpec>,
     sph: Option<SphSpec>,
 }
@@ -136,6 +137,7 @@ struct RawCanalScene {
     endolymph: Option<canal::RawEndolymph>,
     otoconia: Vec<canal::RawOtoconium>,
     motion: toml::Table,
+    eye: Option<crate::eye::EyeParams>,
 }
 
 const KINDS: &str = "a scene declares exactly one of [labyrinth] (canals under a head \
@@ -175,8 +177,9 @@ impl SceneFile {
                     endolymph: raw.endolymph,
                     otoconia: raw.otoconia,
                     motion,
+                    eye: raw.eye,
                 };
-                Scene::from_raw(canal, path).map(SceneFile::Canal)
+                Scene::from_raw(canal, path).map(|s| SceneFile::Canal(Box::new(s)))
             }
             (None, modal, sph) if modal.is_some() != sph.is_some() => {
                 let (kind, table) = if modal.is_some() {
@@ -191,6 +194,7 @@ impl SceneFile {
                     ("[endolymph]", raw.endolymph.is_some()),
                     ("[[otoconia]]", !raw.otoconia.is_empty()),
                     ("[motion]", raw.motion.is_some()),
+                    ("[eye]", raw.eye.is_some()),
                 ] {
                     if present {
                         foreign.push(name.into());
@@ -245,7 +249,7 @@ impl SceneFile {
     /// The canal scene, or an error saying which kind the file is instead.
     pub fn into_canal(self) -> Result<Scene, SceneError> {
         let (path, kind) = match self {
-            SceneFile::Canal(s) => return Ok(s),
+            SceneFile::Canal(s) => return Ok(*s),
             SceneFile::Modal(m) => (m.source, "a free-vibration ([modal])"),
             SceneFile::Sph(s) => (s.source, "an SPH ([sph])"),
         };
