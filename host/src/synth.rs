@@ -44,6 +44,10 @@ pub enum Maneuver {
     Gufoni,
     /// Sham: lie straight back and sit up.
     Sham,
+    /// Supine roll test for the horizontal canal.
+    SupineRoll,
+    /// Yacovino maneuver for the anterior canal.
+    Yacovino,
 }
 
 crate::named!(Maneuver, "maneuver", {
@@ -56,6 +60,8 @@ crate::named!(Maneuver, "maneuver", {
     BbqRoll => "bbq-roll",
     Gufoni => "gufoni",
     Sham => "sham",
+    SupineRoll => "supine-roll",
+    Yacovino => "yacovino",
 });
 
 /// Options of the clinical maneuvers ([`Maneuver::clinical`]); the test movements
@@ -106,7 +112,9 @@ impl Maneuver {
             }
             Maneuver::Semont => {
                 "Semont maneuver: head 45 deg toward the healthy side, drop onto the \
-                 affected side, fast 180-deg swing onto the other, sit up; 30-s holds"
+                 affected side, fast 180-deg swing onto the other, sit up; 30-s holds \
+                 (`--param affected_below_deg=20 --param healthy_below_deg=20`: head below \
+                 the horizontal, Obrist et al. 2016; `--preset semont-plus`)"
             }
             Maneuver::BbqRoll => {
                 "BBQ (Lempert) roll for the horizontal canal: supine, three 90-deg rolls \
@@ -118,6 +126,15 @@ impl Maneuver {
             }
             Maneuver::Sham => {
                 "Sham: lie straight back and sit up, no head turn (should reposition nothing)"
+            }
+            Maneuver::SupineRoll => {
+                "Supine roll test for the horizontal canal: supine, head flexed 30 deg, \
+                 turned 90 deg to the affected side, back, then to the healthy side; 45-s \
+                 holds"
+            }
+            Maneuver::Yacovino => {
+                "Yacovino maneuver for the anterior canal: head hanging 30 deg below the \
+                 horizontal, chin to chest, sit up with the head flexed; 30-s holds"
             }
         }
     }
@@ -131,6 +148,8 @@ impl Maneuver {
             Maneuver::BbqRoll => ManeuverKind::BbqRoll,
             Maneuver::Gufoni => ManeuverKind::Gufoni,
             Maneuver::Sham => ManeuverKind::Sham,
+            Maneuver::SupineRoll => ManeuverKind::SupineRoll,
+            Maneuver::Yacovino => ManeuverKind::Yacovino,
             Maneuver::FlexionExtension | Maneuver::Postures | Maneuver::SixPosition => return None,
         })
     }

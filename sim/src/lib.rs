@@ -38,6 +38,7 @@ pub mod modal;
 pub mod motion;
 mod names;
 pub mod otoconia;
+pub mod random;
 pub mod scene;
 pub mod simulation;
 pub mod sph;

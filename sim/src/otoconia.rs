@@ -33,14 +33,27 @@ use crate::geometry::{CanalId, CanalKind, Ear, Labyrinth};
 use crate::math::Vector;
 use std::f64::consts::PI;
 
-/// What an otoconium is. `Copy`; defaults: a 7.5 um radius calcite otoconium
-/// (REFERENCE section 4: 3-30 um diameter; 7.5 um is Squires' "average" particle).
+/// What an otoconium (or a clump of them moving together) is. `Copy`; defaults: one
+/// 7.5 um radius calcite otoconium (REFERENCE section 4: 3-30 um diameter; 7.5 um is
+/// Squires' "average" particle).
+///
+/// A **clump** of N otoconia moves as one body: its mass is theirs, its radius the
+/// volume-equivalent `(sum r_i^3)^(1/3)`, and its Stokes drag that of the
+/// volume-equivalent sphere times the dynamic shape factor `kappa` (Hinds 1999,
+/// Aerosol Technology, 2nd ed., Table 3.2: 1.12 for two touching spheres, 1.15 for a
+/// compact cluster of three, 1.17 for four or more), so a clump settles
+/// `N^(2/3) / kappa` times faster than its members alone (equal members).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OtoconiumParams {
-    /// Radius, m.
+    /// Radius (volume-equivalent for a clump), m.
     pub radius_m: f64,
     /// Density, kg/m^3. Default 2700 (calcite).
     pub density_kg_m3: f64,
+    /// Dynamic shape factor: drag over the volume-equivalent sphere's. 1 for one
+    /// otoconium ([`clump_shape_factor`]).
+    pub drag_factor: f64,
+    /// How many otoconia move together (1: a single otoconium).
+    pub members: usize,
 }
 
 impl Default for OtoconiumParams {
@@ -48,7 +61,38 @@ impl Default for OtoconiumParams {
         Self {
             radius_m: 7.5e-6,
             density_kg_m3: crate::constants::OTOCONIA_DENSITY_KG_M3,
+            drag_factor: 1.0,
+            members: 1,
         }
+    }
+}
+
+/// The dynamic shape factor of a compact clump of `n` touching spheres (Hinds 1999,
+/// Table 3.2): 1 for one, 1.12 for two, 1.15 for three, 1.17 for four or more.
+pub fn clump_shape_factor(n: usize) -> f64 {
+    match n {
+        0 | 1 => 1.0,
+        2 => 1.12,
+        3 => 1.15,
+        _ => 1.17,
+    }
+}
+
+impl OtoconiumParams {
+    /// A clump of otoconia of radii `radii_m` (m) moving together, of one density.
+    pub fn clump(radii_m: &[f64], density_kg_m3: f64) -> Self {
+        let v: f64 = radii_m.iter().map(|r| r.powi(3)).sum();
+        Self {
+            radius_m: v.cbrt(),
+            density_kg_m3,
+            drag_factor: clump_shape_factor(radii_m.len()),
+            members: radii_m.len().max(1),
+        }
+    }
+
+    /// Mass, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.density_kg_m3 * self.volume_m3()
     }
 }
 
@@ -98,8 +142,12 @@ impl OtoconiumParams {
 
     /// Velocity relative to the fluid along +s, m/s, in a lumen of radius `lumen_m`.
     pub(crate) fn settling_velocity(&self, fluid: &Fluid, g_along_mps2: f64, lumen_m: f64) -> f64 {
-        let drag =
-            6.0 * PI * fluid.viscosity_pa_s * self.radius_m * wall_factor(self.radius_m / lumen_m);
+        let drag = 6.0
+            * PI
+            * fluid.viscosity_pa_s
+            * self.radius_m
+            * self.drag_factor
+            * wall_factor(self.radius_m / lumen_m);
         self.force_n(fluid, g_along_mps2) / drag
     }
 }

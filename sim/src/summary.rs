@@ -56,8 +56,12 @@ pub struct CanalSummary {
 pub struct OtoconiumSummary {
     /// Its index in the setup's otoconia.
     pub id: usize,
-    /// Its radius, um.
+    /// Its radius, um (volume-equivalent for a clump).
     pub radius_um: f64,
+    /// How many otoconia it is (1, or a clump's members).
+    pub members: usize,
+    /// Its mass, ng.
+    pub mass_ng: f64,
     /// Attached to the cupula (cupulolithiasis) rather than loose.
     pub attached: bool,
     /// Where it was at t = 0, in words (`right-posterior canal, 0.50 mm from the cupula`).
@@ -97,6 +101,9 @@ pub struct Summary {
     pub canals: Vec<CanalSummary>,
     /// One summary per otoconium, by id.
     pub otoconia: Vec<OtoconiumSummary>,
+    /// The fraction of the loose otoconia's mass that ended in a utricle (0 to 1):
+    /// what a maneuver cleared. `None` without loose otoconia.
+    pub clearance: Option<f64>,
     /// The positional nystagmus: the eyes' slow phase above its threshold while the
     /// head is held still ([`crate::eye`]); filled by [`clinical`].
     pub nystagmus: Vec<crate::eye::Nystagmus>,
@@ -104,6 +111,18 @@ pub struct Summary {
     /// from (e.g. no gyroscope: yaw not observable); not written when empty.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+}
+
+/// The repositioned fraction of the loose otoconia's mass, if there are any.
+fn clearance(otoconia: &[OtoconiumSummary]) -> Option<f64> {
+    let loose = otoconia.iter().filter(|o| !o.attached);
+    let (moved, all) = loose.fold((0.0, 0.0), |(m, a), o| {
+        (
+            m + if o.repositioned { o.mass_ng } else { 0.0 },
+            a + o.mass_ng,
+        )
+    });
+    (all > 0.0).then(|| moved / all)
 }
 
 /// The verdict of an otoconium from where it ended ([`OtoconiumSummary::verdict`]).
@@ -201,7 +220,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
             }
         })
         .collect();
-    let otoconia = out
+    let otoconia: Vec<OtoconiumSummary> = out
         .otoconia
         .iter()
         .map(|o| {
@@ -209,6 +228,8 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
             OtoconiumSummary {
                 id: o.id,
                 radius_um: o.params.radius_m * 1e6,
+                members: o.params.members,
+                mass_ng: o.params.mass_kg() * 1e12,
                 attached: o.attached,
                 start: o
                     .location
@@ -227,6 +248,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
         })
         .collect();
     let duration = t.last().copied().unwrap_or(0.0);
+    let clearance = clearance(&otoconia);
     Summary {
         duration_s: duration,
         steps: out.steps,
@@ -241,6 +263,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
         threshold_pl,
         canals,
         otoconia,
+        clearance,
         nystagmus: Vec::new(),
         notes: Vec::new(),
     }

@@ -530,6 +530,9 @@ fn colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Beyond this many otoconia the text summary gives the verdict only (a population).
+const MAX_LISTED_OTOCONIA: usize = 10;
+
 /// The summary in words.
 pub fn describe(summary: &Summary) -> String {
     let mut s = String::new();
@@ -575,11 +578,41 @@ pub fn describe(summary: &Summary) -> String {
             s += &format!("  from {:6.1} s: {}\n", n.start_s, n.description);
         }
     }
+    if let Some(c) = summary.clearance {
+        let loose: Vec<_> = summary.otoconia.iter().filter(|o| !o.attached).collect();
+        let moved = loose.iter().filter(|o| o.repositioned).count();
+        s += &format!(
+            "verdict: {} ({:.0}% of the loose otoconia's mass repositioned: {moved} of {})\n",
+            if c >= 1.0 {
+                "cleared"
+            } else if c > 0.0 {
+                "partly cleared"
+            } else {
+                "not cleared"
+            },
+            100.0 * c,
+            loose.len()
+        );
+    }
+    if summary.otoconia.len() > MAX_LISTED_OTOCONIA {
+        s += &format!(
+            "({} otoconia: each one's verdict and events are in summary.json)\n",
+            summary.otoconia.len()
+        );
+        return s;
+    }
     for o in &summary.otoconia {
         s += &format!("otoconium {}: {}\n", o.id, o.verdict);
+        let what = if o.members > 1 {
+            format!(
+                "clump of {}, {:.1} um volume-equivalent, {:.0} ng",
+                o.members, o.radius_um, o.mass_ng
+            )
+        } else {
+            format!("{:.1} um", o.radius_um)
+        };
         s += &format!(
-            "  ({:.1} um{}): {} -> {}{}\n",
-            o.radius_um,
+            "  ({what}{}): {} -> {}{}\n",
             if o.attached {
                 ", attached to the cupula"
             } else {

@@ -161,7 +161,14 @@ fn supine_body(roll_deg: f64) -> Rotation {
 
 /// Lying on `side` after a sideways drop from sitting (Semont, Gufoni).
 fn lateral_body(side: Side) -> Rotation {
-    rot_x_deg(-side.toward() * 90.0)
+    lateral_body_below(side, 0.0)
+}
+
+/// Lying on `side`, the head `below_deg` further down than the horizontal (the body's
+/// long axis tilted head-down past the bed: Obrist et al. 2016's "below the horizontal
+/// line", the SemontPLUS position).
+fn lateral_body_below(side: Side, below_deg: f64) -> Rotation {
+    rot_x_deg(-side.toward() * (90.0 + below_deg))
 }
 
 fn head(body: Rotation, neck: Rotation) -> Rotation {
@@ -422,6 +429,15 @@ impl EpleyParams {
 /// up), `swing to healthy side` (a fast 180-degree swing through sitting, about the
 /// earth-fixed forward axis, head turn kept: the nose ends toward the floor), `healthy
 /// side` (hold), `sit up`, `face forward`, `end` (hold).
+///
+/// `affected_below_deg` and `healthy_below_deg` take the head below the earth
+/// horizontal in the two lying positions (the swing grows to `180 + both` degrees).
+/// Obrist et al. 2016 (Front Neurol 7:150, in vitro canal model) found that without
+/// such an extension the Semont did not reposition their particles whatever the
+/// holds, and that 20 degrees below the horizontal with holds of at least 16 s (50 um
+/// diameter; twice that for 36 um) did; the swing's speed (90-180 deg/s) mattered
+/// little. Preset `semont-plus`: the SemontPLUS of Strupp et al. 2023 (Front Neurol
+/// 14:1107479), 60 degrees below the horizontal on the affected side.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SemontParams {
@@ -439,6 +455,11 @@ pub struct SemontParams {
     /// Per-side holds (affected side, healthy side), s; overrides `hold_s`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub holds_s: Option<[f64; 2]>,
+    /// Head below the earth horizontal lying on the affected side, deg. Default 0
+    /// (Semont et al. 1988).
+    pub affected_below_deg: f64,
+    /// Head below the earth horizontal lying on the healthy side, deg. Default 0.
+    pub healthy_below_deg: f64,
     /// Stillness sitting at the start and the end, s. Default 1.
     pub settle_s: f64,
 }
@@ -452,7 +473,21 @@ impl Default for SemontParams {
             transition_s: 2.0,
             hold_s: 30.0,
             holds_s: None,
+            affected_below_deg: 0.0,
+            healthy_below_deg: 0.0,
             settle_s: 1.0,
+        }
+    }
+}
+
+impl SemontParams {
+    /// SemontPLUS (Strupp et al. 2023, Front Neurol 14:1107479): lying on the affected
+    /// side the head hangs 60 degrees below the earth horizontal; the rest as the
+    /// Semont.
+    pub fn semont_plus() -> Self {
+        Self {
+            affected_below_deg: 60.0,
+            ..Self::default()
         }
     }
 }
@@ -472,18 +507,21 @@ impl SemontParams {
         for h in holds {
             c.hold("holds_s", h)?;
         }
+        c.angle("affected_below_deg", self.affected_below_deg, 90.0)?;
+        c.angle("healthy_below_deg", self.healthy_below_deg, 90.0)?;
         let healthy = side.opposite();
         let turn = healthy.toward() * self.head_turn_deg;
         let n = rot_z_deg(turn);
         // Swing about the earth's forward axis (+x): from the affected side down,
         // up through sitting, onto the healthy side. Rolling toward the right is +x.
-        let swing_deg = -healthy.toward() * 180.0;
+        let swing_deg =
+            -healthy.toward() * (180.0 + self.affected_below_deg + self.healthy_below_deg);
         let b = KeyframeMotion::starting_at(Rotation::identity())
             .hold("start", self.settle_s)
             .move_to("turn head", sitting(turn), self.transition_s)
             .move_to(
                 "lie on affected side",
-                head(lateral_body(side), n),
+                head(lateral_body_below(side, self.affected_below_deg), n),
                 self.drop_s,
             )
             .hold("affected side", holds[0])
@@ -685,6 +723,163 @@ impl GufoniParams {
 }
 
 // ---------------------------------------------------------------------------------
+// Supine roll test.
+
+/// The supine roll test (Pagnini-McClure) for horizontal-canal BPPV (AAO-HNS 2017,
+/// Bhattacharyya et al., Otolaryngol Head Neck Surg 156:S1; McClure 1985, J
+/// Otolaryngol 14:30): lying supine with the head flexed `neck_flexion_deg` (30 deg
+/// brings the horizontal canals into the earth-vertical plane), the head is turned
+/// quickly 90 deg to one side and held while the nystagmus is observed, brought back to
+/// the middle, then turned to the other side. The affected side is turned to first.
+///
+/// Steps: `start` (hold), `lie back`, `supine` (hold), `turn to affected side`,
+/// `affected side` (hold), `back to middle`, `middle` (hold), `turn to healthy side`,
+/// `healthy side` (hold), `back to middle 2`, `sit up`, `end` (hold).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SupineRollParams {
+    /// Head flexion (chin toward the chest) lying supine, deg. Default 30.
+    pub neck_flexion_deg: f64,
+    /// Head turn to each side, deg. Default 90.
+    pub head_turn_deg: f64,
+    /// Duration of each head turn, s. Default 1 ("quickly").
+    pub turn_s: f64,
+    /// Duration of lying back and sitting up, s. Default 2.
+    pub transition_s: f64,
+    /// Hold with the head turned to each side, s. Default 45 (the nystagmus is
+    /// observed for up to a minute).
+    pub hold_s: f64,
+    /// Hold supine with the head in the middle, before and between the turns, s.
+    /// Default 60 (until the nystagmus of the first side has subsided and the
+    /// otoconia have settled again).
+    pub middle_s: f64,
+    /// Stillness sitting at the start and the end, s. Default 1.
+    pub settle_s: f64,
+}
+
+impl Default for SupineRollParams {
+    fn default() -> Self {
+        Self {
+            neck_flexion_deg: 30.0,
+            head_turn_deg: 90.0,
+            turn_s: 1.0,
+            transition_s: 2.0,
+            hold_s: 45.0,
+            middle_s: 60.0,
+            settle_s: 1.0,
+        }
+    }
+}
+
+impl SupineRollParams {
+    /// The supine roll test, affected `side` first (the steps listed above), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
+    pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
+        let c = Check {
+            maneuver: "supine-roll",
+        };
+        c.angle("neck_flexion_deg", self.neck_flexion_deg, 60.0)?;
+        c.angle("head_turn_deg", self.head_turn_deg, 120.0)?;
+        c.duration("turn_s", self.turn_s)?;
+        c.duration("transition_s", self.transition_s)?;
+        c.hold("hold_s", self.hold_s)?;
+        c.hold("middle_s", self.middle_s)?;
+        c.hold("settle_s", self.settle_s)?;
+        let ext = -self.neck_flexion_deg;
+        let lying = |turn: f64| head(supine_body(0.0), neck(ext, turn));
+        let affected = side.toward() * self.head_turn_deg;
+        let healthy = side.opposite().toward() * self.head_turn_deg;
+        let b = KeyframeMotion::starting_at(Rotation::identity())
+            .hold("start", self.settle_s)
+            .move_to("lie back", lying(0.0), self.transition_s)
+            .hold("supine", self.middle_s)
+            .move_to("turn to affected side", lying(affected), self.turn_s)
+            .hold("affected side", self.hold_s)
+            .move_to("back to middle", lying(0.0), self.turn_s)
+            .hold("middle", self.middle_s)
+            .move_to("turn to healthy side", lying(healthy), self.turn_s)
+            .hold("healthy side", self.hold_s)
+            .move_to("back to middle 2", lying(0.0), self.turn_s)
+            .move_to("sit up", Rotation::identity(), self.transition_s)
+            .hold("end", self.settle_s);
+        c.build(b, format!("supine-roll {}", side.name()))
+    }
+}
+
+// ---------------------------------------------------------------------------------
+// Yacovino.
+
+/// The Yacovino maneuver for anterior-canal BPPV (Yacovino, Hain & Gualtieri 2009, J
+/// Neurol 256:1851): from sitting, lie back with the head hanging straight
+/// `head_hanging_deg` below the horizontal (at least 30), then bring the head forward,
+/// chin to chest, still supine, then sit up with the head kept flexed; 30 s in each
+/// position. It does not depend on the side.
+///
+/// Steps: `start` (hold), `lie back`, `head hanging` (hold), `chin to chest`, `flexed`
+/// (hold), `sit up`, `sitting flexed` (hold), `head up`, `end` (hold).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct YacovinoParams {
+    /// Head hanging below the horizontal, deg. Default 30.
+    pub head_hanging_deg: f64,
+    /// Head flexion chin to chest, deg (supine, then sitting). Default 45.
+    pub flexion_deg: f64,
+    /// Duration of each move, s. Default 2.
+    pub transition_s: f64,
+    /// Hold in each of the three positions, s. Default 30.
+    pub hold_s: f64,
+    /// Stillness sitting at the start and the end, s. Default 1.
+    pub settle_s: f64,
+}
+
+impl Default for YacovinoParams {
+    fn default() -> Self {
+        Self {
+            head_hanging_deg: 30.0,
+            flexion_deg: 45.0,
+            transition_s: 2.0,
+            hold_s: 30.0,
+            settle_s: 1.0,
+        }
+    }
+}
+
+impl YacovinoParams {
+    /// The Yacovino maneuver (the steps listed above; `side` only names it), rotating
+    /// about the labyrinth; an error names the first parameter out of range.
+    pub fn build(&self, side: Side) -> Result<KeyframeMotion, ManeuverError> {
+        let c = Check {
+            maneuver: "yacovino",
+        };
+        c.angle("head_hanging_deg", self.head_hanging_deg, 60.0)?;
+        c.angle("flexion_deg", self.flexion_deg, 80.0)?;
+        c.duration("transition_s", self.transition_s)?;
+        c.hold("hold_s", self.hold_s)?;
+        c.hold("settle_s", self.settle_s)?;
+        let t = self.transition_s;
+        let b = KeyframeMotion::starting_at(Rotation::identity())
+            .hold("start", self.settle_s)
+            .move_to(
+                "lie back",
+                head(supine_body(0.0), neck(self.head_hanging_deg, 0.0)),
+                t,
+            )
+            .hold("head hanging", self.hold_s)
+            .move_to(
+                "chin to chest",
+                head(supine_body(0.0), neck(-self.flexion_deg, 0.0)),
+                t,
+            )
+            .hold("flexed", self.hold_s)
+            .move_to("sit up", neck(-self.flexion_deg, 0.0), t)
+            .hold("sitting flexed", self.hold_s)
+            .move_to("head up", Rotation::identity(), t)
+            .hold("end", self.settle_s);
+        c.build(b, format!("yacovino {}", side.name()))
+    }
+}
+
+// ---------------------------------------------------------------------------------
 // Sham.
 
 /// Which sham.
@@ -797,17 +992,23 @@ pub enum ManeuverKind {
     Gufoni,
     /// `sham`: a control maneuver ([`ShamParams`]).
     Sham,
+    /// `supine-roll`: the horizontal-canal diagnostic test ([`SupineRollParams`]).
+    SupineRoll,
+    /// `yacovino`: anterior-canal repositioning ([`YacovinoParams`]).
+    Yacovino,
 }
 
 impl ManeuverKind {
-    /// All six maneuvers (in this order in the lists of known names).
-    pub const ALL: [Self; 6] = [
+    /// All eight maneuvers (in this order in the lists of known names).
+    pub const ALL: [Self; 8] = [
         Self::DixHallpike,
         Self::Epley,
         Self::Semont,
         Self::BbqRoll,
         Self::Gufoni,
         Self::Sham,
+        Self::SupineRoll,
+        Self::Yacovino,
     ];
 
     /// The name in scene files and on the command line.
@@ -819,6 +1020,8 @@ impl ManeuverKind {
             Self::BbqRoll => "bbq-roll",
             Self::Gufoni => "gufoni",
             Self::Sham => "sham",
+            Self::SupineRoll => "supine-roll",
+            Self::Yacovino => "yacovino",
         }
     }
 
@@ -841,6 +1044,8 @@ impl ManeuverKind {
             Self::BbqRoll => ManeuverParams::BbqRoll(Default::default()),
             Self::Gufoni => ManeuverParams::Gufoni(Default::default()),
             Self::Sham => ManeuverParams::Sham(Default::default()),
+            Self::SupineRoll => ManeuverParams::SupineRoll(Default::default()),
+            Self::Yacovino => ManeuverParams::Yacovino(Default::default()),
         }
     }
 
@@ -848,6 +1053,7 @@ impl ManeuverKind {
     pub(crate) fn presets(self) -> &'static [&'static str] {
         match self {
             Self::Epley => &["thesis-19s"],
+            Self::Semont => &["semont-plus"],
             _ => &[],
         }
     }
@@ -855,6 +1061,9 @@ impl ManeuverKind {
     pub(crate) fn preset(self, preset: &str) -> Result<ManeuverParams, ManeuverError> {
         match (self, preset) {
             (Self::Epley, "thesis-19s") => Ok(ManeuverParams::Epley(EpleyParams::thesis_19s())),
+            (Self::Semont, "semont-plus") => {
+                Ok(ManeuverParams::Semont(SemontParams::semont_plus()))
+            }
             _ => Err(ManeuverError::UnknownPreset {
                 maneuver: self.name(),
                 preset: preset.into(),
@@ -889,6 +1098,10 @@ pub enum ManeuverParams {
     Gufoni(GufoniParams),
     /// The sham maneuver's parameters.
     Sham(ShamParams),
+    /// The supine roll test's parameters.
+    SupineRoll(SupineRollParams),
+    /// The Yacovino maneuver's parameters.
+    Yacovino(YacovinoParams),
 }
 
 impl ManeuverParams {
@@ -900,6 +1113,8 @@ impl ManeuverParams {
             Self::BbqRoll(_) => ManeuverKind::BbqRoll,
             Self::Gufoni(_) => ManeuverKind::Gufoni,
             Self::Sham(_) => ManeuverKind::Sham,
+            Self::SupineRoll(_) => ManeuverKind::SupineRoll,
+            Self::Yacovino(_) => ManeuverKind::Yacovino,
         }
     }
 
@@ -913,6 +1128,8 @@ impl ManeuverParams {
             Self::BbqRoll(p) => p.build(side),
             Self::Gufoni(p) => p.build(side),
             Self::Sham(p) => p.build(side),
+            Self::SupineRoll(p) => p.build(side),
+            Self::Yacovino(p) => p.build(side),
         }
     }
 
@@ -934,6 +1151,8 @@ impl ManeuverParams {
             Self::BbqRoll(p) => toml::Table::try_from(p),
             Self::Gufoni(p) => toml::Table::try_from(p),
             Self::Sham(p) => toml::Table::try_from(p),
+            Self::SupineRoll(p) => toml::Table::try_from(p),
+            Self::Yacovino(p) => toml::Table::try_from(p),
         }
         // Writing a params struct as a table does not fail (numbers, arrays, names);
         // should it, its message reads like a decoding error's.
@@ -949,6 +1168,8 @@ impl ManeuverParams {
             ManeuverKind::BbqRoll => Self::BbqRoll(v.try_into().map_err(err)?),
             ManeuverKind::Gufoni => Self::Gufoni(v.try_into().map_err(err)?),
             ManeuverKind::Sham => Self::Sham(v.try_into().map_err(err)?),
+            ManeuverKind::SupineRoll => Self::SupineRoll(v.try_into().map_err(err)?),
+            ManeuverKind::Yacovino => Self::Yacovino(v.try_into().map_err(err)?),
         })
     }
 }
@@ -958,7 +1179,8 @@ impl ManeuverParams {
 /// ```toml
 /// [motion]
 /// kind = "maneuver"        # (the scene's motion tag, see `MotionSpec`)
-/// name = "epley"           # dix-hallpike | epley | semont | bbq-roll | gufoni | sham
+/// name = "epley"           # dix-hallpike | epley | semont | bbq-roll | gufoni | sham |
+///                          # supine-roll | yacovino
 /// side = "right"           # the affected ear
 /// preset = "thesis-19s"    # optional: start from a named parameter set
 /// pivot_offset_m = [0, 0, 0.1]  # optional: labyrinth relative to the pivot, head frame

@@ -13,6 +13,7 @@
 //!
 //! [labyrinth]
 //! canals = ["right-posterior", "right-horizontal", "right-anterior"]  # or "right", "left", "both"
+//! duct_radius_um = 160       # optional (default 160, Curthoys & Oman 1987)
 //!
 //! [cupula]                   # optional; the lumped volume model
 //! long_time_constant_s = 5
@@ -28,6 +29,18 @@
 //! at = "lowest"              # lowest | cupula | middle | end, or s_mm = 2.0
 //! count = 1                  # identical otoconia at the same place
 //! attached = false           # true: stuck to the cupula (cupulolithiasis)
+//!
+//! [[otoconia]]               # a clump: otoconia moving together as one body
+//! canal = "right-posterior"
+//! clump_radii_um = [7.5, 7.5, 5, 10]
+//!
+//! [[otoconia]]               # a population: sizes and starts drawn with a seed
+//! canal = "right-posterior"
+//! population = 20
+//! diameter_um = [3, 30]      # default: the published 3-30 um
+//! size = "log-uniform"       # or "uniform"
+//! spread_mm = 0.5            # starts uniform within +-0.5 mm of `at`
+//! seed = 1
 //!
 //! [eye]                      # optional: afferents, VOR, velocity storage (`eye`)
 //! velocity_storage = true
@@ -55,6 +68,7 @@ use super::{RawCanalScene, SceneError, SceneFile};
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLabyrinth {
     canals: Vec<String>,
+    duct_radius_um: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -77,14 +91,27 @@ pub(super) struct RawEndolymph {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawOtoconium {
     canal: String,
-    radius_um: f64,
+    radius_um: Option<f64>,
     density_kg_m3: Option<f64>,
     at: Option<String>,
     s_mm: Option<f64>,
     count: Option<usize>,
     #[serde(default)]
     attached: bool,
+    clump_radii_um: Option<Vec<f64>>,
+    population: Option<usize>,
+    diameter_um: Option<[f64; 2]>,
+    size: Option<String>,
+    spread_mm: Option<f64>,
+    seed: Option<u64>,
 }
+
+/// The published size range of human otoconia, diameter, um (the thesis, after its
+/// ref. 22; REFERENCE section 4): a population's default `diameter_um`.
+const OTOCONIA_DIAMETER_RANGE_UM: [f64; 2] = [3.0, 30.0];
+
+/// Most otoconia one scene may declare (populations and counts together).
+const MAX_OTOCONIA: usize = 10_000;
 
 /// A recording named by a scene's `[motion] kind = "recording"`, replayed by the host.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -137,6 +164,9 @@ pub struct OtoconiumDecl {
     pub at: StartAt,
     /// Stuck to the cupula (cupulolithiasis).
     pub attached: bool,
+    /// Added to the start's arc length once it is resolved (a population's spread), m;
+    /// the result is kept inside the canal.
+    pub offset_m: f64,
 }
 
 /// A parsed canal scene.
@@ -150,6 +180,8 @@ pub struct Scene {
     pub source: PathBuf,
     /// The canals simulated, each once.
     pub canals: Vec<CanalId>,
+    /// The canals' dimensions (`[labyrinth] duct_radius_um`; the rest default).
+    pub dims: CanalDimensions,
     /// The lumped cupula model.
     pub cupula: CupulaParams,
     /// The endolymph.
@@ -195,9 +227,14 @@ impl Scene {
             message,
         };
         let canals = declared_canals(&raw.labyrinth).map_err(err)?;
-        let (cupula, fluid) =
+        let dims = canal_dimensions(&raw.labyrinth).map_err(err)?;
+        let (mut cupula, fluid) =
             cupula_and_fluid(raw.cupula.as_ref(), raw.endolymph.as_ref()).map_err(err)?;
-        let otoconia = otoconia(&raw.otoconia, &canals, &fluid).map_err(err)?;
+        cupula.duct_radius_m = dims.duct_radius_m;
+        cupula
+            .validate()
+            .map_err(|e| err(format!("[labyrinth]/[cupula]: {e}")))?;
+        let otoconia = otoconia(&raw.otoconia, &canals, &fluid, &dims).map_err(err)?;
         let meta = &raw.meta;
         let dt_s = meta.dt_s.unwrap_or(1e-3);
         if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
@@ -221,6 +258,7 @@ impl Scene {
             description: raw.head.description,
             source: path.to_path_buf(),
             canals,
+            dims,
             cupula,
             fluid,
             otoconia,
@@ -256,7 +294,7 @@ impl Scene {
     /// The simulation setup for a given motion: otoconia placed in the head's initial
     /// posture.
     pub fn setup(&self, motion: &dyn HeadMotion) -> SimulationSetup {
-        let dims = CanalDimensions::default();
+        let dims = self.dims;
         let lab = Labyrinth::new(dims);
         let g0 = -motion.state(0.0).specific_force_mps2;
         let otoconia = self
@@ -271,6 +309,7 @@ impl Scene {
                     StartAt::End => c.length_m() * 0.999,
                     StartAt::ArcLength(s) => s,
                 };
+                let s_m = (s_m + o.offset_m).clamp(0.0, c.length_m() * 0.999);
                 OtoconiumSpec {
                     params: o.params,
                     start: Location::Canal {
@@ -307,6 +346,21 @@ pub fn lowest_point(lab: &Labyrinth, canal: CanalId, g: Vector) -> f64 {
         .map(|i| c.length_m() * i as f64 / n as f64)
         .max_by(|a, b| c.position(*a).dot(&g).total_cmp(&c.position(*b).dot(&g)))
         .unwrap_or(0.0)
+}
+
+/// The canal dimensions: the defaults with `[labyrinth] duct_radius_um` (0.05 to 0.3
+/// mm: human ducts are 0.1-0.2 mm in radius, Curthoys & Oman 1987).
+fn canal_dimensions(lab: &RawLabyrinth) -> Result<CanalDimensions, String> {
+    let mut dims = CanalDimensions::default();
+    if let Some(a) = lab.duct_radius_um {
+        if !(a.is_finite() && (50.0..=300.0).contains(&a)) {
+            return Err(format!(
+                "[labyrinth] duct_radius_um = {a}: use 50 to 300 um (human ducts: 100-200)"
+            ));
+        }
+        dims.duct_radius_m = a * 1e-6;
+    }
+    Ok(dims)
 }
 
 /// The canals `[labyrinth] canals` declares, each once, in the order given.
@@ -380,9 +434,9 @@ fn otoconia(
     raw: &[RawOtoconium],
     canals: &[CanalId],
     fluid: &Fluid,
+    dims: &CanalDimensions,
 ) -> Result<Vec<OtoconiumDecl>, String> {
     let err = |m: String| m;
-    let dims = CanalDimensions::default();
     let mut otoconia = Vec::new();
     for (i, o) in raw.iter().enumerate() {
         let here = format!("[[otoconia]] #{}", i + 1);
@@ -397,12 +451,7 @@ fn otoconia(
                 "{here} is in the {canal} canal, which [labyrinth] canals does not declare; add \"{canal}\" there"
             )));
         }
-        if !(o.radius_um.is_finite() && o.radius_um > 0.0) {
-            return Err(err(format!(
-                "{here}: radius_um = {} must be a positive number of micrometres",
-                o.radius_um
-            )));
-        }
+        let sizes = Sizes::of(o).map_err(|m| format!("{here}: {m}"))?;
         let at = match (o.at.as_deref(), o.s_mm) {
             (Some(_), Some(_)) => {
                 return Err(err(format!("{here}: give either `at` or `s_mm`, not both")))
@@ -429,30 +478,179 @@ fn otoconia(
         if o.attached && !matches!(at, StartAt::Cupula) && o.at.is_some() {
             return Err(err(format!("{here}: an attached otoconium sits on the cupula; drop `at` or use at = \"cupula\"")));
         }
-        let params = OtoconiumParams {
-            radius_m: o.radius_um * 1e-6,
-            density_kg_m3: o
-                .density_kg_m3
-                .unwrap_or(crate::constants::OTOCONIA_DENSITY_KG_M3),
-        };
-        if params.density_kg_m3 <= fluid.density_kg_m3 {
-            return Err(err(format!("{here}: density_kg_m3 = {} must exceed the endolymph's {} for the otoconium to sink", params.density_kg_m3, fluid.density_kg_m3)));
+        let density = o
+            .density_kg_m3
+            .unwrap_or(crate::constants::OTOCONIA_DENSITY_KG_M3);
+        if !(density.is_finite() && density > fluid.density_kg_m3) {
+            return Err(err(format!("{here}: density_kg_m3 = {density} must exceed the endolymph's {} for the otoconium to sink", fluid.density_kg_m3)));
         }
         let at = if o.attached { StartAt::Cupula } else { at };
         let count = o.count.unwrap_or(1);
         if count == 0 || count > 1000 {
             return Err(err(format!("{here}: count = {count}: use 1 to 1000")));
         }
+        let spread_m = match o.spread_mm {
+            None => 0.0,
+            Some(_) if sizes.population().is_none() => {
+                return Err(err(format!(
+                    "{here}: spread_mm spreads a population's starts; add population = N"
+                )))
+            }
+            Some(s) if s.is_finite() && s >= 0.0 && s * 1e-3 <= dims.length_m() => s * 1e-3,
+            Some(s) => {
+                return Err(err(format!(
+                    "{here}: spread_mm = {s}: use 0 to the canal's {:.1} mm",
+                    dims.length_m() * 1e3
+                )))
+            }
+        };
+        if o.seed.is_some() && sizes.population().is_none() {
+            return Err(err(format!(
+                "{here}: seed draws a population; add population = N"
+            )));
+        }
+        let n = count * sizes.population().unwrap_or(1);
+        if otoconia.len() + n > MAX_OTOCONIA {
+            return Err(err(format!(
+                "{here}: {n} more otoconia make more than {MAX_OTOCONIA} in the scene; use fewer"
+            )));
+        }
+        let mut rng = crate::random::SplitMix64::new(o.seed.unwrap_or(1));
         for _ in 0..count {
-            otoconia.push(OtoconiumDecl {
-                canal,
-                params,
-                at,
-                attached: o.attached,
-            });
+            for params in sizes.draw(density, &mut rng) {
+                let offset_m = if spread_m > 0.0 {
+                    rng.uniform(-spread_m, spread_m)
+                } else {
+                    0.0
+                };
+                otoconia.push(OtoconiumDecl {
+                    canal,
+                    params,
+                    at,
+                    attached: o.attached,
+                    offset_m,
+                });
+            }
         }
     }
     Ok(otoconia)
+}
+
+/// What one `[[otoconia]]` table makes: one otoconium of `radius_um`, one clump of
+/// `clump_radii_um`, or a population of `population` otoconia with diameters drawn
+/// from `diameter_um` (default the published 3-30 um), log-uniform (default: as many
+/// per decade of size) or uniform.
+enum Sizes {
+    One(f64),
+    Clump(Vec<f64>),
+    Population {
+        n: usize,
+        lo_um: f64,
+        hi_um: f64,
+        log: bool,
+    },
+}
+
+impl Sizes {
+    fn of(o: &RawOtoconium) -> Result<Self, String> {
+        let radius_ok = |r: f64| r.is_finite() && r > 0.0 && r <= 500.0;
+        match (o.radius_um, &o.clump_radii_um, o.population) {
+            (Some(r), None, None) => {
+                if !radius_ok(r) {
+                    return Err(format!(
+                        "radius_um = {r} must be a positive number of micrometres, at most 500"
+                    ));
+                }
+                if o.diameter_um.is_some() || o.size.is_some() {
+                    return Err("diameter_um and size describe a population; add population = N or drop them".into());
+                }
+                Ok(Self::One(r))
+            }
+            (None, Some(radii), None) => {
+                if radii.is_empty() || radii.len() > 1000 {
+                    return Err(format!(
+                        "clump_radii_um has {} radii: give 1 to 1000",
+                        radii.len()
+                    ));
+                }
+                if let Some(r) = radii.iter().find(|r| !radius_ok(**r)) {
+                    return Err(format!(
+                        "clump_radii_um: {r} is not a radius in um (positive, at most 500)"
+                    ));
+                }
+                Ok(Self::Clump(radii.clone()))
+            }
+            (None, None, Some(n)) => {
+                if n == 0 || n > MAX_OTOCONIA {
+                    return Err(format!("population = {n}: use 1 to {MAX_OTOCONIA}"));
+                }
+                let [lo, hi] = o.diameter_um.unwrap_or(OTOCONIA_DIAMETER_RANGE_UM);
+                if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 1000.0)
+                {
+                    return Err(format!(
+                        "diameter_um = [{lo}, {hi}]: give [smallest, largest] in um, 0 < smallest <= largest <= 1000"
+                    ));
+                }
+                let log = match o.size.as_deref() {
+                    None | Some("log-uniform") => true,
+                    Some("uniform") => false,
+                    Some(other) => {
+                        return Err(format!(
+                            "size = \"{other}\": use log-uniform (default) or uniform"
+                        ))
+                    }
+                };
+                Ok(Self::Population {
+                    n,
+                    lo_um: lo,
+                    hi_um: hi,
+                    log,
+                })
+            }
+            (None, None, None) => Err(
+                "give radius_um (one otoconium), clump_radii_um (a clump) or population (a size distribution)".into(),
+            ),
+            _ => Err("give only one of radius_um, clump_radii_um and population".into()),
+        }
+    }
+
+    fn population(&self) -> Option<usize> {
+        match self {
+            Self::Population { n, .. } => Some(*n),
+            _ => None,
+        }
+    }
+
+    /// The otoconia (or the clump) of one copy.
+    fn draw(&self, density: f64, rng: &mut crate::random::SplitMix64) -> Vec<OtoconiumParams> {
+        let one = |r_um: f64| OtoconiumParams {
+            radius_m: r_um * 1e-6,
+            density_kg_m3: density,
+            ..OtoconiumParams::default()
+        };
+        match self {
+            Self::One(r) => vec![one(*r)],
+            Self::Clump(radii) => {
+                let m: Vec<f64> = radii.iter().map(|r| r * 1e-6).collect();
+                vec![OtoconiumParams::clump(&m, density)]
+            }
+            &Self::Population {
+                n,
+                lo_um,
+                hi_um,
+                log,
+            } => (0..n)
+                .map(|_| {
+                    let d = if log {
+                        (rng.uniform(lo_um.ln(), hi_um.ln())).exp()
+                    } else {
+                        rng.uniform(lo_um, hi_um)
+                    };
+                    one(0.5 * d)
+                })
+                .collect(),
+        }
+    }
 }
 
 /// The `[motion]` table: a recording for the host, or a motion spec.

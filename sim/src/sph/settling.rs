@@ -303,6 +303,7 @@ impl Settling {
         let otoconium = OtoconiumParams {
             radius_m: a,
             density_kg_m3: self.sphere_density_kg_m3,
+            ..OtoconiumParams::default()
         };
         let weight = otoconium.force_n(&self.fluid, self.gravity_mps2);
         let lattice = SettlingLattice {
