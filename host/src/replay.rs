@@ -142,6 +142,7 @@ fn default_setup(rec: &Recording, duration_s: f64) -> SimulationSetup {
         cupula: Default::default(),
         dims: CanalDimensions::default(),
         fluid: Default::default(),
+        transport: Default::default(),
         otoconia: Vec::new(),
         integrator: IntegratorKind::default(),
         dt_s: step,

@@ -268,6 +268,13 @@ impl Canal {
         self.center_m + (self.u_gap * (r * th.cos()) + self.v_gap * (r * th.sin()))
     }
 
+    /// Unit vector from the centre line at s toward the loop's centre (in the canal's
+    /// plane, across the duct), head frame.
+    pub(crate) fn inward(&self, s_m: f64) -> Vector {
+        let th = self.angle(s_m);
+        -(self.u_gap * th.cos() + self.v_gap * th.sin())
+    }
+
     /// Unit tangent in the +s direction (away from the ampulla), head frame.
     pub fn tangent(&self, s_m: f64) -> Vector {
         let th = self.angle(s_m);

@@ -116,6 +116,61 @@ impl Default for Fluid {
     }
 }
 
+/// How loose otoconia move across a duct's lumen (a scene's `[otoconia_model]`).
+///
+/// `OnAxis` (the default, and the model of every scene before it): each otoconium
+/// stays on the duct's axis, with Bohlin's on-axis drag and the full on-axis pressure
+/// `2 F / (pi a^2)` (Squires et al. 2004).
+///
+/// `Wall`: the otoconium also moves across the lumen under gravity's component
+/// perpendicular to the duct (Stokes drag with the on-axis wall factor), and within a
+/// second or so reaches the wall, where it rests at a gap `gap_ratio * r` (surface
+/// roughness). Along the duct it then slides with the near-wall drag of a sphere
+/// translating parallel to a plane wall near contact, `lambda = (8/15) ln(r / gap) +
+/// 0.9588` (Goldman, Cox & Brenner 1967, Chem Eng Sci 22:637, eq. 2.65; 2.56 for
+/// gap = 0.05 r), less a Coulomb friction `friction * N` on the wall's normal
+/// reaction N (the submerged weight pressed into the wall); the endolymph carries it
+/// with the Poiseuille velocity at its radial position b, `2 u_mean (1 - b^2/a^2)`.
+/// What it presses on the cupula drops off the axis the same way: a point force F at
+/// radius b in a Poiseuille tube raises the pressure across the tube by `2 F (1 -
+/// b^2/a^2) / (pi a^2)` (Lorentz reciprocal theorem with the Poiseuille flow; Squires
+/// et al. 2004 give the axial case b = 0), F being the drag it exerts on the fluid,
+/// not the part of its weight the wall or friction carries. In the common crus it is
+/// treated as on the axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Transport {
+    /// On the duct's axis.
+    OnAxis,
+    /// Across the lumen to the wall, then along it.
+    Wall {
+        /// Gap between the otoconium and the wall at contact, in otoconium radii (0.001
+        /// to 0.5; the near-contact drag needs it small).
+        gap_ratio: f64,
+        /// Coulomb friction coefficient on the wall (0: none).
+        friction: f64,
+    },
+}
+
+impl Default for Transport {
+    fn default() -> Self {
+        Self::OnAxis
+    }
+}
+
+/// Near-wall drag factor for a sphere translating parallel to a plane wall at a gap
+/// `gap_ratio` radii (Goldman, Cox & Brenner 1967, the lubrication limit; above 0.1
+/// radius the far-field series of Faxen, `1 / (1 - 9/16 k + 1/8 k^3 - 45/256 k^4 -
+/// 1/16 k^5)` with `k = r / h`, h the centre's distance from the wall, Happel & Brenner
+/// 1965 sec. 7-4).
+pub fn near_wall_factor(gap_ratio: f64) -> f64 {
+    if gap_ratio < 0.1 {
+        (8.0 / 15.0) * (1.0 / gap_ratio.max(1e-6)).ln() + 0.9588
+    } else {
+        let k = 1.0 / (1.0 + gap_ratio);
+        1.0 / (1.0 - 9.0 / 16.0 * k + k.powi(3) / 8.0 - 45.0 / 256.0 * k.powi(4) - k.powi(5) / 16.0)
+    }
+}
+
 /// Drag increase for a sphere of radius r moving along the axis of a tube of radius
 /// a, `k = r / a`: Bohlin's (1960) series, `1 / (1 - 2.10444 k + 2.08877 k^3 -
 /// 0.94813 k^5 - 1.372 k^6 + 3.87 k^8 - 4.19 k^10)` (Happel & Brenner 1965, Low Reynolds
@@ -272,6 +327,8 @@ pub(crate) struct Surroundings<'a> {
     pub fluid: &'a Fluid,
     /// Effective gravity (minus the specific force), head frame, m/s^2.
     pub g_eff: Vector,
+    /// How otoconia move across the lumen.
+    pub transport: Transport,
     /// Endolymph volume velocity of each canal, m^3/s (ampullofugal positive).
     pub flow_m3_s: &'a dyn Fn(CanalId) -> f64,
 }
@@ -291,6 +348,10 @@ pub(crate) struct Otoconium {
     pub attached: bool,
     /// Velocity along its duct at the last step, m/s.
     pub velocity_m_s: f64,
+    /// Off-axis position in its duct's cross-section, m: along the duct's inward
+    /// direction and along the canal's arc normal (0 on the axis; [`Transport::Wall`]).
+    pub radial_m: [f64; 2],
+    placed: bool,
     still_for_s: f64,
     resting: bool,
 }
@@ -308,9 +369,119 @@ impl Otoconium {
             location,
             attached,
             velocity_m_s: 0.0,
+            radial_m: [0.0, 0.0],
+            placed: false,
             still_for_s: 0.0,
             resting: false,
         }
+    }
+
+    /// Distance from its duct's axis over the lumen radius there (0 on the axis; 0 in
+    /// the crus and the utricle).
+    pub(crate) fn radial_fraction(&self, lab: &Labyrinth) -> f64 {
+        match self.location {
+            Location::Canal { canal, s_m } => {
+                let a = lab.canal(canal).dims.radius_at(s_m);
+                self.radial_m[0].hypot(self.radial_m[1]) / a
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Largest off-axis distance at arc length s of `canal` (touching the wall at the
+    /// gap), m.
+    fn radial_limit(&self, lab: &Labyrinth, canal: CanalId, s_m: f64, gap_ratio: f64) -> f64 {
+        let a = lab.canal(canal).dims.radius_at(s_m);
+        (a - self.params.radius_m * (1.0 + gap_ratio)).max(0.0)
+    }
+
+    /// Whether it touches the wall (within 0.1% of the limit).
+    fn at_wall(&self, limit_m: f64) -> bool {
+        limit_m > 0.0 && self.radial_m[0].hypot(self.radial_m[1]) >= 0.999 * limit_m
+    }
+
+    /// Gravity's components across the duct at s (inward, arc normal), m/s^2.
+    fn g_across(lab: &Labyrinth, canal: CanalId, s_m: f64, g_eff: Vector) -> [f64; 2] {
+        let c = lab.canal(canal);
+        [g_eff.dot(&c.inward(s_m)), g_eff.dot(&c.arc_normal)]
+    }
+
+    /// Moves it across the lumen for `dt` (wall transport), keeping it inside; the
+    /// first call places it where it rests, on the wall below the axis.
+    fn move_across(&mut self, dt: f64, env: &Surroundings, gap_ratio: f64) {
+        let Location::Canal { canal, s_m } = self.location else {
+            self.radial_m = [0.0, 0.0];
+            return;
+        };
+        let lab = env.lab;
+        let g = Self::g_across(lab, canal, s_m, env.g_eff);
+        let limit = self.radial_limit(lab, canal, s_m, gap_ratio);
+        let gn = g[0].hypot(g[1]);
+        if !self.placed {
+            self.placed = true;
+            if gn > 0.0 {
+                self.radial_m = [g[0] / gn * limit, g[1] / gn * limit];
+            }
+            return;
+        }
+        let a = lab.canal(canal).dims.radius_at(s_m);
+        let mobility = 1.0
+            / (6.0
+                * PI
+                * env.fluid.viscosity_pa_s
+                * self.params.radius_m
+                * self.params.drag_factor
+                * wall_factor(self.params.radius_m / a));
+        let dv = (self.params.density_kg_m3 - env.fluid.density_kg_m3) * self.params.volume_m3();
+        let mut b = [
+            self.radial_m[0] + dt * dv * g[0] * mobility,
+            self.radial_m[1] + dt * dv * g[1] * mobility,
+        ];
+        let r = b[0].hypot(b[1]);
+        if r > limit {
+            let k = if r > 0.0 { limit / r } else { 0.0 };
+            b = [b[0] * k, b[1] * k];
+        }
+        self.radial_m = b;
+    }
+
+    /// The force it exerts on the endolymph along +s (drag: weight along the duct less
+    /// what the wall's friction takes) and its radial position over the lumen radius,
+    /// at `loc` in a canal; the same as the weight along the duct on the axis.
+    fn force_on_fluid(
+        &self,
+        lab: &Labyrinth,
+        fluid: &Fluid,
+        g_eff: Vector,
+        transport: Transport,
+        canal: CanalId,
+        s_m: f64,
+    ) -> (f64, f64, bool) {
+        let c = lab.canal(canal);
+        let f = self.params.force_n(fluid, g_eff.dot(&c.tangent(s_m)));
+        let Transport::Wall {
+            gap_ratio,
+            friction,
+        } = transport
+        else {
+            return (f, 0.0, false);
+        };
+        let a = c.dims.radius_at(s_m);
+        let b = self.radial_m[0].hypot(self.radial_m[1]);
+        let limit = self.radial_limit(lab, canal, s_m, gap_ratio);
+        if !self.at_wall(limit) {
+            return (f, b / a, false);
+        }
+        // The wall's normal reaction: the weight across the duct pressing outward.
+        let g = Self::g_across(lab, canal, s_m, g_eff);
+        let pressing = if b > 0.0 {
+            (g[0] * self.radial_m[0] + g[1] * self.radial_m[1]) / b
+        } else {
+            0.0
+        };
+        let normal = self.params.force_n(fluid, pressing.max(0.0));
+        let sliding = (f.abs() - friction * normal).max(0.0);
+        (sliding.copysign(f), b / a, true)
     }
 
     /// Pressure this otoconium adds across its canal's cupula (positive: ampullofugal),
@@ -320,17 +491,19 @@ impl Otoconium {
         lab: &Labyrinth,
         fluid: &Fluid,
         g_eff: Vector,
+        transport: Transport,
     ) -> Option<(CanalId, f64)> {
         let Location::Canal { canal, s_m } = self.location else {
             return None;
         };
         let c = lab.canal(canal);
-        let f = self.params.force_n(fluid, g_eff.dot(&c.tangent(s_m)));
         let p = if self.attached {
+            let f = self.params.force_n(fluid, g_eff.dot(&c.tangent(s_m)));
             f / (PI * c.dims.ampulla_radius_m.powi(2))
         } else {
+            let (f, frac, _) = self.force_on_fluid(lab, fluid, g_eff, transport, canal, s_m);
             let a = c.dims.radius_at(s_m);
-            2.0 * f / (PI * a * a)
+            2.0 * f * (1.0 - frac * frac) / (PI * a * a)
         };
         Some((canal, p))
     }
@@ -347,23 +520,27 @@ impl Otoconium {
             lab,
             fluid,
             g_eff,
+            transport,
             flow_m3_s,
         } = *env;
         if self.attached || matches!(self.location, Location::Utricle { .. }) {
             self.velocity_m_s = 0.0;
             return;
         }
+        if let Transport::Wall { gap_ratio, .. } = transport {
+            self.move_across(dt, env, gap_ratio);
+        }
         // Substeps of at most 5 um of travel keep the midpoint rule accurate around
         // the ends and the bends.
-        let v0 = self.velocity(lab, fluid, g_eff, flow_m3_s, self.location);
+        let v0 = self.velocity(lab, fluid, g_eff, transport, flow_m3_s, self.location);
         let n = ((v0.abs() * dt / 5e-6).ceil() as usize).clamp(1, 10_000);
         let h = dt / n as f64;
         let mut moved = 0.0;
         for i in 0..n {
             let t = t_s + i as f64 * h;
-            let v1 = self.velocity(lab, fluid, g_eff, flow_m3_s, self.location);
+            let v1 = self.velocity(lab, fluid, g_eff, transport, flow_m3_s, self.location);
             let mid = self.displaced(self.location, 0.5 * h * v1);
-            let v2 = self.velocity(lab, fluid, g_eff, flow_m3_s, mid);
+            let v2 = self.velocity(lab, fluid, g_eff, transport, flow_m3_s, mid);
             moved += (h * v2).abs();
             self.move_by(h * v2, t + h, lab, g_eff, events);
             self.velocity_m_s = v2;
@@ -395,6 +572,7 @@ impl Otoconium {
         lab: &Labyrinth,
         fluid: &Fluid,
         g_eff: Vector,
+        transport: Transport,
         flow: &dyn Fn(CanalId) -> f64,
         loc: Location,
     ) -> f64 {
@@ -402,10 +580,31 @@ impl Otoconium {
             Location::Canal { canal, s_m } => {
                 let c = lab.canal(canal);
                 let a = c.dims.radius_at(s_m);
-                let u = flow(canal) / (PI * a * a);
-                let v = u + self
-                    .params
-                    .settling_velocity(fluid, g_eff.dot(&c.tangent(s_m)), a);
+                let u_mean = flow(canal) / (PI * a * a);
+                let v = match transport {
+                    Transport::OnAxis => {
+                        u_mean
+                            + self
+                                .params
+                                .settling_velocity(fluid, g_eff.dot(&c.tangent(s_m)), a)
+                    }
+                    Transport::Wall { gap_ratio, .. } => {
+                        let (f, frac, wall) =
+                            self.force_on_fluid(lab, fluid, g_eff, transport, canal, s_m);
+                        let lambda = if wall {
+                            near_wall_factor(gap_ratio)
+                        } else {
+                            wall_factor(self.params.radius_m / a)
+                        };
+                        let drag = 6.0
+                            * PI
+                            * fluid.viscosity_pa_s
+                            * self.params.radius_m
+                            * self.params.drag_factor
+                            * lambda;
+                        2.0 * u_mean * (1.0 - frac * frac) + f / drag
+                    }
+                };
                 // Against the cupula it cannot go further.
                 if s_m <= 0.0 && v < 0.0 {
                     0.0
@@ -582,6 +781,135 @@ mod tests {
     }
 
     #[test]
+    fn near_wall_factor_follows_goldman_cox_brenner() {
+        // (8/15) ln(20) + 0.9588 = 2.5565 at a gap of 0.05 radii.
+        assert!((near_wall_factor(0.05) - 2.5565).abs() < 1e-3);
+        // The lubrication and far-field branches meet within 10% at 0.1 radii.
+        let (lub, far) = (near_wall_factor(0.0999), near_wall_factor(0.1));
+        assert!((lub - far).abs() / far < 0.1, "{lub} vs {far}");
+        assert!(near_wall_factor(0.01) > near_wall_factor(0.05));
+        // Far away: Stokes.
+        assert!((near_wall_factor(100.0) - 1.0).abs() < 0.01);
+    }
+
+    /// An otoconium on a straight stretch with gravity along the duct and into the
+    /// wall: it crosses the lumen in about (a - r) / v_perp, then slides at the free
+    /// Stokes speed over the near-wall factor, pressing `(1 - b^2/a^2)` of the axial
+    /// pressure on the cupula; friction that carries all its weight along the duct
+    /// stops it.
+    #[test]
+    fn at_the_wall_it_slides_slower_and_presses_less() {
+        let lab = Labyrinth::new(CanalDimensions::default());
+        let pc = CanalId::parse("right-posterior").unwrap();
+        let c = lab.canal(pc);
+        let s0 = 6.0e-3;
+        let fluid = Fluid::default();
+        let params = OtoconiumParams::default();
+        let a = c.dims.radius_at(s0);
+        let gap = 0.05;
+        let transport = Transport::Wall {
+            gap_ratio: gap,
+            friction: 0.0,
+        };
+        // Half of g along +s, the rest outward across the duct (away from the centre).
+        let g = c.tangent(s0) * 4.9 - c.inward(s0) * (9.81f64.powi(2) - 4.9f64.powi(2)).sqrt();
+        let mut o = Otoconium::new(0, params, Location::Canal { canal: pc, s_m: s0 }, false);
+        o.placed = true;
+        let env = |transport| Surroundings {
+            lab: &lab,
+            fluid: &fluid,
+            g_eff: g,
+            transport,
+            flow_m3_s: &|_| 0.0,
+        };
+        let mut ev = Vec::new();
+        // From the axis to the wall.
+        let limit = a - params.radius_m * (1.0 + gap);
+        let v_perp = params.settling_velocity(&fluid, g.dot(&-c.inward(s0)), a);
+        let mut t = 0.0;
+        while !o.at_wall(o.radial_limit(&lab, pc, s0, gap)) && t < 10.0 {
+            o.move_across(0.001, &env(transport), gap);
+            t += 0.001;
+        }
+        assert!(
+            (t - limit / v_perp).abs() < 0.01,
+            "{t} vs {}",
+            limit / v_perp
+        );
+        assert!(t < 1.5, "reaches the wall within about a second: {t} s");
+        // Sliding speed and pressure at the wall.
+        o.advance(0.0, 0.01, &env(transport), &mut ev);
+        let free = params.settling_velocity(&fluid, 4.9, 1.0);
+        let want = free / near_wall_factor(gap);
+        assert!(
+            (o.velocity_m_s - want).abs() < 0.02 * want,
+            "{} vs {want}",
+            o.velocity_m_s
+        );
+        let (_, p_wall) = o.cupula_pressure(&lab, &fluid, g, transport).unwrap();
+        let frac = limit / a;
+        let p_axis = 2.0 * params.force_n(&fluid, 4.9) / (PI * a * a);
+        assert!((p_wall - p_axis * (1.0 - frac * frac)).abs() < 0.02 * p_axis);
+        assert!(p_wall < 0.2 * p_axis, "{p_wall} vs {p_axis}");
+        // Friction 0.6 against tan(30 deg) = 0.577: it stays where it is.
+        let stuck = Transport::Wall {
+            gap_ratio: gap,
+            friction: 0.6,
+        };
+        o.advance(0.01, 0.01, &env(stuck), &mut ev);
+        assert!(o.velocity_m_s.abs() < 1e-12, "{}", o.velocity_m_s);
+        let (_, p_stuck) = o.cupula_pressure(&lab, &fluid, g, stuck).unwrap();
+        assert!(p_stuck.abs() < 1e-12);
+    }
+
+    /// Extreme cases of the wall transport: a particle wider than the duct stays on
+    /// the axis, and a step far longer than the crossing time keeps it inside the
+    /// lumen; everything stays finite.
+    #[test]
+    fn wall_transport_survives_extreme_particles_and_steps() {
+        let lab = Labyrinth::new(CanalDimensions::default());
+        let pc = CanalId::parse("right-posterior").unwrap();
+        let c = lab.canal(pc);
+        let transport = Transport::Wall {
+            gap_ratio: 0.001,
+            friction: 2.0,
+        };
+        let g = c.inward(6e-3) * -9.81 + c.tangent(6e-3) * 9.81;
+        let env = Surroundings {
+            lab: &lab,
+            fluid: &Fluid::default(),
+            g_eff: g,
+            transport,
+            flow_m3_s: &|_| 1e-9,
+        };
+        for (r, dt) in [(200e-6, 0.01), (7.5e-6, 5.0), (1e-7, 0.5)] {
+            let mut o = Otoconium::new(
+                0,
+                OtoconiumParams {
+                    radius_m: r,
+                    ..Default::default()
+                },
+                Location::Canal {
+                    canal: pc,
+                    s_m: 6e-3,
+                },
+                false,
+            );
+            let mut ev = Vec::new();
+            for k in 0..5 {
+                o.advance(k as f64 * dt, dt, &env, &mut ev);
+                let f = o.radial_fraction(&lab);
+                assert!(f.is_finite() && (0.0..=1.0).contains(&f), "r {r}: {f}");
+                assert!(o.velocity_m_s.is_finite());
+                let (_, p) = o
+                    .cupula_pressure(&lab, &Fluid::default(), g, transport)
+                    .unwrap();
+                assert!(p.is_finite());
+            }
+        }
+    }
+
+    #[test]
     fn horizontal_canal_exit_is_repositioning() {
         let lab = Labyrinth::new(CanalDimensions::default());
         let hc = CanalId::parse("right-horizontal").unwrap();
@@ -602,6 +930,7 @@ mod tests {
             lab: &lab,
             fluid: &Fluid::default(),
             g_eff: g,
+            transport: Transport::OnAxis,
             flow_m3_s: &|_| 0.0,
         };
         o.advance(0.0, 0.01, &env, &mut ev);

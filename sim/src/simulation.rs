@@ -18,7 +18,9 @@ use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
 use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
-use crate::otoconia::{Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings};
+use crate::otoconia::{
+    Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport,
+};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -45,6 +47,8 @@ pub struct SimulationSetup {
     pub dims: CanalDimensions,
     /// The endolymph as the otoconia see it (density, viscosity).
     pub fluid: Fluid,
+    /// How loose otoconia move across the lumen (default on the axis).
+    pub transport: Transport,
     /// The otoconia; their index here is their id in outputs and events.
     pub otoconia: Vec<OtoconiumSpec>,
     /// The time integrator of the cupula systems.
@@ -90,6 +94,8 @@ pub struct OtoconiumTrace {
     pub location: Vec<Location>,
     /// Head-frame position relative to its ear's vestibule, m.
     pub position_m: Vec<Vector>,
+    /// Distance from its duct's axis over the lumen radius (0 on the axis).
+    pub radial_fraction: Vec<f64>,
 }
 
 /// The result of a run.
@@ -280,6 +286,7 @@ pub(crate) struct Stepper {
     pub(crate) otoconia: Vec<Otoconium>,
     cupula: CupulaParams,
     fluid: Fluid,
+    transport: Transport,
     dt_s: f64,
     has_otoconia: bool,
 }
@@ -327,6 +334,7 @@ impl Stepper {
             otoconia,
             cupula: setup.cupula,
             fluid: setup.fluid,
+            transport: setup.transport,
             dt_s: setup.dt_s,
         })
     }
@@ -358,6 +366,7 @@ impl Stepper {
             &self.lab,
             &self.fluid,
             -d.start.specific_force_mps2,
+            self.transport,
         );
         if self.has_otoconia {
             let flows: Vec<(CanalId, f64)> = self.canals.iter().map(|c| (c.id, c.x[1])).collect();
@@ -366,6 +375,7 @@ impl Stepper {
                 lab: &self.lab,
                 fluid: &self.fluid,
                 g_eff: g_mid,
+                transport: self.transport,
                 flow_m3_s: &flow,
             };
             for o in self.otoconia.iter_mut() {
@@ -378,6 +388,7 @@ impl Stepper {
             &self.lab,
             &self.fluid,
             -d.end.specific_force_mps2,
+            self.transport,
         );
         // Cupulae. The head's drive: alpha through the three samples (quadratic), plus
         // a constant that makes its integral over the step equal the change in the
@@ -454,6 +465,7 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
                 attached: o.attached,
                 location: Vec::new(),
                 position_m: Vec::new(),
+                radial_fraction: Vec::new(),
             })
             .collect(),
         events: Vec::new(),
@@ -520,10 +532,11 @@ fn particle_pressures(
     lab: &Labyrinth,
     fluid: &Fluid,
     g_eff: Vector,
+    transport: Transport,
 ) -> Vec<f64> {
     let mut p = vec![0.0; canals.len()];
     for o in otoconia {
-        if let Some((id, pa)) = o.cupula_pressure(lab, fluid, g_eff) {
+        if let Some((id, pa)) = o.cupula_pressure(lab, fluid, g_eff, transport) {
             if let Some(i) = canals.iter().position(|c| c.id == id) {
                 p[i] += pa;
             }
@@ -556,6 +569,7 @@ fn record(
     for (trace, o) in out.otoconia.iter_mut().zip(otoconia) {
         trace.location.push(o.location);
         trace.position_m.push(o.location.position(lab));
+        trace.radial_fraction.push(o.radial_fraction(lab));
     }
 }
 
@@ -608,6 +622,7 @@ mod tests {
             cupula: CupulaParams::default(),
             dims: CanalDimensions::default(),
             fluid: Fluid::default(),
+            transport: Transport::OnAxis,
             otoconia: Vec::new(),
             integrator: IntegratorKind::default(),
             dt_s: 1e-3,

@@ -167,10 +167,12 @@ pub fn plot_eye(path: &Path, title: &str, eye: &EyeTrace) -> Result<(), OutputEr
     plot::plot_panels(path, title, &plot::TimeAxis::Seconds, &panels)
 }
 
-/// One row per otoconium and output time: `t_s, otoconium, where, s_mm, x_mm, y_mm, z_mm`.
+/// One row per otoconium and output time: `t_s, otoconium, where, s_mm, x_mm, y_mm,
+/// z_mm, radial_fraction` (distance from the duct's axis over the lumen radius: 0 on the
+/// axis, always 0 with the on-axis transport).
 pub fn write_otoconia(path: &Path, out: &SimOutput) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "t_s,otoconium,where,s_mm,x_mm,y_mm,z_mm")?;
+    writeln!(w, "t_s,otoconium,where,s_mm,x_mm,y_mm,z_mm,radial_fraction")?;
     for o in &out.otoconia {
         for (i, t) in out.t_s.iter().enumerate() {
             let (place, s) = match o.location[i] {
@@ -186,12 +188,13 @@ pub fn write_otoconia(path: &Path, out: &SimOutput) -> std::io::Result<()> {
             let p = o.position_m[i];
             writeln!(
                 w,
-                "{t:.5},{},{place},{:.5},{:.5},{:.5},{:.5}",
+                "{t:.5},{},{place},{:.5},{:.5},{:.5},{:.5},{:.4}",
                 o.id,
                 s * 1e3,
                 p[0] * 1e3,
                 p[1] * 1e3,
-                p[2] * 1e3
+                p[2] * 1e3,
+                o.radial_fraction[i]
             )?;
         }
     }

@@ -42,6 +42,11 @@
 //! spread_mm = 0.5            # starts uniform within +-0.5 mm of `at`
 //! seed = 1
 //!
+//! [otoconia_model]           # optional: how otoconia cross the lumen (`Transport`)
+//! transport = "wall"         # axis (default) | wall: near-wall drag, friction
+//! gap_ratio = 0.05           # gap at the wall, otoconium radii
+//! friction = 0.0             # Coulomb coefficient on the wall
+//!
 //! [eye]                      # optional: afferents, VOR, velocity storage (`eye`)
 //! velocity_storage = true
 //! vor_gain = [0.6, 0.9, 0.95]  # about the head's x (torsion), y, z
@@ -57,7 +62,7 @@ use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::IntegratorKind;
 use crate::math::Vector;
 use crate::motion::{HeadMotion, MotionSpec};
-use crate::otoconia::{Fluid, Location, OtoconiumParams};
+use crate::otoconia::{Fluid, Location, OtoconiumParams, Transport};
 use crate::simulation::{OtoconiumSpec, SimulationSetup};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -105,6 +110,56 @@ pub(super) struct RawOtoconium {
     spread_mm: Option<f64>,
     seed: Option<u64>,
 }
+
+/// The `[otoconia_model]` table: how loose otoconia move across the lumen
+/// ([`Transport`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawOtoconiaModel {
+    transport: Option<String>,
+    gap_ratio: Option<f64>,
+    friction: Option<f64>,
+}
+
+impl RawOtoconiaModel {
+    fn transport(&self) -> Result<Transport, String> {
+        let here = "[otoconia_model]";
+        match self.transport.as_deref() {
+            None | Some("axis") => {
+                if self.gap_ratio.is_some() || self.friction.is_some() {
+                    return Err(format!(
+                        "{here}: gap_ratio and friction belong to transport = \"wall\""
+                    ));
+                }
+                Ok(Transport::OnAxis)
+            }
+            Some("wall") => {
+                let gap_ratio = self.gap_ratio.unwrap_or(DEFAULT_GAP_RATIO);
+                if !(gap_ratio.is_finite() && (0.001..=0.5).contains(&gap_ratio)) {
+                    return Err(format!(
+                        "{here}: gap_ratio = {gap_ratio}: use 0.001 to 0.5 otoconium radii"
+                    ));
+                }
+                let friction = self.friction.unwrap_or(0.0);
+                if !(friction.is_finite() && (0.0..=2.0).contains(&friction)) {
+                    return Err(format!("{here}: friction = {friction}: use 0 to 2"));
+                }
+                Ok(Transport::Wall {
+                    gap_ratio,
+                    friction,
+                })
+            }
+            Some(other) => Err(format!(
+                "{here}: transport = \"{other}\": use axis (default) or wall"
+            )),
+        }
+    }
+}
+
+/// The gap between an otoconium at the wall and the wall, in its radii, when a scene
+/// does not give one: 5% (a roughness scale; the near-wall drag grows only with its
+/// logarithm: 2.2 at 10%, 2.6 at 5%, 3.4 at 1%).
+const DEFAULT_GAP_RATIO: f64 = 0.05;
 
 /// The published size range of human otoconia, diameter, um (the thesis, after its
 /// ref. 22; REFERENCE section 4): a population's default `diameter_um`.
@@ -202,6 +257,8 @@ pub struct Scene {
     pub motion: SceneMotion,
     /// Afferents, VOR and velocity storage (`[eye]`, optional; [`crate::eye`]).
     pub eye: crate::eye::EyeParams,
+    /// How loose otoconia move across the lumen (`[otoconia_model]`, optional).
+    pub transport: Transport,
 }
 
 const CANAL_CHOICES: &str = "left-anterior, left-horizontal, left-posterior, right-anterior, \
@@ -253,6 +310,10 @@ impl Scene {
         let motion = scene_motion(raw.motion, path).map_err(err)?;
         let eye = raw.eye.unwrap_or_default();
         eye.validate().map_err(err)?;
+        let transport = match &raw.otoconia_model {
+            Some(m) => m.transport().map_err(err)?,
+            None => Transport::OnAxis,
+        };
         Ok(Scene {
             name: raw.head.name,
             description: raw.head.description,
@@ -271,6 +332,7 @@ impl Scene {
             threshold_pl: meta.threshold_pl.unwrap_or(30.0),
             motion,
             eye,
+            transport,
         })
     }
 
@@ -325,6 +387,7 @@ impl Scene {
             cupula: self.cupula,
             dims,
             fluid: self.fluid,
+            transport: self.transport,
             otoconia,
             integrator: self.integrator,
             dt_s: self.dt_s,

@@ -124,6 +124,7 @@ struct RawFile {
     otoconia: Vec<canal::RawOtoconium>,
     motion: Option<toml::Table>,
     eye: Option<crate::eye::EyeParams>,
+    otoconia_model: Option<canal::RawOtoconiaModel>,
     modal: Option<ModalSpec>,
     sph: Option<SphSpec>,
 }
@@ -138,6 +139,7 @@ struct RawCanalScene {
     otoconia: Vec<canal::RawOtoconium>,
     motion: toml::Table,
     eye: Option<crate::eye::EyeParams>,
+    otoconia_model: Option<canal::RawOtoconiaModel>,
 }
 
 const KINDS: &str = "a scene declares exactly one of [labyrinth] (canals under a head \
@@ -178,6 +180,7 @@ impl SceneFile {
                     otoconia: raw.otoconia,
                     motion,
                     eye: raw.eye,
+                    otoconia_model: raw.otoconia_model,
                 };
                 Scene::from_raw(canal, path).map(|s| SceneFile::Canal(Box::new(s)))
             }
@@ -195,6 +198,7 @@ impl SceneFile {
                     ("[[otoconia]]", !raw.otoconia.is_empty()),
                     ("[motion]", raw.motion.is_some()),
                     ("[eye]", raw.eye.is_some()),
+                    ("[otoconia_model]", raw.otoconia_model.is_some()),
                 ] {
                     if present {
                         foreign.push(name.into());
