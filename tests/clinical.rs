@@ -357,3 +357,79 @@ fn every_clinical_scene_mirrors_for_the_left_ear() {
         }
     }
 }
+
+/// The README's first command: the bundled clinical-timing Epley recording (regenerated
+/// by its documented command, so it is not stale) replayed with the Epley scene gives
+/// the clinician's picture (upbeating, torsional toward the right ear, in the
+/// Dix-Hallpike position) and clears the canal.
+#[test]
+fn the_readme_replay_predicts_the_nystagmus_and_clears() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rec = workspace_root().join("recordings/epley-right-clinical.csv");
+    let again = d.join("again.csv");
+    let o = run_vestib(
+        d,
+        &[
+            "synth",
+            "maneuver",
+            "epley",
+            "--side",
+            "right",
+            "--rate-hz",
+            "100",
+            "--acc-unit",
+            "g",
+            "--gyro",
+            "--noise-g",
+            "0.005",
+            "--gyro-noise-dps",
+            "0.1",
+            "--param",
+            "settle_s=40",
+            "--out",
+            again.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let body = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("# command:"))
+            .map(String::from)
+            .collect()
+    };
+    assert!(
+        body(&again) == body(&rec),
+        "recordings/epley-right-clinical.csv is stale"
+    );
+    let out = d.join("replay");
+    let scene = workspace_root().join("sim/scenes/epley-right-posterior.toml");
+    let o = run_vestib(
+        d,
+        &[
+            "replay",
+            rec.to_str().unwrap(),
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("verdict: cleared (100% of the loose otoconia's mass repositioned: 2 of 2)"),
+        "{text}"
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["clearance"].as_f64(), Some(1.0));
+    let first = &episodes(&s)[0];
+    assert_eq!(first["fast_phase"]["vertical"], "up", "{first}");
+    assert_eq!(first["fast_phase"]["torsional"], "right", "{first}");
+    assert_eq!(lower_ear(first), Some("right"), "{first}");
+    // No flicker: every reported episode lasts at least half a second.
+    assert!(episodes(&s).iter().all(|e| num(e, "duration_s") >= 0.5));
+}

@@ -85,6 +85,7 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
         cupula: Default::default(),
         dims: CanalDimensions::default(),
         fluid: Default::default(),
+        transport: Default::default(),
         otoconia: Vec::new(),
         integrator: Default::default(),
         dt_s: 1.0 / rate,

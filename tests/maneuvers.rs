@@ -101,7 +101,14 @@ fn angular_velocity_integrates_back_to_every_keyframe() {
 fn angular_acceleration_is_the_derivative_of_angular_velocity() {
     let h = 1e-5;
     let mut worst: f64 = 0.0;
+    // Where the central difference straddles a keyframe, the jerk jumps by at most
+    // twice 60 |phi| / T^3 (the minimum-jerk profile's jerk at both of its ends, of the
+    // moves on either side) and the difference is off by at most the jump times h / 4.
+    let mut jump: f64 = 0.0;
     for m in all_maneuvers() {
+        for st in m.steps().iter().filter(|st| !st.is_hold()) {
+            jump = jump.max(60.0 * st.phi_rad.norm() / st.duration_s().powi(3));
+        }
         let n = 2000;
         for k in 1..n {
             let t = m.duration_s() * k as f64 / n as f64;
@@ -114,9 +121,10 @@ fn angular_acceleration_is_the_derivative_of_angular_velocity() {
         }
     }
     // The analytic alpha is exact; the central difference (h = 1e-5 s) is not where it
-    // straddles a keyframe, at which the jerk jumps by up to ~100 rad/s^3.
-    println!("alpha vs central difference of omega: {worst:.2e} rad/s^2 at worst");
-    assert!(worst < 1e-4, "{worst}");
+    // straddles a keyframe.
+    let bound = 2.0 * jump * h / 4.0 + 1e-6;
+    println!("alpha vs central difference of omega: {worst:.2e} rad/s^2 at worst (bound {bound:.2e}: jerk jump {jump:.0} rad/s^3)");
+    assert!(worst < bound, "{worst} vs {bound}");
 }
 
 #[test]

@@ -61,6 +61,7 @@ fn main() {
             cupula: Default::default(),
             dims: CanalDimensions::default(),
             fluid: Default::default(),
+            transport: Default::default(),
             otoconia: Vec::new(),
             integrator: Default::default(),
             dt_s: 0.005,

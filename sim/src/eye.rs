@@ -292,16 +292,17 @@ const STILL_DPS: f64 = crate::summary::STILL_DPS;
 pub fn nystagmus(out: &SimOutput, eye: &EyeTrace, p: &EyeParams) -> Vec<Nystagmus> {
     let n = eye.t_s.len().min(out.head_speed_dps.len());
     let held = held_still(&eye.t_s[..n], &out.head_speed_dps[..n]);
-    let mut episodes = Vec::new();
+    // Runs above the threshold, with the start of their hold.
+    let mut runs: Vec<((usize, usize), f64)> = Vec::new();
     let mut still_from: Option<f64> = None;
     let mut current: Option<(usize, usize)> = None;
-    let close = |range: (usize, usize), still_from: f64, episodes: &mut Vec<Nystagmus>| {
-        episodes.push(episode(out, eye, range, still_from, p));
+    let close = |range: (usize, usize), still_from: f64, runs: &mut Vec<((usize, usize), f64)>| {
+        runs.push((range, still_from));
     };
     for (i, &still) in held.iter().enumerate() {
         if !still {
             if let (Some(r), Some(s)) = (current.take(), still_from) {
-                close(r, s, &mut episodes);
+                close(r, s, &mut runs);
             }
             still_from = None;
             continue;
@@ -312,17 +313,37 @@ pub fn nystagmus(out: &SimOutput, eye: &EyeTrace, p: &EyeParams) -> Vec<Nystagmu
             (true, None) => current = Some((i, i)),
             (true, Some((a, _))) => current = Some((a, i)),
             (false, Some(r)) => {
-                close(r, from, &mut episodes);
+                close(r, from, &mut runs);
                 current = None;
             }
             (false, None) => {}
         }
     }
     if let (Some(r), Some(s)) = (current, still_from) {
-        close(r, s, &mut episodes);
+        close(r, s, &mut runs);
     }
-    episodes
+    // Within one hold, runs apart by less than MIN_EPISODE_S are one nystagmus that
+    // dipped below the threshold (noise of a recorded motion); a run shorter than
+    // that is not one a clinician would report.
+    let mut merged: Vec<((usize, usize), f64)> = Vec::new();
+    for (r, from) in runs {
+        match merged.last_mut() {
+            Some((last, f)) if *f == from && eye.t_s[r.0] - eye.t_s[last.1] < MIN_EPISODE_S => {
+                last.1 = r.1;
+            }
+            _ => merged.push((r, from)),
+        }
+    }
+    merged
+        .into_iter()
+        .filter(|((a, b), _)| eye.t_s[*b] - eye.t_s[*a] >= MIN_EPISODE_S)
+        .map(|(r, from)| episode(out, eye, r, from, p))
+        .collect()
 }
+
+/// Shortest positional nystagmus reported, and the longest dip below the threshold
+/// within one, s.
+const MIN_EPISODE_S: f64 = 0.5;
 
 /// Shortest stillness that counts as a held position, s: a pause between two moves of
 /// a maneuver is not one.

@@ -137,9 +137,10 @@ impl Default for Fluid {
 /// et al. 2004 give the axial case b = 0), F being the drag it exerts on the fluid,
 /// not the part of its weight the wall or friction carries. In the common crus it is
 /// treated as on the axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Transport {
     /// On the duct's axis.
+    #[default]
     OnAxis,
     /// Across the lumen to the wall, then along it.
     Wall {
@@ -149,12 +150,6 @@ pub enum Transport {
         /// Coulomb friction coefficient on the wall (0: none).
         friction: f64,
     },
-}
-
-impl Default for Transport {
-    fn default() -> Self {
-        Self::OnAxis
-    }
 }
 
 /// Near-wall drag factor for a sphere translating parallel to a plane wall at a gap
