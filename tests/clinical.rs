@@ -433,3 +433,67 @@ fn the_readme_replay_predicts_the_nystagmus_and_clears() {
     // No flicker: every reported episode lasts at least half a second.
     assert!(episodes(&s).iter().all(|e| num(e, "duration_s") >= 0.5));
 }
+
+/// The `[otoconia_model]` options through the binary: at the wall the otoconia's
+/// radial position is tracked (`otoconia.csv` `radial_fraction`, near 1 when resting)
+/// and the Dix-Hallpike nystagmus is weaker than on the axis; with settling utricles the
+/// Epley still clears and the repositioned otoconia have a position in the utricle;
+/// an unknown option is an error that names the choices.
+#[test]
+fn otoconia_model_options_run_through_the_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let dh = scene_text("dix-hallpike-right-posterior", "right")
+        .replace("radius_um = 7.5", "radius_um = 7.5\ncount = 5");
+    let axis = simulate(d, "axis", &dh);
+    let wall = simulate(
+        d,
+        "wall",
+        &format!("{dh}\n[otoconia_model]\ntransport = \"wall\"\nfriction = 0.1\n"),
+    );
+    let peak = |s: &Value| num(&episodes(s)[0], "peak_spv_deg_s");
+    assert!(
+        peak(&wall) < peak(&axis),
+        "{} vs {}",
+        peak(&wall),
+        peak(&axis)
+    );
+    let csv = std::fs::read_to_string(d.join("wall-out/otoconia.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "radial_fraction").unwrap();
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    let frac: f64 = last[col].parse().unwrap();
+    assert!(frac > 0.9 && frac < 1.0, "{frac}");
+    let ep = scene_text("epley-right-posterior", "right");
+    let s = simulate(
+        d,
+        "settle",
+        &format!("{ep}\n[otoconia_model]\nutricle = \"settle\"\n"),
+    );
+    assert_eq!(s["clearance"].as_f64(), Some(1.0));
+    let csv = std::fs::read_to_string(d.join("settle-out/otoconia.csv")).unwrap();
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(last[2], "right-utricle");
+    let xyz: f64 = last[4..7]
+        .iter()
+        .map(|v| v.parse::<f64>().unwrap().powi(2))
+        .sum();
+    assert!(
+        xyz.sqrt() > 0.5,
+        "settled {} mm from the vestibule",
+        xyz.sqrt()
+    );
+    let bad = d.join("bad.toml");
+    std::fs::write(
+        &bad,
+        format!("{ep}\n[otoconia_model]\nutricle = \"keep\"\n"),
+    )
+    .unwrap();
+    let o = run_vestib(d, &["simulate", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("utricle = \"keep\"") && e.contains("settle"),
+        "{e}"
+    );
+}

@@ -86,6 +86,7 @@ fn two_hour_replay_is_finite_and_tilt_does_not_drift() {
         dims: CanalDimensions::default(),
         fluid: Default::default(),
         transport: Default::default(),
+        utricle: Default::default(),
         otoconia: Vec::new(),
         integrator: Default::default(),
         dt_s: 1.0 / rate,

@@ -62,6 +62,7 @@ fn main() {
             dims: CanalDimensions::default(),
             fluid: Default::default(),
             transport: Default::default(),
+            utricle: Default::default(),
             otoconia: Vec::new(),
             integrator: Default::default(),
             dt_s: 0.005,

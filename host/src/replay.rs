@@ -143,6 +143,7 @@ fn default_setup(rec: &Recording, duration_s: f64) -> SimulationSetup {
         dims: CanalDimensions::default(),
         fluid: Default::default(),
         transport: Default::default(),
+        utricle: Default::default(),
         otoconia: Vec::new(),
         integrator: IntegratorKind::default(),
         dt_s: step,

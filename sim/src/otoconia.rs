@@ -152,6 +152,29 @@ pub enum Transport {
     },
 }
 
+/// What becomes of an otoconium that reaches a utricle (a scene's `[otoconia_model]
+/// utricle`).
+///
+/// `Absorb` (the default, and the model of every scene before it): it is repositioned
+/// and stays there. `Settle`: the utricle is a region of its own, the ball about the
+/// vestibule through the horizontal canal's non-ampullary opening (radius 3.2 mm with the
+/// default loop); the otoconium settles in it at its free Stokes speed and slides along
+/// its wall, and it re-enters a duct whose opening it reaches while gravity points into
+/// that duct: the horizontal canal's non-ampullary end (a disc of the duct's radius on
+/// the wall) or the common crus (a disc of the crus's radius at the vestibule), from
+/// which the crus junction takes it into the anterior or posterior canal. A posterior
+/// canal otoconium can so end in the horizontal canal after a roll (canal conversion,
+/// a known complication of repositioning maneuvers). The ampullae are closed by their
+/// cupulae.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Utricle {
+    /// Repositioned for good.
+    #[default]
+    Absorb,
+    /// Settles in the utricle and may re-enter a canal.
+    Settle,
+}
+
 /// Near-wall drag factor for a sphere translating parallel to a plane wall at a gap
 /// `gap_ratio` radii (Goldman, Cox & Brenner 1967, the lubrication limit; above 0.1
 /// radius the far-field series of Faxen, `1 / (1 - 9/16 k + 1/8 k^3 - 45/256 k^4 -
@@ -265,6 +288,14 @@ pub enum EventKind {
         /// The ear whose utricle it entered.
         ear: Ear,
     },
+    /// Left the utricle into a duct ([`Utricle::Settle`]): a canal, or the common crus
+    /// when `canal` is `None`.
+    LeftUtricle {
+        /// The ear whose utricle it left.
+        ear: Ear,
+        /// The canal it entered (`None`: the common crus).
+        canal: Option<CanalId>,
+    },
     /// Moved into a canal it was not in (through the common crus).
     EnteredCanal {
         /// The canal it entered.
@@ -306,6 +337,10 @@ impl Event {
             EventKind::EnteredUtricle { ear } => {
                 format!("entered the {} utricle (repositioned)", ear_name(*ear))
             }
+            EventKind::LeftUtricle { ear, canal } => match canal {
+                Some(c) => format!("left the {} utricle into the {c} canal", ear_name(*ear)),
+                None => format!("left the {} utricle into the common crus", ear_name(*ear)),
+            },
             EventKind::EnteredCanal { canal } => format!("moved into the {canal} canal"),
             EventKind::EnteredCrus { ear } => format!("entered the {} common crus", ear_name(*ear)),
             EventKind::ReachedCupula { canal } => format!("reached the {canal} cupula"),
@@ -324,6 +359,8 @@ pub(crate) struct Surroundings<'a> {
     pub g_eff: Vector,
     /// How otoconia move across the lumen.
     pub transport: Transport,
+    /// What the utricles do with them.
+    pub utricle: Utricle,
     /// Endolymph volume velocity of each canal, m^3/s (ampullofugal positive).
     pub flow_m3_s: &'a dyn Fn(CanalId) -> f64,
 }
@@ -346,6 +383,9 @@ pub(crate) struct Otoconium {
     /// Off-axis position in its duct's cross-section, m: along the duct's inward
     /// direction and along the canal's arc normal (0 on the axis; [`Transport::Wall`]).
     pub radial_m: [f64; 2],
+    /// Position in its utricle, head frame relative to the vestibule, m
+    /// ([`Utricle::Settle`]; the mouth it came through otherwise).
+    pub utricle_m: Vector,
     placed: bool,
     still_for_s: f64,
     resting: bool,
@@ -365,10 +405,88 @@ impl Otoconium {
             attached,
             velocity_m_s: 0.0,
             radial_m: [0.0, 0.0],
+            utricle_m: Vector::zeros(),
             placed: false,
             still_for_s: 0.0,
             resting: false,
         }
+    }
+
+    /// Head-frame position relative to its ear's vestibule, m.
+    pub(crate) fn position(&self, lab: &Labyrinth) -> Vector {
+        match self.location {
+            Location::Utricle { .. } => self.utricle_m,
+            l => l.position(lab),
+        }
+    }
+
+    /// Settles in the utricle for `dt` ([`Utricle::Settle`]) and re-enters a duct whose
+    /// opening it reaches while gravity points into it.
+    fn settle_in_utricle(
+        &mut self,
+        t_s: f64,
+        dt: f64,
+        env: &Surroundings,
+        events: &mut Vec<Event>,
+    ) {
+        let Location::Utricle { ear } = self.location else {
+            return;
+        };
+        let lab = env.lab;
+        let hc = lab.canal(CanalId {
+            ear,
+            kind: CanalKind::Horizontal,
+        });
+        let crus = lab.crus(ear);
+        let radius = hc.position(hc.length_m()).norm();
+        let mobility = 1.0
+            / (6.0
+                * PI
+                * env.fluid.viscosity_pa_s
+                * self.params.radius_m
+                * self.params.drag_factor);
+        let dv = (self.params.density_kg_m3 - env.fluid.density_kg_m3) * self.params.volume_m3();
+        let v = env.g_eff * (dv * mobility);
+        let mut p = self.utricle_m + v * dt;
+        let limit = (radius - self.params.radius_m).max(0.0);
+        if p.norm() > limit {
+            p *= limit / p.norm();
+        }
+        self.velocity_m_s = (p - self.utricle_m).norm() / dt;
+        self.utricle_m = p;
+        let r = self.params.radius_m;
+        let hc_mouth = hc.position(hc.length_m());
+        let into_hc = -hc.tangent(hc.length_m());
+        let into_crus = -crus.tangent();
+        let reach = |mouth: Vector, opening: f64| (p - mouth).norm() <= opening + r;
+        let (canal, location) =
+            if reach(hc_mouth, hc.dims.duct_radius_m) && env.g_eff.dot(&into_hc) > 0.0 {
+                (
+                    Some(hc.id),
+                    Location::Canal {
+                        canal: hc.id,
+                        s_m: hc.length_m() * (1.0 - 1e-6),
+                    },
+                )
+            } else if reach(crus.end_m, crus.radius_m) && env.g_eff.dot(&into_crus) > 0.0 {
+                (
+                    None,
+                    Location::Crus {
+                        ear,
+                        s_m: crus.length_m() * (1.0 - 1e-6),
+                    },
+                )
+            } else {
+                return;
+            };
+        self.location = location;
+        self.radial_m = [0.0, 0.0];
+        self.placed = false;
+        events.push(Event {
+            t_s: t_s + dt,
+            otoconium: self.id,
+            kind: EventKind::LeftUtricle { ear, canal },
+        });
     }
 
     /// Distance from its duct's axis over the lumen radius there (0 on the axis; 0 in
@@ -516,10 +634,18 @@ impl Otoconium {
             fluid,
             g_eff,
             transport,
+            utricle,
             flow_m3_s,
         } = *env;
-        if self.attached || matches!(self.location, Location::Utricle { .. }) {
+        if self.attached {
             self.velocity_m_s = 0.0;
+            return;
+        }
+        if matches!(self.location, Location::Utricle { .. }) {
+            self.velocity_m_s = 0.0;
+            if utricle == Utricle::Settle {
+                self.settle_in_utricle(t_s, dt, env, events);
+            }
             return;
         }
         if let Transport::Wall { gap_ratio, .. } = transport {
@@ -658,6 +784,7 @@ impl Otoconium {
                 } else if s >= c.length_m() {
                     if canal.kind == CanalKind::Horizontal {
                         push(EventKind::EnteredUtricle { ear: canal.ear });
+                        self.utricle_m = c.position(c.length_m());
                         Location::Utricle { ear: canal.ear }
                     } else {
                         self.junction(canal.ear, Some(canal), lab, g_eff, &mut push)
@@ -670,6 +797,7 @@ impl Otoconium {
                 let s = s_m + ds;
                 if s >= lab.crus(ear).length_m() {
                     push(EventKind::EnteredUtricle { ear });
+                    self.utricle_m = lab.crus(ear).end_m;
                     Location::Utricle { ear }
                 } else if s < 0.0 {
                     self.junction(ear, None, lab, g_eff, &mut push)
@@ -815,6 +943,7 @@ mod tests {
             fluid: &fluid,
             g_eff: g,
             transport,
+            utricle: Utricle::Absorb,
             flow_m3_s: &|_| 0.0,
         };
         let mut ev = Vec::new();
@@ -875,6 +1004,7 @@ mod tests {
             fluid: &Fluid::default(),
             g_eff: g,
             transport,
+            utricle: Utricle::Absorb,
             flow_m3_s: &|_| 1e-9,
         };
         for (r, dt) in [(200e-6, 0.01), (7.5e-6, 5.0), (1e-7, 0.5)] {
@@ -904,6 +1034,71 @@ mod tests {
         }
     }
 
+    /// Settling in the utricle: from near the vestibule, gravity toward the horizontal
+    /// canal's opening carries an otoconium there at its free Stokes speed and into the
+    /// canal (canal conversion, with its event); gravity the other way leaves it on the
+    /// utricle's far wall.
+    #[test]
+    fn from_the_utricle_an_otoconium_reenters_the_canal_it_falls_into() {
+        let lab = Labyrinth::new(CanalDimensions::default());
+        let hc = lab.canal(CanalId::parse("right-horizontal").unwrap());
+        let mouth = hc.position(hc.length_m());
+        let fluid = Fluid::default();
+        let params = OtoconiumParams::default();
+        let v = params.settling_velocity(&fluid, 9.81, f64::INFINITY);
+        for (sign, enters) in [(1.0, true), (-1.0, false)] {
+            let g = mouth.normalize() * (9.81 * sign);
+            let env = Surroundings {
+                lab: &lab,
+                fluid: &fluid,
+                g_eff: g,
+                transport: Transport::OnAxis,
+                utricle: Utricle::Settle,
+                flow_m3_s: &|_| 0.0,
+            };
+            let mut o = Otoconium::new(0, params, Location::Utricle { ear: Ear::Right }, false);
+            // A quarter of the way from the vestibule (the crus's mouth) to the canal's.
+            o.utricle_m = mouth * 0.25;
+            let mut ev = Vec::new();
+            let dt = 0.01;
+            for k in 0..6000 {
+                o.advance(k as f64 * dt, dt, &env, &mut ev);
+                if !matches!(o.location, Location::Utricle { .. }) {
+                    break;
+                }
+            }
+            if enters {
+                assert!(
+                    matches!(o.location, Location::Canal { canal, .. } if canal == hc.id),
+                    "{:?} {:?} into {}",
+                    o.location,
+                    o.position(&lab),
+                    g.normalize().dot(&-hc.tangent(hc.length_m()))
+                );
+                let e = ev
+                    .iter()
+                    .find(|e| matches!(e.kind, EventKind::LeftUtricle { .. }))
+                    .unwrap();
+                assert_eq!(
+                    e.kind,
+                    EventKind::LeftUtricle {
+                        ear: Ear::Right,
+                        canal: Some(hc.id)
+                    }
+                );
+                assert_eq!(e.describe(), format!("t = {:.2} s: otoconium 0 left the right utricle into the right-horizontal canal", e.t_s));
+                // It enters once within the opening: the distance less the opening.
+                let want = (0.75 * mouth.norm() - hc.dims.duct_radius_m - params.radius_m) / v;
+                assert!((e.t_s - want).abs() < 0.05 * want, "{} vs {want}", e.t_s);
+            } else {
+                assert!(matches!(o.location, Location::Utricle { .. }));
+                let far = mouth.norm() - params.radius_m;
+                assert!((o.position(&lab) + mouth.normalize() * far).norm() < 1e-9);
+                assert!(ev.is_empty(), "{ev:?}");
+            }
+        }
+    }
+
     #[test]
     fn horizontal_canal_exit_is_repositioning() {
         let lab = Labyrinth::new(CanalDimensions::default());
@@ -926,6 +1121,7 @@ mod tests {
             fluid: &Fluid::default(),
             g_eff: g,
             transport: Transport::OnAxis,
+            utricle: Utricle::Absorb,
             flow_m3_s: &|_| 0.0,
         };
         o.advance(0.0, 0.01, &env, &mut ev);

@@ -19,7 +19,7 @@ use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
 use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::{
-    Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport,
+    Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport, Utricle,
 };
 use std::f64::consts::PI;
 use std::fmt;
@@ -49,6 +49,8 @@ pub struct SimulationSetup {
     pub fluid: Fluid,
     /// How loose otoconia move across the lumen (default on the axis).
     pub transport: Transport,
+    /// What the utricles do with otoconia (default: keep them).
+    pub utricle: Utricle,
     /// The otoconia; their index here is their id in outputs and events.
     pub otoconia: Vec<OtoconiumSpec>,
     /// The time integrator of the cupula systems.
@@ -287,6 +289,7 @@ pub(crate) struct Stepper {
     cupula: CupulaParams,
     fluid: Fluid,
     transport: Transport,
+    utricle: Utricle,
     dt_s: f64,
     has_otoconia: bool,
 }
@@ -335,6 +338,7 @@ impl Stepper {
             cupula: setup.cupula,
             fluid: setup.fluid,
             transport: setup.transport,
+            utricle: setup.utricle,
             dt_s: setup.dt_s,
         })
     }
@@ -376,6 +380,7 @@ impl Stepper {
                 fluid: &self.fluid,
                 g_eff: g_mid,
                 transport: self.transport,
+                utricle: self.utricle,
                 flow_m3_s: &flow,
             };
             for o in self.otoconia.iter_mut() {
@@ -568,7 +573,7 @@ fn record(
     }
     for (trace, o) in out.otoconia.iter_mut().zip(otoconia) {
         trace.location.push(o.location);
-        trace.position_m.push(o.location.position(lab));
+        trace.position_m.push(o.position(lab));
         trace.radial_fraction.push(o.radial_fraction(lab));
     }
 }
@@ -623,6 +628,7 @@ mod tests {
             dims: CanalDimensions::default(),
             fluid: Fluid::default(),
             transport: Transport::OnAxis,
+            utricle: Utricle::Absorb,
             otoconia: Vec::new(),
             integrator: IntegratorKind::default(),
             dt_s: 1e-3,

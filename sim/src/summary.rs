@@ -126,7 +126,25 @@ fn clearance(otoconia: &[OtoconiumSummary]) -> Option<f64> {
 }
 
 /// The verdict of an otoconium from where it ended ([`OtoconiumSummary::verdict`]).
-fn verdict(attached: bool, radius_m: f64, last: Option<&Location>, events: &[&Event]) -> String {
+fn verdict(
+    attached: bool,
+    radius_m: f64,
+    first: Option<&Location>,
+    last: Option<&Location>,
+    events: &[&Event],
+) -> String {
+    let canal_of = |l: Option<&Location>| match l {
+        Some(Location::Canal { canal, .. }) => Some(*canal),
+        _ => None,
+    };
+    if let (Some(from), Some(to)) = (canal_of(first), canal_of(last)) {
+        if from != to && !attached {
+            return format!(
+                "moved from the {from} into the {to} canal (canal conversion; not cleared): {}",
+                last.map(Location::describe).unwrap_or_default()
+            );
+        }
+    }
     let entered_utricle = events
         .iter()
         .rev()
@@ -242,7 +260,13 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
                     .map(Location::describe)
                     .unwrap_or_default(),
                 repositioned: matches!(o.location.last(), Some(Location::Utricle { .. })),
-                verdict: verdict(o.attached, o.params.radius_m, o.location.last(), &events),
+                verdict: verdict(
+                    o.attached,
+                    o.params.radius_m,
+                    o.location.first(),
+                    o.location.last(),
+                    &events,
+                ),
                 events: events.iter().map(|e| e.describe()).collect(),
             }
         })

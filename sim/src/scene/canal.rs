@@ -46,6 +46,7 @@
 //! transport = "wall"         # axis (default) | wall: near-wall drag, friction
 //! gap_ratio = 0.05           # gap at the wall, otoconium radii
 //! friction = 0.0             # Coulomb coefficient on the wall
+//! utricle = "settle"         # absorb (default) | settle: may re-enter a canal
 //!
 //! [eye]                      # optional: afferents, VOR, velocity storage (`eye`)
 //! velocity_storage = true
@@ -62,7 +63,7 @@ use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::IntegratorKind;
 use crate::math::Vector;
 use crate::motion::{HeadMotion, MotionSpec};
-use crate::otoconia::{Fluid, Location, OtoconiumParams, Transport};
+use crate::otoconia::{Fluid, Location, OtoconiumParams, Transport, Utricle};
 use crate::simulation::{OtoconiumSpec, SimulationSetup};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -117,11 +118,22 @@ pub(super) struct RawOtoconium {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawOtoconiaModel {
     transport: Option<String>,
+    utricle: Option<String>,
     gap_ratio: Option<f64>,
     friction: Option<f64>,
 }
 
 impl RawOtoconiaModel {
+    fn utricle(&self) -> Result<Utricle, String> {
+        match self.utricle.as_deref() {
+            None | Some("absorb") => Ok(Utricle::Absorb),
+            Some("settle") => Ok(Utricle::Settle),
+            Some(other) => Err(format!(
+                "[otoconia_model]: utricle = \"{other}\": use absorb (default: repositioned for good) or settle (settles, may re-enter a canal)"
+            )),
+        }
+    }
+
     fn transport(&self) -> Result<Transport, String> {
         let here = "[otoconia_model]";
         match self.transport.as_deref() {
@@ -259,6 +271,8 @@ pub struct Scene {
     pub eye: crate::eye::EyeParams,
     /// How loose otoconia move across the lumen (`[otoconia_model]`, optional).
     pub transport: Transport,
+    /// What the utricles do with otoconia (`[otoconia_model] utricle`).
+    pub utricle: Utricle,
 }
 
 const CANAL_CHOICES: &str = "left-anterior, left-horizontal, left-posterior, right-anterior, \
@@ -310,9 +324,9 @@ impl Scene {
         let motion = scene_motion(raw.motion, path).map_err(err)?;
         let eye = raw.eye.unwrap_or_default();
         eye.validate().map_err(err)?;
-        let transport = match &raw.otoconia_model {
-            Some(m) => m.transport().map_err(err)?,
-            None => Transport::OnAxis,
+        let (transport, utricle) = match &raw.otoconia_model {
+            Some(m) => (m.transport().map_err(err)?, m.utricle().map_err(err)?),
+            None => (Transport::OnAxis, Utricle::Absorb),
         };
         Ok(Scene {
             name: raw.head.name,
@@ -333,6 +347,7 @@ impl Scene {
             motion,
             eye,
             transport,
+            utricle,
         })
     }
 
@@ -388,6 +403,7 @@ impl Scene {
             dims,
             fluid: self.fluid,
             transport: self.transport,
+            utricle: self.utricle,
             otoconia,
             integrator: self.integrator,
             dt_s: self.dt_s,
