@@ -1,7 +1,7 @@
 //! The real `vestib` binary end to end: `motion` on the bundled recordings (every
 //! method), `synth` and `calibrate`, and the errors a user sees on bad input.
 
-use crate::util::{recording, run_vestib};
+use crate::util::{recording, recording_body, run_vestib};
 use std::path::Path;
 
 fn stdout(o: &std::process::Output) -> String {
@@ -403,17 +403,9 @@ fn bundled_recordings_reproduce_and_replay_against_truth() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let strip = |p: &Path| -> Vec<String> {
-        std::fs::read_to_string(p)
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("# command:"))
-            .map(String::from)
-            .collect()
-    };
     let bundled = recording("flexion-extension-noisy.csv");
     assert!(
-        strip(&fresh) == strip(&bundled),
+        recording_body(&fresh) == recording_body(&bundled),
         "recordings/flexion-extension-noisy.csv is stale"
     );
 

@@ -5,7 +5,7 @@
 //! left ear mirrored (`side = "left"`, the left canals): the result must mirror, up to
 //! the measured left-right asymmetry of the canal planes (Della Santina et al. 2005).
 
-use crate::util::{run_vestib, workspace_root};
+use crate::util::{recording_body, run_vestib, workspace_root};
 use serde_json::Value;
 use std::path::Path;
 
@@ -392,16 +392,8 @@ fn the_readme_replay_predicts_the_nystagmus_and_clears() {
         ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let body = |p: &Path| -> Vec<String> {
-        std::fs::read_to_string(p)
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("# command:"))
-            .map(String::from)
-            .collect()
-    };
     assert!(
-        body(&again) == body(&rec),
+        recording_body(&again) == recording_body(&rec),
         "recordings/epley-right-clinical.csv is stale"
     );
     let out = d.join("replay");

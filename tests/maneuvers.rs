@@ -8,8 +8,7 @@
 //! at (which ear points down, where the nose points, the plane of the treated canal),
 //! and a synthetic IMU recording of a maneuver must replay through `vestib motion`.
 
-use crate::util::{angle_deg, recording, rms, run_vestib};
-use std::path::Path;
+use crate::util::{angle_deg, recording, recording_body, rms, run_vestib};
 use vestib_sim::constants::STANDARD_GRAVITY_MPS2;
 use vestib_sim::math::{angle_between, exp_map, quat_wxyz, rot_z_deg, Rotation, Vector};
 use vestib_sim::motion::kinematics;
@@ -448,15 +447,6 @@ fn an_angular_velocity_csv_round_trips_to_the_profile_orientation() {
     assert!(e.contains("missing.csv: cannot read"), "{e}");
 }
 
-fn strip_command(p: &Path) -> Vec<String> {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("# command:"))
-        .map(String::from)
-        .collect()
-}
-
 /// The documented command of `recordings/epley-right.csv`, writing to `out`.
 fn epley_command(out: &str) -> Vec<&str> {
     vec![
@@ -486,7 +476,7 @@ fn synthetic_epley_recording_replays_through_fusion() {
     let o = run_vestib(dir.path(), &epley_command(rec.to_str().unwrap()));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
-        strip_command(&rec) == strip_command(&recording("epley-right.csv")),
+        recording_body(&rec) == recording_body(&recording("epley-right.csv")),
         "recordings/epley-right.csv is stale"
     );
     assert!(
