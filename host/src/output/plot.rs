@@ -646,11 +646,37 @@ pub struct ScatterPanel<'a> {
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub points: &'a [(f64, f64)],
+    /// The x axis' span, `None`: the points' (a sweep's panel spans the parameter's
+    /// range even where an outcome is empty).
+    pub x_range: Option<(f64, f64)>,
+    /// The y axis' span, `None`: the points'.
+    pub y_range: Option<(f64, f64)>,
 }
 
-/// Draws scatter panels side by side into `path` (`.png` or `.svg`).
+/// The span of `values` (finite ones), or `fixed`; widened around a single value so
+/// that the axis has a length at any scale (by 5 % of the value, or 0.5 around 0).
+fn axis_span(values: impl Iterator<Item = f64>, fixed: Option<(f64, f64)>) -> (f64, f64) {
+    let (lo, hi) = fixed.unwrap_or_else(|| {
+        values
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    if hi > lo {
+        return (lo, hi);
+    }
+    let half = if lo == 0.0 { 0.5 } else { 0.05 * lo.abs() };
+    (lo - half, lo + half)
+}
+
+/// Draws scatter panels side by side into `path` (`.png` or `.svg`), 520 px wide each
+/// and at least 800 px in all, so that a one-panel figure has room for its title.
 pub fn plot_scatter(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<(), OutputError> {
-    let size = (520 * panels.len().max(1) as u32, 480);
+    let size = ((520 * panels.len().max(1) as u32).max(800), 480);
     render(path, size, &Scatter { title, panels })
 }
 
@@ -689,22 +715,8 @@ where
                 .iter()
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
         };
-        let (x0, x1) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (x, _)| {
-            (a.min(*x), b.max(*x))
-        });
-        let (y0, y1) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (_, y)| {
-            (a.min(*y), b.max(*y))
-        });
-        let (x0, x1) = if x0.is_finite() {
-            (x0, x1.max(x0 + 1.0))
-        } else {
-            (0.0, 1.0)
-        };
-        let (y0, y1) = if y0.is_finite() {
-            (y0, y1.max(y0 + 1.0))
-        } else {
-            (0.0, 1.0)
-        };
+        let (x0, x1) = axis_span(finite().map(|p| p.0), p.x_range);
+        let (y0, y1) = axis_span(finite().map(|p| p.1), p.y_range);
         let (px, py) = (0.05 * (x1 - x0), 0.05 * (y1 - y0));
         let mut chart = ChartBuilder::on(area)
             .caption(p.title, ("sans-serif", 16))
@@ -785,6 +797,17 @@ mod tests {
         assert!(matches!(c, SeriesLabelPosition::LowerRight));
         let none = legend_corner(std::iter::empty(), 0.0..1.0, 0.0..1.0, (0.3, 0.2));
         assert!(matches!(none, SeriesLabelPosition::UpperRight));
+    }
+
+    #[test]
+    fn a_scatter_axis_has_a_length_at_any_scale() {
+        let v = [8.5e-4, 1e-3, f64::NAN];
+        assert_eq!(axis_span(v.iter().copied(), None), (8.5e-4, 1e-3));
+        assert_eq!(axis_span(v.iter().copied(), Some((0.0, 1.0))), (0.0, 1.0));
+        let (lo, hi) = axis_span([2e-3, 2e-3].into_iter(), None);
+        assert!((lo - 1.9e-3).abs() < 1e-15 && (hi - 2.1e-3).abs() < 1e-15);
+        assert_eq!(axis_span([0.0].into_iter(), None), (-0.5, 0.5));
+        assert_eq!(axis_span(std::iter::empty(), None), (0.0, 1.0));
     }
 
     #[test]

@@ -230,12 +230,16 @@ pub fn write_outputs(
                 x_label: pos,
                 y_label: "velocity (mm/s)",
                 points: &sph_pts,
+                x_range: None,
+                y_range: None,
             },
             ScatterPanel {
                 title: "analytic",
                 x_label: pos,
                 y_label: "velocity (mm/s)",
                 points: &ana_pts,
+                x_range: None,
+                y_range: None,
             },
         ],
     )?;

@@ -360,12 +360,16 @@ fn figure(md: &mut String, dir: &Path, r: &Report, s: &StudySettings) -> Result<
                 x_label: "light PA (min/day)",
                 y_label: "DHI score",
                 points: light,
+                x_range: None,
+                y_range: None,
             },
             ScatterPanel {
                 title: "B: vigorous PA",
                 x_label: "vigorous PA (min/day)",
                 y_label: "DHI score",
                 points: vig,
+                x_range: None,
+                y_range: None,
             },
         ],
     )?;
