@@ -7,7 +7,8 @@
 //!   (calibration + one head-motion estimator from `vestib-firmware`; [`motion::sampled`]
 //!   turns it into the simulator's `SampledMotion`) -> [`replay`] (the canal simulator of
 //!   `vestib-sim` on that motion) -> [`output`] (CSV, JSON, plots, VTK). [`synth`] makes
-//!   recordings from known motion, with ground truth.
+//!   recordings from known motion, with ground truth. [`sweep`] runs a canal scene
+//!   over ranges of its parameters (grid or Latin hypercube, in parallel).
 //! - A physical-activity study: raw files and epoch exports ([`study::devices`]) ->
 //!   counts ([`study::counts`], firmware `activity`) -> epochs, wear and intensity
 //!   minutes ([`study::epochs`]) -> DHI scores ([`study::dhi`]) -> the joined analysis
@@ -31,6 +32,7 @@ pub mod recording;
 pub mod replay;
 pub mod serial;
 pub mod study;
+pub mod sweep;
 pub mod synth;
 pub mod table;
 #[cfg(any(test, feature = "testdata"))]
