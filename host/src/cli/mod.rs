@@ -12,7 +12,7 @@ pub mod values;
 
 pub use recording::{CalibrateArgs, MotionArgs, SynthArgs};
 pub use serial::{EmulateArgs, PortsArgs, StreamArgs};
-pub use sim::{ConvergenceArgs, ReplayArgs, SimulateArgs, ToneArgs};
+pub use sim::{ConvergenceArgs, ReplayArgs, SimulateArgs, SweepArgs, ToneArgs};
 pub use study::{CountsArgs, DhiArgs, EpochsArgs, StatsArgs, StudyArgs, SynthCohortArgs};
 
 use clap::{Parser, Subcommand};
@@ -53,6 +53,34 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Error against run time over a ladder of time steps, for every integrator.
     Convergence(ConvergenceArgs),
+    /// Run a canal scene over ranges of its parameters (grid or seeded Latin
+    /// hypercube, in parallel): one row per run with clearance, peak slow-phase
+    /// velocity, latency, duration and episodes, and a figure of each outcome against
+    /// each parameter.
+    #[command(long_about = "Run a canal scene over ranges of its parameters, for \
+                      sensitivity and uncertainty studies. Each run is the scene with the \
+                      varied keys set in the file's TOML before it is read, run exactly as \
+                      `vestib simulate` runs it. Designs: grid (every combination of each \
+                      parameter's N points, LO to HI inclusive) or lhs (a Latin hypercube of \
+                      --runs rows from --seed: each parameter's range cut into --runs equal \
+                      strata, one value in each). Runs go in parallel on --jobs threads with a \
+                      progress bar on stderr; the results are the same on any number of \
+                      threads.\n\n\
+                      Outputs in --out: sweep.csv (run, one column per parameter, then \
+                      clearance = mass fraction of the loose otoconia repositioned, \
+                      peak_spv_deg_s = the strongest positional nystagmus' peak slow-phase \
+                      velocity (0 without one), latency_s and duration_s of that episode \
+                      (empty without one), episodes), design.json (what reproduces the sweep), \
+                      clearance.png, peak_spv.png, latency.png, duration.png and episodes.png \
+                      (each outcome against each parameter). The summary on stdout gives the \
+                      wall time, each outcome's range and, per parameter, each outcome at the \
+                      low and high end of its range with Spearman's rho.\n\n\
+                      Examples:\n  \
+                      vestib sweep sim/scenes/dix-hallpike-right-posterior.toml --vary radius=5:15:3\n  \
+                      vestib sweep sim/scenes/epley-right-posterior.toml --vary hold=5:30:6 --vary radius=3:15:5\n  \
+                      vestib sweep sim/scenes/dix-hallpike-right-posterior.toml --design lhs --runs 1000 \\\n    \
+                      --vary count=1:10 --vary viscosity=0.00085:0.001 --vary T_l=4:6 --seed 7 --jobs 2")]
+    Sweep(SweepArgs),
     /// ActiGraph activity counts from raw acceleration (GT3X, Axivity CWA, ActiLife RAW
     /// CSV or a raw CSV in g), identical to ActiLife's (the open-sourced algorithm).
     Counts(CountsArgs),

@@ -196,3 +196,121 @@ impl ConvergenceArgs {
         })
     }
 }
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// The canal scene file (see sim/scenes/), run as `vestib simulate` runs it.
+    pub scene: PathBuf,
+    /// A parameter and its range, NAME=LO:HI[:N] (N grid points, default 5); repeat
+    /// for several. NAME is a dotted path into the scene or an alias, e.g. --vary
+    /// radius=5:15:3 --vary endolymph.viscosity_pa_s=0.00085:0.001.
+    #[arg(
+        long = "vary",
+        value_name = "NAME=LO:HI[:N]",
+        required = true,
+        value_parser = parse_from_str::<vestib::sweep::Vary>,
+        long_help = vary_help()
+    )]
+    pub vary: Vec<vestib::sweep::Vary>,
+    /// grid: every combination of each parameter's N points (LO to HI, both
+    /// included); lhs: a Latin hypercube of --runs rows from --seed.
+    #[arg(long, default_value = "grid", value_parser = parse_from_str::<vestib::sweep::DesignName>)]
+    pub design: vestib::sweep::DesignName,
+    /// Latin hypercube rows (--design lhs), e.g. --runs 1000. Default 100.
+    #[arg(long, value_name = "N")]
+    pub runs: Option<usize>,
+    /// Latin hypercube seed (--design lhs): the same seed gives the same design on any
+    /// machine and vestib version. Default 1.
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Output folder for sweep.csv, design.json and the figures. Default: <scene
+    /// stem>-sweep in the current directory.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Threads, e.g. --jobs 2. Default: all cores. The results do not depend on it.
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+}
+
+/// `--vary`'s long help, with the aliases of `vestib::sweep::param::ALIASES`.
+fn vary_help() -> String {
+    let mut s = String::from(
+        "A parameter and its range, NAME=LO:HI[:N]; repeat for several (each run sets \
+         them all). N is the number of grid points (default 5; --design grid only), \
+         evenly spaced from LO to HI inclusive.\n\n\
+         NAME is a dotted path of keys into the scene file, set before the scene is \
+         read, so the scene's own checks apply: endolymph.viscosity_pa_s, \
+         cupula.long_time_constant_s, motion.hold_s, otoconia.radius_um (every \
+         [[otoconia]] entry), otoconia.0.radius_um (the first only). A missing table \
+         such as [endolymph] is created. Integer keys (count) are rounded. Or an alias:\n",
+    );
+    for a in vestib::sweep::param::ALIASES {
+        s += &format!("  {:<19} {} ({})\n", a.name, a.path, a.what);
+    }
+    s += "\nThe column in sweep.csv is NAME with the key's unit (radius -> radius_um).\n\
+          Example: --vary radius=5:15:3 --vary T_l=4:6:3 (9 runs)";
+    s
+}
+
+impl SweepArgs {
+    /// The validated settings of `vestib sweep`.
+    pub fn settings(&self) -> Result<crate::commands::sweep::SweepCmd, String> {
+        use vestib::sweep::design::{DEFAULT_RUNS, DEFAULT_SEED};
+        use vestib::sweep::{DesignKind, DesignName, MAX_RUNS};
+        let design = match self.design {
+            DesignName::Grid => {
+                if self.runs.is_some() || self.seed.is_some() {
+                    return Err("--runs and --seed set a Latin hypercube: add --design lhs \
+                                (a grid's runs are the product of each --vary's :N points)"
+                        .into());
+                }
+                DesignKind::Grid
+            }
+            DesignName::Lhs => {
+                if let Some(v) = self.vary.iter().find(|v| v.points.is_some()) {
+                    return Err(format!(
+                        "--vary {v}: :N is the number of grid points; with --design lhs each \
+                         parameter gets one value per run (--runs), so drop :N"
+                    ));
+                }
+                let runs = self.runs.unwrap_or(DEFAULT_RUNS);
+                if runs == 0 || runs > MAX_RUNS {
+                    return Err(format!(
+                        "--runs {runs}: give 1 to {MAX_RUNS} runs (split larger designs over \
+                         several seeds)"
+                    ));
+                }
+                DesignKind::Lhs {
+                    runs,
+                    seed: self.seed.unwrap_or(DEFAULT_SEED),
+                }
+            }
+        };
+        if let Some(j) = self.jobs {
+            if !(1..=1024).contains(&j) {
+                return Err(format!(
+                    "--jobs {j}: give 1 to 1024 threads (or leave it out for all cores)"
+                ));
+            }
+        }
+        let mut command = format!("vestib sweep {}", self.scene.display());
+        for v in &self.vary {
+            command += &format!(" --vary {v}");
+        }
+        command += &format!(" --design {}", design.name());
+        if let DesignKind::Lhs { runs, seed } = design {
+            command += &format!(" --runs {runs} --seed {seed}");
+        }
+        Ok(crate::commands::sweep::SweepCmd {
+            scene: self.scene.clone(),
+            varies: self.vary.clone(),
+            design,
+            out: self
+                .out
+                .clone()
+                .unwrap_or_else(|| crate::commands::replay::folder_for(&self.scene, "-sweep")),
+            jobs: self.jobs,
+            command,
+        })
+    }
+}

@@ -15,6 +15,7 @@ pub mod simulate;
 pub mod stats;
 pub mod stream;
 pub mod study;
+pub mod sweep;
 pub mod synth;
 pub mod tone;
 

@@ -16,6 +16,7 @@ pub mod sim;
 pub mod sph;
 pub mod stats;
 pub mod study;
+pub mod sweep;
 pub mod text_table;
 pub mod tone;
 pub mod vtk;
