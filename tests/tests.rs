@@ -6,6 +6,7 @@ mod util;
 mod canal_scenes;
 mod cli_motion;
 mod cli_sim;
+mod cli_sweep;
 mod counts_vs_actilife;
 mod counts_vs_agcounts;
 mod epochs_pipeline;
