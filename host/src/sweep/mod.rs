@@ -190,21 +190,26 @@ impl Plan {
 
     /// The scene of run `run` (its values set in the document, parsed).
     pub fn scene(&self, run: usize) -> Result<Scene, SweepError> {
+        let err = |message: String| SweepError::Run {
+            run,
+            values: self.describe_values(run),
+            message,
+        };
+        let values = self.values.get(run).ok_or_else(|| {
+            err(format!(
+                "the sweep has {} runs, numbered from 0",
+                self.runs()
+            ))
+        })?;
         let refs: Vec<&Param> = self.params.iter().collect();
-        scene_with(&self.doc, &self.scene_path, &refs, &self.values[run]).map_err(|message| {
-            SweepError::Run {
-                run,
-                values: self.describe_values(run),
-                message,
-            }
-        })
+        scene_with(&self.doc, &self.scene_path, &refs, values).map_err(err)
     }
 
-    /// `radius_um = 5, T_l_s = 4.5`: run `run`'s values.
+    /// `radius_um = 5, T_l_s = 4.5`: run `run`'s values (empty past the last run).
     pub fn describe_values(&self, run: usize) -> String {
         self.params
             .iter()
-            .zip(&self.values[run])
+            .zip(self.values.get(run).map_or(&[][..], Vec::as_slice))
             .map(|(p, v)| format!("{} = {v}", p.column))
             .collect::<Vec<_>>()
             .join(", ")
@@ -401,6 +406,8 @@ mod tests {
         assert!((s.otoconia[0].params.radius_m - 5e-6).abs() < 1e-18);
         assert_eq!(s.cupula.long_time_constant_s, 6.0);
         assert_eq!(p.describe_values(3), "radius_um = 5, count = 4, T_l_s = 6");
+        let e = p.scene(12).unwrap_err().to_string();
+        assert_eq!(e, "run 12 (): the sweep has 12 runs, numbered from 0");
     }
 
     #[test]
