@@ -50,7 +50,7 @@ pub const ALIASES: &[Alias] = &[
     Alias {
         name: "count",
         path: "otoconia.count",
-        what: "otoconia per [[otoconia]] entry (rounded to an integer)",
+        what: "otoconia per [[otoconia]] entry, rounded to an integer",
     },
     Alias {
         name: "start",
@@ -65,7 +65,7 @@ pub const ALIASES: &[Alias] = &[
     Alias {
         name: "transition",
         path: "motion.transition_s",
-        what: "the maneuver's moves between positions, s (its speed)",
+        what: "the maneuver's moves between positions, s: its speed",
     },
     Alias {
         name: "duct_radius",
