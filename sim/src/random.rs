@@ -35,10 +35,27 @@ impl SplitMix64 {
         lo + (hi - lo) * self.next_f64()
     }
 
-    /// Uniform in [0, n) for n >= 1 (multiply-shift; the bias is below 2^-32 for the
-    /// sizes used here).
-    pub fn below(&mut self, n: usize) -> usize {
-        (((self.next_u64() >> 32) * n as u64) >> 32) as usize
+    /// Uniform in [0, bound) for bound >= 1, without modulo bias: words at or above the
+    /// largest multiple of `bound` below 2^64 are drawn again.
+    pub fn below(&mut self, bound: u64) -> u64 {
+        let bound = bound.max(1);
+        // 2^64 mod bound: that many words at the top would favour the low residues.
+        let excess = (u64::MAX % bound + 1) % bound;
+        loop {
+            let x = self.next_u64();
+            if x <= u64::MAX - excess {
+                return x % bound;
+            }
+        }
+    }
+
+    /// Fisher-Yates (Durstenfeld) in place: for i from the end, swap with a uniform
+    /// j <= i.
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.below(i as u64 + 1) as usize;
+            v.swap(i, j);
+        }
     }
 }
 
@@ -76,11 +93,31 @@ mod tests {
         assert!(x.iter().all(|v| (0.0..1.0).contains(v)));
         let mut counts = [0usize; 7];
         for _ in 0..70_000 {
-            counts[r.below(7)] += 1;
+            counts[r.below(7) as usize] += 1;
         }
         assert!(
             counts.iter().all(|&c| (9_500..10_500).contains(&c)),
             "{counts:?}"
         );
+        // A bound just above 2^63 rejects almost half the words but stays below it.
+        let b = (1u64 << 63) + 1;
+        assert!((0..1000).all(|_| r.below(b) < b));
+        assert!((0..100).all(|_| r.below(1) == 0));
+    }
+
+    #[test]
+    fn shuffles_are_uniform() {
+        // Each of the 6 orders of 3 items in ~1/6 of 60 000 shuffles (one sigma 0.9 %).
+        let mut r = SplitMix64::new(5);
+        let mut counts = std::collections::HashMap::new();
+        for _ in 0..60_000 {
+            let mut v = [0, 1, 2];
+            r.shuffle(&mut v);
+            *counts.entry(v).or_insert(0usize) += 1;
+        }
+        assert_eq!(counts.len(), 6);
+        for (order, n) in counts {
+            assert!((n as f64 / 10_000.0 - 1.0).abs() < 0.05, "{order:?}: {n}");
+        }
     }
 }

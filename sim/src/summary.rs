@@ -347,3 +347,37 @@ fn positional(
     }
     best
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn otoconium(id: usize, mass_ng: f64, attached: bool, repositioned: bool) -> OtoconiumSummary {
+        OtoconiumSummary {
+            id,
+            radius_um: 1.0,
+            members: 1,
+            mass_ng,
+            attached,
+            start: String::new(),
+            final_location: String::new(),
+            repositioned,
+            verdict: String::new(),
+            events: Vec::new(),
+        }
+    }
+
+    /// Clearance weighs by mass and leaves attached otoconia out: 1 of 1 + 8 ng
+    /// repositioned is 1/9; none loose is no clearance.
+    #[test]
+    fn clearance_is_the_mass_fraction_of_the_loose_otoconia() {
+        let c = clearance(&[
+            otoconium(0, 1.0, false, true),
+            otoconium(1, 8.0, false, false),
+            otoconium(2, 27.0, true, true),
+        ]);
+        assert!((c.unwrap() - 1.0 / 9.0).abs() < 1e-15);
+        assert_eq!(clearance(&[otoconium(0, 1.0, true, false)]), None);
+        assert_eq!(clearance(&[]), None);
+    }
+}
