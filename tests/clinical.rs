@@ -453,9 +453,12 @@ fn otoconia_model_options_run_through_the_binary() {
     let csv = std::fs::read_to_string(d.join("wall-out/otoconia.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = header.iter().position(|h| *h == "radial_fraction").unwrap();
-    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
-    let frac: f64 = last[col].parse().unwrap();
-    assert!(frac > 0.9 && frac < 1.0, "{frac}");
+    // Resting on the wall from the first output (t = 0) to the last.
+    for row in [csv.lines().nth(1).unwrap(), csv.lines().last().unwrap()] {
+        let cells: Vec<&str> = row.split(',').collect();
+        let frac: f64 = cells[col].parse().unwrap();
+        assert!(frac > 0.9 && frac < 1.0, "{row}");
+    }
     let ep = scene_text("epley-right-posterior", "right");
     let s = simulate(
         d,

@@ -519,24 +519,36 @@ impl Otoconium {
         [g_eff.dot(&c.inward(s_m)), g_eff.dot(&c.arc_normal)]
     }
 
-    /// Moves it across the lumen for `dt` (wall transport), keeping it inside; the
-    /// first call places it where it rests, on the wall below the axis.
+    /// Puts it where a resting otoconium is under effective gravity `g_eff`: on the
+    /// wall below its duct's axis (wall transport; before the first step, and on
+    /// entering a duct from the utricle).
+    pub(crate) fn place_at_wall(&mut self, lab: &Labyrinth, g_eff: Vector, gap_ratio: f64) {
+        self.placed = true;
+        let Location::Canal { canal, s_m } = self.location else {
+            return;
+        };
+        let g = Self::g_across(lab, canal, s_m, g_eff);
+        let limit = self.radial_limit(lab, canal, s_m, gap_ratio);
+        let gn = g[0].hypot(g[1]);
+        if gn > 0.0 {
+            self.radial_m = [g[0] / gn * limit, g[1] / gn * limit];
+        }
+    }
+
+    /// Moves it across the lumen for `dt` (wall transport), keeping it inside; one not
+    /// yet placed is put on the wall first ([`Self::place_at_wall`]).
     fn move_across(&mut self, dt: f64, env: &Surroundings, gap_ratio: f64) {
         let Location::Canal { canal, s_m } = self.location else {
             self.radial_m = [0.0, 0.0];
             return;
         };
         let lab = env.lab;
-        let g = Self::g_across(lab, canal, s_m, env.g_eff);
-        let limit = self.radial_limit(lab, canal, s_m, gap_ratio);
-        let gn = g[0].hypot(g[1]);
         if !self.placed {
-            self.placed = true;
-            if gn > 0.0 {
-                self.radial_m = [g[0] / gn * limit, g[1] / gn * limit];
-            }
+            self.place_at_wall(lab, env.g_eff, gap_ratio);
             return;
         }
+        let g = Self::g_across(lab, canal, s_m, env.g_eff);
+        let limit = self.radial_limit(lab, canal, s_m, gap_ratio);
         let a = lab.canal(canal).dims.radius_at(s_m);
         let mobility = 1.0
             / (6.0

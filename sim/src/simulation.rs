@@ -487,6 +487,12 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
     let velocity_per_volume = stepper.velocity_per_volume();
     out.equivalent_dps_per_m3 = velocity_per_volume.to_degrees();
     let mut head = motion.state(0.0);
+    if let Transport::Wall { gap_ratio, .. } = setup.transport {
+        // Loose otoconia start at rest: on the wall, before the first output.
+        for o in stepper.otoconia.iter_mut().filter(|o| !o.attached) {
+            o.place_at_wall(&stepper.lab, -head.specific_force_mps2, gap_ratio);
+        }
+    }
     record(
         &mut out,
         &stepper.canals,

@@ -40,7 +40,7 @@
 //! diameter_um = [3, 30]      # default: the published 3-30 um
 //! size = "log-uniform"       # or "uniform"
 //! spread_mm = 0.5            # starts uniform within +-0.5 mm of `at`
-//! seed = 1
+//! seed = 1                 # default 1
 //!
 //! [otoconia_model]           # optional: how otoconia cross the lumen (`Transport`)
 //! transport = "wall"         # axis (default) | wall: near-wall drag, friction
