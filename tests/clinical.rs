@@ -143,6 +143,98 @@ fn horizontal_cupulolithiasis_gives_persistent_apogeotropic_nystagmus() {
     }
 }
 
+/// The head yaw from supine (toward the right ear, deg) at which the right horizontal
+/// canal's axis at arc length `s_m` is level: where the weight of otoconia attached
+/// there has no component along the duct (the null of heavy-cupula nystagmus). Supine
+/// with the head turned by phi puts gravity at (-cos phi, -sin phi, 0) in the head.
+fn supine_null_yaw_deg(s_m: f64) -> f64 {
+    use vestib_sim::geometry::{CanalDimensions, CanalId, Labyrinth};
+    let lab = Labyrinth::new(CanalDimensions::default());
+    let t = lab.canal(CanalId::parse("right-horizontal").unwrap()).tangent(s_m);
+    // -cos(phi) t_x - sin(phi) t_y = 0, phi in (-90, 90] (nulls come 180 deg apart).
+    let phi = (-t[0]).atan2(t[1]).to_degrees();
+    if phi > 90.0 {
+        phi - 180.0
+    } else if phi <= -90.0 {
+        phi + 180.0
+    } else {
+        phi
+    }
+}
+
+/// Right horizontal cupulolithiasis held still in supine, the head turned `yaw_deg`
+/// toward the right ear, `face` = the attachment; its summary.
+fn supine_turned_heavy_cupula(dir: &Path, yaw_deg: f64, face: &str) -> Value {
+    // Head -> earth: supine (pitch -90 deg about the head's y) then the head's own
+    // yaw of -phi about its z (right ear down).
+    let (h1, h2) = ((-45f64).to_radians(), (-yaw_deg / 2.0).to_radians());
+    let q = [h1.cos() * h2.cos(), h1.sin() * h2.sin(), h2.cos() * h1.sin(), h1.cos() * h2.sin()];
+    let text = format!(
+        r#"[scene]
+name = "heavy-cupula-{face}"
+dt_s = 0.005
+output_every_s = 0.05
+duration_s = 40
+
+[labyrinth]
+canals = ["right"]
+
+[[otoconia]]
+canal = "right-horizontal"
+radius_um = 15
+count = 400
+attached = true
+attachment = "{face}"
+
+[motion]
+kind = "keyframes"
+keys = [ {{ t_s = 0, quat = [{}, {}, {}, {}] }} ]
+"#,
+        q[0], q[1], q[2], q[3]
+    );
+    simulate(dir, &format!("heavy-cupula-{face}"), &text)
+}
+
+/// Heavy cupula: the null position, where the nystagmus stops and reverses, lies in
+/// yaw from supine toward the affected ear (Hiruma et al. 2011, Auris Nasus Larynx
+/// 38:46: 26.5 +- 11.6 deg; Ichijo 2016: 31.6 +- 22.4 deg). The model's lies on that
+/// side but only 2.7 deg from supine: its horizontal ampulla's axis runs almost exactly
+/// lateral (the canal placement in `geometry`), where the clinical null says about 25
+/// deg off (BENCHMARKS.md). The face of the cupula the otoconia sit on moves the null
+/// by about d / R each way, so held at the mid-plane's null the two faces beat in
+/// opposite directions.
+#[test]
+fn the_heavy_cupulas_null_lies_toward_the_affected_ear_and_the_face_moves_it() {
+    let null = supine_null_yaw_deg(0.0);
+    assert!(
+        null > 0.0 && null <= 26.5 + 11.6,
+        "model null {null:.1} deg from supine toward the right ear"
+    );
+    let d = 50e-6 + 15e-6;
+    let shift = supine_null_yaw_deg(d) - null;
+    eprintln!("heavy-cupula null: mid-plane {null:.2} deg, canal face {shift:+.2} deg");
+    assert!(shift.abs() > 0.5 && shift.abs() < 2.0, "{shift}");
+    let dir = tempfile::tempdir().unwrap();
+    let beat = |face: &str| {
+        let s = supine_turned_heavy_cupula(dir.path(), null, face);
+        let e = episodes(&s)
+            .iter()
+            .max_by(|a, b| num(a, "peak_spv_deg_s").total_cmp(&num(b, "peak_spv_deg_s")))
+            .unwrap_or_else(|| panic!("{face}: no nystagmus at the mid-plane's null"))
+            .clone();
+        assert_eq!(
+            s["otoconia"][0]["attachment"],
+            format!("{face} side"),
+            "{face}"
+        );
+        // Persistent: from the first seconds to the end of the 40 s.
+        assert!(num(&e, "end_s") > 39.0 && num(&e, "duration_s") > 30.0, "{face}: {e}");
+        e["fast_phase"]["horizontal"].as_str().unwrap().to_string()
+    };
+    let (canal, utricular) = (beat("canal"), beat("utricular"));
+    assert_ne!(canal, utricular);
+}
+
 /// Anterior canalithiasis, head hanging: downbeating, torsional toward the affected
 /// ear, after a latency.
 #[test]
@@ -491,4 +583,20 @@ fn otoconia_model_options_run_through_the_binary() {
         e.contains("utricle = \"keep\"") && e.contains("settle"),
         "{e}"
     );
+    // A face for a loose otoconium, an unknown face, an offset past the ampulla.
+    let cupulo = scene_text("supine-roll-right-horizontal-cupulolithiasis", "right");
+    for (from, to, says) in [
+        ("attached = true", "attached = false", "add attached = true"),
+        ("attachment = \"canal\"", "attachment = \"crista\"", "use canal, utricular or midplane"),
+        (
+            "attachment = \"canal\"",
+            "attachment = \"canal\"\nattachment_offset_um = 900",
+            "use 0 to the ampulla's radius, 600 um",
+        ),
+    ] {
+        std::fs::write(&bad, cupulo.replace(from, to)).unwrap();
+        let o = run_vestib(d, &["simulate", bad.to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(says), "{to}: {e}");
+    }
 }

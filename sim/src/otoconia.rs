@@ -21,7 +21,8 @@
 //! `(a_ampulla / a)^2 ~ 14` times harder in the narrow duct than in the ampulla. An
 //! otoconium attached to the cupula (cupulolithiasis) does not move and presses the
 //! cupula with its submerged weight over the cupula's area, making it sensitive to
-//! gravity.
+//! gravity. Its weight acts along the duct's axis where it sits, on one face of the
+//! cupula ([`CupulaFace`]).
 //!
 //! Topology: a canal's s = 0 end is the cupula (a wall: the particle rests against it);
 //! the horizontal canal's s = L end opens into the utricle; the anterior and posterior
@@ -32,6 +33,66 @@
 use crate::geometry::{CanalId, CanalKind, Ear, Labyrinth};
 use crate::math::Vector;
 use std::f64::consts::PI;
+
+/// Half the thickness of the cupula along the duct, m: where its faces lie from its
+/// mid-plane (s = 0). A modelling value, not a measurement: the human cupula spans the
+/// ampulla as a thick membrane (Selva, Oman & Stone 2009, J Vestib Res 19:95, whose
+/// finite-element cupulae are some tens of um thick at the centre; no published value
+/// of its thickness along the duct was found), so 50 um; a scene sets its own with
+/// `attachment_offset_um`.
+pub const CUPULA_HALF_THICKNESS_M: f64 = 50e-6;
+
+/// Which face of the cupula an attached otoconium sits on (cupulolithiasis): the canal
+/// side (toward the duct, s > 0) or the utricular side (toward the utricle, s < 0).
+///
+/// Its submerged weight pushes the cupula along the duct's axis at its own place,
+/// `s = +d` on the canal face, `-d` on the utricular face (d: the cupula's
+/// half-thickness plus the otoconium's radius, or a scene's `attachment_offset_um`).
+/// The axis turns by `2 d / R` (R: the canal's radius) from one face to the other, so the
+/// head position in which the weight has no component along the axis, the **null
+/// position** of heavy-cupula nystagmus, differs between the faces, and in a position
+/// between the two nulls the two faces give nystagmus of opposite direction. Clinically
+/// the null ("neutral point") of heavy-cupula nystagmus lies 26.5 +- 11.6 deg of yaw
+/// from supine toward the affected side (Hiruma et al. 2011, Auris Nasus Larynx 38:46;
+/// 31.6 +- 22.4 deg in Ichijo 2016, Eur Arch Otorhinolaryngol 273:311); the faces move
+/// the model's null by `d / R` each way (about 1 deg), well inside that spread.
+/// `Midplane` puts the weight at s = 0 (the model before faces; the default).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum CupulaFace {
+    /// On the cupula's mid-plane (s = 0).
+    #[default]
+    Midplane,
+    /// On the canal side, its centre `offset_m` into the duct.
+    Canal {
+        /// Distance of the otoconium's centre from the mid-plane, m.
+        offset_m: f64,
+    },
+    /// On the utricular side, its centre `offset_m` toward the utricle.
+    Utricular {
+        /// Distance of the otoconium's centre from the mid-plane, m.
+        offset_m: f64,
+    },
+}
+
+impl CupulaFace {
+    /// Signed arc length where the weight acts, m (+ canal side).
+    pub fn s_m(self) -> f64 {
+        match self {
+            CupulaFace::Midplane => 0.0,
+            CupulaFace::Canal { offset_m } => offset_m,
+            CupulaFace::Utricular { offset_m } => -offset_m,
+        }
+    }
+
+    /// The face in words (`canal side`), or `None` on the mid-plane.
+    pub fn name(self) -> Option<&'static str> {
+        match self {
+            CupulaFace::Midplane => None,
+            CupulaFace::Canal { .. } => Some("canal side"),
+            CupulaFace::Utricular { .. } => Some("utricular side"),
+        }
+    }
+}
 
 /// What an otoconium (or a clump of them moving together) is. `Copy`; defaults: one
 /// 7.5 um radius calcite otoconium (REFERENCE section 4: 3-30 um diameter; 7.5 um is
@@ -378,6 +439,8 @@ pub(crate) struct Otoconium {
     pub location: Location,
     /// Attached to its canal's cupula (cupulolithiasis): does not move.
     pub attached: bool,
+    /// The face of the cupula it is attached to (ignored for a loose one).
+    pub face: CupulaFace,
     /// Velocity along its duct at the last step, m/s.
     pub velocity_m_s: f64,
     /// Off-axis position in its duct's cross-section, m: along the duct's inward
@@ -403,6 +466,7 @@ impl Otoconium {
             params,
             location,
             attached,
+            face: CupulaFace::Midplane,
             velocity_m_s: 0.0,
             radial_m: [0.0, 0.0],
             utricle_m: Vector::zeros(),
@@ -623,7 +687,9 @@ impl Otoconium {
         };
         let c = lab.canal(canal);
         let p = if self.attached {
-            let f = self.params.force_n(fluid, g_eff.dot(&c.tangent(s_m)));
+            let f = self
+                .params
+                .force_n(fluid, g_eff.dot(&c.tangent(s_m + self.face.s_m())));
             f / (PI * c.dims.ampulla_radius_m.powi(2))
         } else {
             let (f, frac, _) = self.force_on_fluid(lab, fluid, g_eff, transport, canal, s_m);
@@ -932,6 +998,57 @@ mod tests {
     /// Stokes speed over the near-wall factor, pressing `(1 - b^2/a^2)` of the axial
     /// pressure on the cupula; friction that carries all its weight along the duct
     /// stops it.
+    /// An attached otoconium's weight acts along the axis at its face: in the canal's
+    /// plane the null gravity directions of the two faces are `2 d / R` apart, and at the
+    /// mid-plane's null the faces press the cupula equally hard in opposite senses, by
+    /// `sin(d / R)` of the weight in the plane.
+    #[test]
+    fn the_cupulas_faces_move_the_null_by_d_over_r() {
+        let lab = Labyrinth::new(CanalDimensions::default());
+        let hc = CanalId::parse("right-horizontal").unwrap();
+        let c = lab.canal(hc);
+        let fluid = Fluid::default();
+        let params = OtoconiumParams::default();
+        let d = CUPULA_HALF_THICKNESS_M + params.radius_m;
+        let r = c.dims.major_radius_m;
+        let (lab, fluid) = (&lab, &fluid);
+        let at = |face| {
+            let mut o = Otoconium::new(0, params, Location::Canal { canal: hc, s_m: 0.0 }, true);
+            o.face = face;
+            move |g: Vector| o.cupula_pressure(lab, fluid, g, Transport::OnAxis).unwrap().1
+        };
+        let mid = at(CupulaFace::Midplane);
+        let canal = at(CupulaFace::Canal { offset_m: d });
+        let utricular = at(CupulaFace::Utricular { offset_m: d });
+        // Gravity in the canal's plane at angle phi from the mid-plane's tangent.
+        let t0 = c.tangent(0.0);
+        let n = hc.arc_normal().cross(&t0);
+        let g = |phi: f64| (t0 * phi.cos() + n * phi.sin()) * 9.81;
+        let null = |p: &dyn Fn(Vector) -> f64| {
+            // Bisection for p(g(phi)) = 0 with phi near 90 deg.
+            let (mut lo, mut hi) = (0.3 * PI, 0.7 * PI);
+            assert!(p(g(lo)) * p(g(hi)) < 0.0);
+            for _ in 0..80 {
+                let m = 0.5 * (lo + hi);
+                if p(g(lo)) * p(g(m)) <= 0.0 {
+                    hi = m;
+                } else {
+                    lo = m;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let (n_mid, n_canal, n_utr) = (null(&mid), null(&canal), null(&utricular));
+        assert!((n_mid - 0.5 * PI).abs() < 1e-9, "{n_mid}");
+        assert!(((n_canal - n_utr).abs() - 2.0 * d / r).abs() < 1e-9);
+        assert!(((n_canal - n_mid).abs() - d / r).abs() < 1e-9);
+        let full = mid(t0 * 9.81);
+        let (pc, pu) = (canal(g(n_mid)), utricular(g(n_mid)));
+        assert!(pc * pu < 0.0, "{pc} {pu}");
+        assert!((pc.abs() - full.abs() * (d / r).sin()).abs() < 1e-9 * full.abs());
+        assert!((pc + pu).abs() < 1e-9 * full.abs());
+    }
+
     #[test]
     fn at_the_wall_it_slides_slower_and_presses_less() {
         let lab = Labyrinth::new(CanalDimensions::default());

@@ -19,7 +19,7 @@ use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
 use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::{
-    Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport, Utricle,
+    CupulaFace, Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport, Utricle,
 };
 use std::f64::consts::PI;
 use std::fmt;
@@ -33,6 +33,8 @@ pub struct OtoconiumSpec {
     pub start: Location,
     /// Attached to the cupula of its canal (cupulolithiasis).
     pub attached: bool,
+    /// The face of the cupula it is attached to (attached ones).
+    pub face: CupulaFace,
 }
 
 /// Everything a run needs besides the head motion: only what is declared is built.
@@ -92,6 +94,8 @@ pub struct OtoconiumTrace {
     pub params: OtoconiumParams,
     /// Attached to the cupula (cupulolithiasis): it does not move.
     pub attached: bool,
+    /// The face of the cupula it is attached to (attached ones).
+    pub face: CupulaFace,
     /// Where it is at each output time ([`SimOutput::t_s`]).
     pub location: Vec<Location>,
     /// Head-frame position relative to its ear's vestibule, m.
@@ -327,7 +331,11 @@ impl Stepper {
             .otoconia
             .iter()
             .enumerate()
-            .map(|(i, o)| Otoconium::new(i, o.params, o.start, o.attached))
+            .map(|(i, o)| {
+                let mut oto = Otoconium::new(i, o.params, o.start, o.attached);
+                oto.face = o.face;
+                oto
+            })
             .collect();
         Ok(Self {
             lab: Labyrinth::new(setup.dims),
@@ -468,6 +476,7 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
                 id: o.id,
                 params: o.params,
                 attached: o.attached,
+                face: o.face,
                 location: Vec::new(),
                 position_m: Vec::new(),
                 radial_fraction: Vec::new(),
@@ -651,6 +660,7 @@ mod tests {
             },
             start,
             attached,
+            face: CupulaFace::Midplane,
         }
     }
 

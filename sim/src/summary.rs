@@ -64,6 +64,9 @@ pub struct OtoconiumSummary {
     pub mass_ng: f64,
     /// Attached to the cupula (cupulolithiasis) rather than loose.
     pub attached: bool,
+    /// For an attached one, the face of the cupula it sits on (`canal side`,
+    /// `utricular side`; `None` on the mid-plane or loose).
+    pub attachment: Option<&'static str>,
     /// Where it was at t = 0, in words (`right-posterior canal, 0.50 mm from the cupula`).
     pub start: String,
     /// Where it was at the end, in words.
@@ -249,6 +252,7 @@ pub fn summarize(out: &SimOutput, threshold_pl: f64) -> Summary {
                 members: o.params.members,
                 mass_ng: o.params.mass_kg() * 1e12,
                 attached: o.attached,
+                attachment: if o.attached { o.face.name() } else { None },
                 start: o
                     .location
                     .first()
@@ -359,6 +363,7 @@ mod tests {
             members: 1,
             mass_ng,
             attached,
+            attachment: None,
             start: String::new(),
             final_location: String::new(),
             repositioned,

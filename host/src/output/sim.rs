@@ -614,13 +614,13 @@ pub fn describe(summary: &Summary) -> String {
         } else {
             format!("{:.1} um", o.radius_um)
         };
+        let attached = match (o.attached, o.attachment) {
+            (false, _) => String::new(),
+            (true, None) => ", attached to the cupula".to_string(),
+            (true, Some(face)) => format!(", attached to the cupula's {face}"),
+        };
         s += &format!(
-            "  ({what}{}): {} -> {}{}\n",
-            if o.attached {
-                ", attached to the cupula"
-            } else {
-                ""
-            },
+            "  ({what}{attached}): {} -> {}{}\n",
             o.start,
             o.final_location,
             if o.repositioned {

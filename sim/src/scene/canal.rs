@@ -29,6 +29,9 @@
 //! at = "lowest"              # lowest | cupula | middle | end, or s_mm = 2.0
 //! count = 1                  # identical otoconia at the same place
 //! attached = false           # true: stuck to the cupula (cupulolithiasis)
+//! attachment = "canal"       # attached: canal | utricular | midplane (default) face
+//! attachment_offset_um = 57.5  # its centre from the cupula's mid-plane (default:
+//!                            # 50 um half-thickness + its radius; `CupulaFace`)
 //!
 //! [[otoconia]]               # a clump: otoconia moving together as one body
 //! canal = "right-posterior"
@@ -63,7 +66,9 @@ use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::IntegratorKind;
 use crate::math::Vector;
 use crate::motion::{HeadMotion, MotionSpec};
-use crate::otoconia::{Fluid, Location, OtoconiumParams, Transport, Utricle};
+use crate::otoconia::{
+    CupulaFace, Fluid, Location, OtoconiumParams, Transport, Utricle, CUPULA_HALF_THICKNESS_M,
+};
 use crate::simulation::{OtoconiumSpec, SimulationSetup};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -104,6 +109,8 @@ pub(super) struct RawOtoconium {
     count: Option<usize>,
     #[serde(default)]
     attached: bool,
+    attachment: Option<String>,
+    attachment_offset_um: Option<f64>,
     clump_radii_um: Option<Vec<f64>>,
     population: Option<usize>,
     diameter_um: Option<[f64; 2]>,
@@ -231,6 +238,8 @@ pub struct OtoconiumDecl {
     pub at: StartAt,
     /// Stuck to the cupula (cupulolithiasis).
     pub attached: bool,
+    /// The face of the cupula it is stuck to (attached ones).
+    pub face: CupulaFace,
     /// Added to the start's arc length once it is resolved (a population's spread), m;
     /// the result is kept inside the canal.
     pub offset_m: f64,
@@ -394,6 +403,7 @@ impl Scene {
                         s_m,
                     },
                     attached: o.attached,
+                    face: o.face,
                 }
             })
             .collect();
@@ -564,6 +574,46 @@ fn otoconia(
             return Err(err(format!("{here}: density_kg_m3 = {density} must exceed the endolymph's {} for the otoconium to sink", fluid.density_kg_m3)));
         }
         let at = if o.attached { StartAt::Cupula } else { at };
+        let face = match (&o.attachment, o.attached) {
+            (Some(_), false) => {
+                return Err(err(format!(
+                    "{here}: attachment names the face of the cupula an attached otoconium sits on; add attached = true"
+                )))
+            }
+            (None, _) if o.attachment_offset_um.is_some() => {
+                return Err(err(format!(
+                    "{here}: attachment_offset_um places an attached otoconium on a face; add attachment = \"canal\" or \"utricular\""
+                )))
+            }
+            (None, _) => FaceAt::Midplane,
+            (Some(f), true) => match f.as_str() {
+                "midplane" if o.attachment_offset_um.is_some() => {
+                    return Err(err(format!(
+                        "{here}: attachment = \"midplane\" sits at the mid-plane; drop attachment_offset_um"
+                    )))
+                }
+                "midplane" => FaceAt::Midplane,
+                "canal" => FaceAt::Canal,
+                "utricular" => FaceAt::Utricular,
+                other => {
+                    return Err(err(format!(
+                        "{here}: attachment = \"{other}\": use canal, utricular or midplane"
+                    )))
+                }
+            },
+        };
+        let face_offset_m = match o.attachment_offset_um {
+            None => None,
+            Some(d) if d.is_finite() && d >= 0.0 && d * 1e-6 <= dims.ampulla_radius_m => {
+                Some(d * 1e-6)
+            }
+            Some(d) => {
+                return Err(err(format!(
+                    "{here}: attachment_offset_um = {d}: use 0 to the ampulla's radius, {:.0} um",
+                    dims.ampulla_radius_m * 1e6
+                )))
+            }
+        };
         let count = o.count.unwrap_or(1);
         if count == 0 || count > 1000 {
             return Err(err(format!("{here}: count = {count}: use 1 to 1000")));
@@ -602,17 +652,33 @@ fn otoconia(
                 } else {
                     0.0
                 };
+                let d = face_offset_m.unwrap_or(CUPULA_HALF_THICKNESS_M + params.radius_m);
+                let face = match face {
+                    FaceAt::Midplane => CupulaFace::Midplane,
+                    FaceAt::Canal => CupulaFace::Canal { offset_m: d },
+                    FaceAt::Utricular => CupulaFace::Utricular { offset_m: d },
+                };
                 otoconia.push(OtoconiumDecl {
                     canal,
                     params,
                     at,
                     attached: o.attached,
+                    face,
                     offset_m,
                 });
             }
         }
     }
     Ok(otoconia)
+}
+
+/// The face a table's attached otoconia sit on, before each one's radius sets its
+/// offset.
+#[derive(Clone, Copy)]
+enum FaceAt {
+    Midplane,
+    Canal,
+    Utricular,
 }
 
 /// What one `[[otoconia]]` table makes: one otoconium of `radius_um`, one clump of
