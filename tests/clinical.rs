@@ -150,7 +150,9 @@ fn horizontal_cupulolithiasis_gives_persistent_apogeotropic_nystagmus() {
 fn supine_null_yaw_deg(s_m: f64) -> f64 {
     use vestib_sim::geometry::{CanalDimensions, CanalId, Labyrinth};
     let lab = Labyrinth::new(CanalDimensions::default());
-    let t = lab.canal(CanalId::parse("right-horizontal").unwrap()).tangent(s_m);
+    let t = lab
+        .canal(CanalId::parse("right-horizontal").unwrap())
+        .tangent(s_m);
     // -cos(phi) t_x - sin(phi) t_y = 0, phi in (-90, 90] (nulls come 180 deg apart).
     let phi = (-t[0]).atan2(t[1]).to_degrees();
     if phi > 90.0 {
@@ -168,7 +170,12 @@ fn supine_turned_heavy_cupula(dir: &Path, yaw_deg: f64, face: &str) -> Value {
     // Head -> earth: supine (pitch -90 deg about the head's y) then the head's own
     // yaw of -phi about its z (right ear down).
     let (h1, h2) = ((-45f64).to_radians(), (-yaw_deg / 2.0).to_radians());
-    let q = [h1.cos() * h2.cos(), h1.sin() * h2.sin(), h2.cos() * h1.sin(), h1.cos() * h2.sin()];
+    let q = [
+        h1.cos() * h2.cos(),
+        h1.sin() * h2.sin(),
+        h2.cos() * h1.sin(),
+        h1.cos() * h2.sin(),
+    ];
     let text = format!(
         r#"[scene]
 name = "heavy-cupula-{face}"
@@ -228,7 +235,10 @@ fn the_heavy_cupulas_null_lies_toward_the_affected_ear_and_the_face_moves_it() {
             "{face}"
         );
         // Persistent: from the first seconds to the end of the 40 s.
-        assert!(num(&e, "end_s") > 39.0 && num(&e, "duration_s") > 30.0, "{face}: {e}");
+        assert!(
+            num(&e, "end_s") > 39.0 && num(&e, "duration_s") > 30.0,
+            "{face}: {e}"
+        );
         e["fast_phase"]["horizontal"].as_str().unwrap().to_string()
     };
     let (canal, utricular) = (beat("canal"), beat("utricular"));
@@ -587,7 +597,11 @@ fn otoconia_model_options_run_through_the_binary() {
     let cupulo = scene_text("supine-roll-right-horizontal-cupulolithiasis", "right");
     for (from, to, says) in [
         ("attached = true", "attached = false", "add attached = true"),
-        ("attachment = \"canal\"", "attachment = \"crista\"", "use canal, utricular or midplane"),
+        (
+            "attachment = \"canal\"",
+            "attachment = \"crista\"",
+            "use canal, utricular or midplane",
+        ),
         (
             "attachment = \"canal\"",
             "attachment = \"canal\"\nattachment_offset_um = 900",

@@ -1013,9 +1013,21 @@ mod tests {
         let r = c.dims.major_radius_m;
         let (lab, fluid) = (&lab, &fluid);
         let at = |face| {
-            let mut o = Otoconium::new(0, params, Location::Canal { canal: hc, s_m: 0.0 }, true);
+            let mut o = Otoconium::new(
+                0,
+                params,
+                Location::Canal {
+                    canal: hc,
+                    s_m: 0.0,
+                },
+                true,
+            );
             o.face = face;
-            move |g: Vector| o.cupula_pressure(lab, fluid, g, Transport::OnAxis).unwrap().1
+            move |g: Vector| {
+                o.cupula_pressure(lab, fluid, g, Transport::OnAxis)
+                    .unwrap()
+                    .1
+            }
         };
         let mid = at(CupulaFace::Midplane);
         let canal = at(CupulaFace::Canal { offset_m: d });

@@ -19,7 +19,8 @@ use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
 use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::{
-    CupulaFace, Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport, Utricle,
+    CupulaFace, Event, Fluid, Location, Otoconium, OtoconiumParams, Surroundings, Transport,
+    Utricle,
 };
 use std::f64::consts::PI;
 use std::fmt;
