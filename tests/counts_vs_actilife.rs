@@ -214,14 +214,57 @@ fn raw_csv_export_counts_equal_the_gt3x_it_came_from() {
             .unwrap()
             > 0
     );
-    // A RAW export given to `vestib epochs` names the command that counts it.
-    let o = run_vestib(dir.path(), &["epochs", csv3.to_str().unwrap()]);
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("RAW CSV export") && e.contains("vestib counts"),
-        "{e}"
+    // `vestib epochs` counts a RAW export (and the .gt3x) itself, as `vestib counts
+    // FILE` then `vestib epochs` of its output do: the same days and participants.
+    let tables = |input: &std::path::Path, tag: &str| {
+        let sub = dir.path().join(tag);
+        std::fs::create_dir_all(&sub).unwrap();
+        let ext = input.extension().unwrap().to_str().unwrap();
+        let named = sub.join(format!("P01.{ext}"));
+        std::fs::copy(input, &named).unwrap();
+        let out = sub.join("out");
+        let o = run_vestib(
+            &sub,
+            &[
+                "epochs",
+                named.to_str().unwrap(),
+                "--min-wear-h",
+                "0",
+                "--min-days",
+                "1",
+                "--out-dir",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            o.status.success(),
+            "{tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let settings = std::fs::read_to_string(out.join("settings.json")).unwrap();
+        assert!(settings.contains("\"raw_files_counted_as\""), "{settings}");
+        ["days.csv", "participants.csv"].map(|f| {
+            std::fs::read_to_string(out.join(f))
+                .unwrap()
+                .replace(named.to_str().unwrap(), "P01")
+        })
+    };
+    let counted = dir.path().join("counted60.csv");
+    let o = run_vestib(
+        dir.path(),
+        &[
+            "counts",
+            gt3x.to_str().unwrap(),
+            "--out",
+            counted.to_str().unwrap(),
+        ],
     );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let two_step = tables(&counted, "two-step");
+    assert!(two_step[0].lines().count() >= 2, "{}", two_step[0]);
+    assert_eq!(tables(&gt3x, "gt3x"), two_step);
+    let full = dir.path().join("raw-true.csv");
+    assert_eq!(tables(&full, "rawcsv"), two_step);
     // An epoch export given to `vestib counts` names the command that reads it.
     let Some(agd) = shared_data("actigraph/example5sec.agd", test) else {
         return;

@@ -84,7 +84,8 @@ pub enum Command {
     /// ActiGraph activity counts from raw acceleration (GT3X, Axivity CWA, ActiLife RAW
     /// CSV or a raw CSV in g), identical to ActiLife's (the open-sourced algorithm).
     Counts(CountsArgs),
-    /// Study summaries from epoch files (AGD, ActiLife CSV, `vestib counts` output):
+    /// Study summaries from epoch files (AGD, ActiLife CSV, `vestib counts` output) or
+    /// raw files (.gt3x, .cwa, ActiLife RAW CSV, counted in 60 s epochs on the way):
     /// minutes, wear, intensity minutes and MVPA bouts per participant-day and per
     /// participant.
     Epochs(EpochsArgs),

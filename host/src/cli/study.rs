@@ -116,7 +116,9 @@ pub use vestib::study::report::NoDizzinessScore;
 
 #[derive(Args, Debug)]
 pub struct EpochsArgs {
-    /// Epoch files, one per participant (the file stem names the participant).
+    /// Epoch files (AGD, ActiLife CSV, `vestib counts` output) or raw files (.gt3x,
+    /// .cwa, ActiLife RAW CSV: counted as `vestib counts FILE` does, 60 s epochs), one
+    /// per participant (the file stem names the participant).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Non-wear rule: troiano or choi.

@@ -11,8 +11,10 @@ use std::path::Path;
 use vestib_firmware::epochs::{CutPoints, Intensity};
 
 /// The settings the tables were made with (`settings.json` beside them): the non-wear
-/// rule and the counts it looked at, the cut points, validity and time zone.
+/// rule and the counts it looked at, the cut points, validity and time zone, and how
+/// raw inputs were counted.
 pub fn settings_json(p: &StudyParams) -> serde_json::Value {
+    let raw = crate::study::epochs::raw_counts_settings();
     serde_json::json!({
         "vestib_version": env!("CARGO_PKG_VERSION"),
         "nonwear_rule": p.nonwear.name(),
@@ -26,6 +28,15 @@ pub fn settings_json(p: &StudyParams) -> serde_json::Value {
         "min_days": p.min_days,
         "timezone": p.timezone.map(|z| z.name().to_string()),
         "filled_as_nonwear": p.filled_as_nonwear,
+        "raw_files_counted_as": {
+            "algorithm": "ActiGraph activity counts (Neishabouri et al. 2022, as agcounts)",
+            "epoch_s": raw.epoch_s,
+            "axis_order": raw.axis_order.map_or_else(
+                || "the reader's: Axis1 = Y, Axis2 = X, Axis3 = Z for ActiGraph files, x, y, z otherwise".to_string(),
+                |o| o.to_string()
+            ),
+            "applies_to": ".gt3x, .cwa and ActiLife RAW CSV inputs (vestib counts FILE --epoch-s 60)",
+        },
     })
 }
 

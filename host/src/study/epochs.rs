@@ -408,8 +408,52 @@ pub struct FileResult {
     pub warnings: Vec<String>,
 }
 
-/// Raw files that [`analyse_file`] counts first.
+/// Raw files that [`analyse_file`] counts first (besides ActiLife RAW CSV exports,
+/// known by their header: [`is_raw_file`]).
 const RAW_EXTENSIONS: [&str; 2] = ["gt3x", "cwa"];
+
+/// How [`analyse_file`] counts a raw file (`.gt3x`, `.cwa`, ActiLife RAW CSV): 60 s
+/// epochs, the reader's default axis order (ActiLife's Axis1 = Y, Axis2 = X, Axis3 = Z
+/// for ActiGraph files), default reading options: what `vestib counts FILE` does. The
+/// one place these settings are chosen; `settings.json` records them.
+pub fn raw_counts_settings() -> CountsSettings {
+    CountsSettings {
+        epoch_s: 60,
+        axis_order: None,
+        read: ReadOptions::default(),
+    }
+}
+
+/// Whether `path` is a raw recording that [`analyse_file`] counts first: a `.gt3x` or
+/// `.cwa` by extension, or a CSV whose first 4 KiB are an ActiLife RAW CSV header.
+pub fn is_raw_file(path: &Path) -> bool {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if RAW_EXTENSIONS.contains(&ext.as_str()) {
+        return true;
+    }
+    if ext != "csv" {
+        return false;
+    }
+    let mut head = [0u8; 4096];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| {
+            use std::io::Read;
+            let mut n = 0;
+            while n < head.len() {
+                match f.read(&mut head[n..])? {
+                    0 => break,
+                    k => n += k,
+                }
+            }
+            Ok(n)
+        })
+        .unwrap_or(0);
+    devices::actilife_raw::is_raw_export(&String::from_utf8_lossy(&head[..n]))
+}
 
 /// The pipeline of one participant's file: epochs (read, or counted from a raw file in
 /// 60 s epochs) -> minutes -> days -> the participant.
@@ -437,18 +481,8 @@ pub fn analyse_file(path: &Path, p: &StudyParams) -> Result<FileResult, EpochsEr
 
 /// The epochs of a file, and the raw reader's warnings when it was counted.
 fn epochs_of(path: &Path) -> Result<(EpochRecording, Vec<String>), EpochsError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if RAW_EXTENSIONS.contains(&ext.as_str()) {
-        let settings = CountsSettings {
-            epoch_s: 60,
-            axis_order: None,
-            read: ReadOptions::default(),
-        };
-        let run = counts::count_file(path, &settings)?;
+    if is_raw_file(path) {
+        let run = counts::count_file(path, &raw_counts_settings())?;
         return Ok((run.to_epochs(), run.info.warnings.clone()));
     }
     Ok((devices::read_epochs(path)?, Vec::new()))
