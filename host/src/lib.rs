@@ -24,6 +24,7 @@
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod batch;
 pub mod choice;
 pub mod clock;
 pub mod motion;

@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => a.settings().and_then(|s| commands::replay::run(&s)),
         Command::Convergence(a) => a.settings().and_then(|s| commands::convergence::run(&s)),
         Command::Sweep(a) => a.settings().and_then(|s| commands::sweep::run(&s)),
+        Command::Batch(c) => commands::batch::run(c),
         Command::Counts(a) => a.settings().and_then(|s| commands::counts::run(&s)),
         Command::Epochs(a) => a.settings().and_then(|s| commands::epochs::run(&s)),
         Command::Dhi(a) => a.settings().and_then(|s| commands::dhi::run(&s)),

@@ -4,6 +4,7 @@
 //! module in [`crate::commands`] takes (ripgrep's flags -> HiArgs pattern). Value
 //! parsers live in [`values`].
 
+pub mod batch;
 pub mod recording;
 pub mod serial;
 pub mod sim;
@@ -81,6 +82,26 @@ pub enum Command {
                       vestib sweep sim/scenes/dix-hallpike-right-posterior.toml --design lhs --runs 1000 \\\n    \
                       --vary count=1:10 --vary viscosity=0.00085:0.001 --vary T_l=4:6 --seed 7 --jobs 2")]
     Sweep(SweepArgs),
+    /// Cohorts and sweeps as batches of independent tasks: plan (with a measured cost
+    /// estimate), run one task, all here or as a Slurm job array, status, merge into
+    /// exactly the single-machine command's files.
+    #[command(
+        subcommand,
+        long_about = "Cohorts and sweeps as batches of independent \
+                      tasks, run on one machine or as a Slurm job array with the same \
+                      results byte for byte. `plan` writes the manifest (settings, inputs' \
+                      SHA-256, tasks, measured cost), `run` runs a task (or --all), \
+                      `status` lists done, failed and missing tasks, `merge` writes the \
+                      single-machine command's files, `slurm` writes and submits the sbatch \
+                      scripts.\n\n\
+                      Example (a cluster):\n  \
+                      vestib batch plan epochs cohort/*.gt3x --out-dir results --out study.batch\n  \
+                      vestib batch slurm study.batch --max-concurrent 100 --submit\n  \
+                      vestib batch status study.batch\n\n\
+                      Example (here):\n  \
+                      vestib batch run study.batch --all && vestib batch merge study.batch"
+    )]
+    Batch(batch::BatchCommand),
     /// ActiGraph activity counts from raw acceleration (GT3X, Axivity CWA, ActiLife RAW
     /// CSV or a raw CSV in g), identical to ActiLife's (the open-sourced algorithm).
     Counts(CountsArgs),

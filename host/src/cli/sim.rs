@@ -199,6 +199,21 @@ impl ConvergenceArgs {
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
+    #[command(flatten)]
+    pub design: SweepDesignArgs,
+    /// Output folder for sweep.csv, design.json and the figures. Default: <scene
+    /// stem>-sweep in the current directory.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Threads, e.g. --jobs 2. Default: all cores. The results do not depend on it.
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+}
+
+/// What a sweep runs: the scene, the varied parameters and the design (shared by
+/// `vestib sweep` and `vestib batch plan sweep`).
+#[derive(Args, Debug, Clone)]
+pub struct SweepDesignArgs {
     /// The canal scene file (see sim/scenes/), run as `vestib simulate` runs it.
     pub scene: PathBuf,
     /// A parameter and its range, NAME=LO:HI[:N] (N grid points, default 5); repeat
@@ -223,13 +238,6 @@ pub struct SweepArgs {
     /// machine and vestib version. Default 1.
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
-    /// Output folder for sweep.csv, design.json and the figures. Default: <scene
-    /// stem>-sweep in the current directory.
-    #[arg(long, short)]
-    pub out: Option<PathBuf>,
-    /// Threads, e.g. --jobs 2. Default: all cores. The results do not depend on it.
-    #[arg(long, value_name = "J")]
-    pub jobs: Option<usize>,
 }
 
 /// `--vary`'s long help, with the aliases of `vestib::sweep::param::ALIASES`.
@@ -255,6 +263,31 @@ fn vary_help() -> String {
 impl SweepArgs {
     /// The validated settings of `vestib sweep`.
     pub fn settings(&self) -> Result<crate::commands::sweep::SweepCmd, String> {
+        if let Some(j) = self.jobs {
+            if !(1..=1024).contains(&j) {
+                return Err(format!(
+                    "--jobs {j}: give 1 to 1024 threads (or leave it out for all cores)"
+                ));
+            }
+        }
+        let (design, command) = self.design.settings()?;
+        Ok(crate::commands::sweep::SweepCmd {
+            scene: self.design.scene.clone(),
+            varies: self.design.vary.clone(),
+            design,
+            out: self.out.clone().unwrap_or_else(|| {
+                crate::commands::replay::folder_for(&self.design.scene, "-sweep")
+            }),
+            jobs: self.jobs,
+            command,
+        })
+    }
+}
+
+impl SweepDesignArgs {
+    /// The validated design, and the `vestib sweep` command line that reproduces it
+    /// (for design.json; the same from `vestib sweep` and from a batch).
+    pub fn settings(&self) -> Result<(vestib::sweep::DesignKind, String), String> {
         use vestib::sweep::design::{DEFAULT_RUNS, DEFAULT_SEED};
         use vestib::sweep::{DesignKind, DesignName, MAX_RUNS};
         let design = match self.design {
@@ -286,31 +319,36 @@ impl SweepArgs {
                 }
             }
         };
-        if let Some(j) = self.jobs {
-            if !(1..=1024).contains(&j) {
-                return Err(format!(
-                    "--jobs {j}: give 1 to 1024 threads (or leave it out for all cores)"
-                ));
-            }
-        }
-        let mut command = format!("vestib sweep {}", self.scene.display());
+        Ok((design, self.command(design)))
+    }
+
+    /// The design as `vestib sweep` arguments after the scene, every setting spelled
+    /// out: `--vary ... --design lhs --runs N --seed S`.
+    pub fn args(&self, design: vestib::sweep::DesignKind) -> Vec<String> {
+        let mut a = Vec::new();
         for v in &self.vary {
-            command += &format!(" --vary {v}");
+            a.push("--vary".to_string());
+            a.push(v.to_string());
         }
-        command += &format!(" --design {}", design.name());
-        if let DesignKind::Lhs { runs, seed } = design {
-            command += &format!(" --runs {runs} --seed {seed}");
+        a.push("--design".into());
+        a.push(design.name().to_string());
+        if let vestib::sweep::DesignKind::Lhs { runs, seed } = design {
+            a.extend([
+                "--runs".into(),
+                runs.to_string(),
+                "--seed".into(),
+                seed.to_string(),
+            ]);
         }
-        Ok(crate::commands::sweep::SweepCmd {
-            scene: self.scene.clone(),
-            varies: self.vary.clone(),
-            design,
-            out: self
-                .out
-                .clone()
-                .unwrap_or_else(|| crate::commands::replay::folder_for(&self.scene, "-sweep")),
-            jobs: self.jobs,
-            command,
-        })
+        a
+    }
+
+    fn command(&self, design: vestib::sweep::DesignKind) -> String {
+        let mut command = format!("vestib sweep {}", self.scene.display());
+        for w in self.args(design) {
+            command.push(' ');
+            command += &w;
+        }
+        command
     }
 }

@@ -62,7 +62,7 @@ pub fn run(a: &Epochs) -> CmdResult {
 }
 
 /// The warnings, the per-participant files asked for; the rows to keep.
-fn write_per_file(
+pub fn write_per_file(
     a: &Epochs,
     input: &Path,
     r: FileResult,

@@ -2,6 +2,7 @@
 //! `crate::cli`) -> one library call -> outputs (`vestib::output`) and a report on
 //! stdout; a failure is a message for the user.
 
+pub mod batch;
 pub mod calibrate;
 pub mod convergence;
 pub mod counts;

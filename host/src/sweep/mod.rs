@@ -96,7 +96,7 @@ pub struct Plan {
 }
 
 /// A finished sweep's outcomes, by run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SweepRuns {
     /// `outcomes[run]`.
     pub outcomes: Vec<Outcome>,
@@ -222,8 +222,20 @@ impl Plan {
         jobs: Option<usize>,
         done: &(dyn Fn(usize) + Sync),
     ) -> Result<SweepRuns, SweepError> {
+        self.run_points(0..self.runs(), jobs, done)
+    }
+
+    /// Runs `points` (a range of run indices; a batch task's share) on `jobs` threads
+    /// (`None`: the current pool), as [`Self::run`]: outcomes in run order.
+    pub fn run_points(
+        &self,
+        points: std::ops::Range<usize>,
+        jobs: Option<usize>,
+        done: &(dyn Fn(usize) + Sync),
+    ) -> Result<SweepRuns, SweepError> {
+        let points = points.start.min(self.runs())..points.end.min(self.runs());
         let Some(jobs) = jobs else {
-            return self.run_here(done);
+            return self.run_here(points, done);
         };
         rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
@@ -232,14 +244,18 @@ impl Plan {
                 jobs,
                 message: e.to_string(),
             })?
-            .install(|| self.run_here(done))
+            .install(|| self.run_here(points, done))
     }
 
-    /// [`Self::run`] in the current rayon pool.
-    fn run_here(&self, done: &(dyn Fn(usize) + Sync)) -> Result<SweepRuns, SweepError> {
+    /// [`Self::run_points`] in the current rayon pool.
+    fn run_here(
+        &self,
+        points: std::ops::Range<usize>,
+        done: &(dyn Fn(usize) + Sync),
+    ) -> Result<SweepRuns, SweepError> {
         let finished = AtomicUsize::new(0);
         let failed = AtomicBool::new(false);
-        let results: Vec<Option<Result<OneRun, SweepError>>> = (0..self.runs())
+        let results: Vec<Option<Result<OneRun, SweepError>>> = points
             .into_par_iter()
             .map(|run| {
                 // After a failure the rest are skipped; the lowest failed run is reported.

@@ -6,7 +6,7 @@ use vestib_sim::eye::Nystagmus;
 use vestib_sim::summary::Summary;
 
 /// The outcome measures of one run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Outcome {
     /// Mass fraction of the loose otoconia that ended repositioned (in the utricle):
     /// [`Summary::clearance`]; `None` without loose otoconia.
