@@ -4,6 +4,7 @@
 mod util;
 
 mod canal_scenes;
+mod cli_batch;
 mod cli_motion;
 mod cli_sim;
 mod cli_sweep;
