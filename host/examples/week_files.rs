@@ -10,13 +10,11 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 use vestib::testdata::raw_files::{
-    activity_signal, cwa_block, cwa_header, cwa_timestamp, gt3x_activity2, gt3x_record, write_gt3x,
+    activity_signal, cwa_block, cwa_header, cwa_timestamp, write_activity_gt3x,
 };
 
 /// 2023-06-13 08:00:00, device local time as Unix seconds.
-const START_S: i64 = 1_686_643_200;
-/// Seconds from 0001-01-01 to 1970-01-01 (.NET ticks in info.txt).
-const DOTNET_EPOCH_TO_UNIX_S: i64 = 62_135_596_800;
+const START_S: i64 = vestib::testdata::raw_files::ACTIVITY_START_S;
 
 fn main() -> io::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -24,29 +22,24 @@ fn main() -> io::Result<()> {
     let days: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(7);
     let rate: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
     let seconds = days * 86_400;
-    gt3x(&dir.join("week.gt3x"), seconds, rate)?;
-    cwa(&dir.join("week.cwa"), seconds, rate)?;
-    csv(&dir.join("week_raw.csv"), seconds, rate)?;
+    // Which files: KINDS="gt3x cwa csv" (all, the default) or a subset.
+    let kinds = std::env::var("KINDS").unwrap_or_else(|_| "gt3x cwa csv".into());
+    let want = |k: &str| kinds.split_whitespace().any(|w| w == k);
+    if want("gt3x") {
+        gt3x(&dir.join("week.gt3x"), seconds, rate)?;
+    }
+    if want("cwa") {
+        cwa(&dir.join("week.cwa"), seconds, rate)?;
+    }
+    if want("csv") {
+        csv(&dir.join("week_raw.csv"), seconds, rate)?;
+    }
     println!("{} samples per file", seconds * u64::from(rate));
     Ok(())
 }
 
 fn gt3x(path: &Path, seconds: u64, rate: u32) -> io::Result<()> {
-    let ticks = (START_S + DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;
-    let info = format!(
-        "Serial Number: TAS1H52220588\nDevice Type: Link\nSample Rate: {rate}\nStart Date: {ticks}\nAcceleration Scale: 256.0\nTimeZone: 00:00:00\n"
-    );
-    write_gt3x(BufWriter::new(File::create(path)?), &info, |log| {
-        let mut samples = Vec::with_capacity(rate as usize);
-        for s in 0..seconds {
-            samples.clear();
-            let i0 = s * u64::from(rate);
-            samples.extend((0..u64::from(rate)).map(|k| activity_signal(i0 + k, rate)));
-            let second = (START_S as u64 + s) as u32;
-            log.write_all(&gt3x_record(0x1A, second, &gt3x_activity2(&samples), false))?;
-        }
-        Ok(())
-    })
+    write_activity_gt3x(path, seconds, rate)
 }
 
 fn cwa(path: &Path, seconds: u64, rate: u32) -> io::Result<()> {

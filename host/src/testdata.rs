@@ -129,6 +129,34 @@ pub mod raw_files {
         k
     }
 
+    /// 2023-06-13 08:00:00, the start of [`write_activity_gt3x`]'s recordings (device
+    /// local time as Unix seconds).
+    pub const ACTIVITY_START_S: i64 = 1_686_643_200;
+
+    /// Writes `seconds` of [`activity_signal`] at `rate_hz` as a `.gt3x` (one ACTIVITY2
+    /// record per second, scale 256), streamed: a week needs no buffer of it. What the
+    /// cohort benchmarks and the cluster test count.
+    pub fn write_activity_gt3x(path: &std::path::Path, seconds: u64, rate_hz: u32) -> io::Result<()> {
+        // Seconds from 0001-01-01 to 1970-01-01 (.NET ticks in info.txt).
+        const DOTNET_EPOCH_TO_UNIX_S: i64 = 62_135_596_800;
+        let ticks = (ACTIVITY_START_S + DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;
+        let info = format!(
+            "Serial Number: TAS1H52220588\nDevice Type: Link\nSample Rate: {rate_hz}\nStart Date: {ticks}\nAcceleration Scale: 256.0\nTimeZone: 00:00:00\n"
+        );
+        let file = io::BufWriter::new(std::fs::File::create(path)?);
+        write_gt3x(file, &info, |log| {
+            let mut samples = Vec::with_capacity(rate_hz as usize);
+            for s in 0..seconds {
+                samples.clear();
+                let i0 = s * u64::from(rate_hz);
+                samples.extend((0..u64::from(rate_hz)).map(|k| activity_signal(i0 + k, rate_hz)));
+                let second = (ACTIVITY_START_S as u64 + s) as u32;
+                log.write_all(&gt3x_record(0x1A, second, &gt3x_activity2(&samples), false))?;
+            }
+            Ok(())
+        })
+    }
+
     /// A deterministic three-axis signal in 1/256 g, sample `i` at `rate_hz`: gravity
     /// on z, and in 40 of every 60 minutes a walking-like sway (1.9 Hz and 0.7 Hz) of a
     /// level that changes from minute to minute, so epochs count differently.
