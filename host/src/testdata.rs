@@ -136,7 +136,11 @@ pub mod raw_files {
     /// Writes `seconds` of [`activity_signal`] at `rate_hz` as a `.gt3x` (one ACTIVITY2
     /// record per second, scale 256), streamed: a week needs no buffer of it. What the
     /// cohort benchmarks and the cluster test count.
-    pub fn write_activity_gt3x(path: &std::path::Path, seconds: u64, rate_hz: u32) -> io::Result<()> {
+    pub fn write_activity_gt3x(
+        path: &std::path::Path,
+        seconds: u64,
+        rate_hz: u32,
+    ) -> io::Result<()> {
         // Seconds from 0001-01-01 to 1970-01-01 (.NET ticks in info.txt).
         const DOTNET_EPOCH_TO_UNIX_S: i64 = 62_135_596_800;
         let ticks = (ACTIVITY_START_S + DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;

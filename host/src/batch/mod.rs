@@ -135,18 +135,61 @@ pub struct Manifest {
     pub estimate: Option<Estimate>,
 }
 
-/// A batch failure: a message that names the file or task and what to do.
-pub type BatchResult<T> = Result<T, String>;
+/// Why a batch step failed: each names the file or task and what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// A file or folder of the batch or an input could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A task's work failed: its text, from the command that ran it.
+    #[error("task {task}: {message}")]
+    Task {
+        /// The task.
+        task: usize,
+        /// The work's error.
+        message: String,
+    },
+    /// Anything else, in words (a damaged manifest, a bad option, sbatch's answer).
+    #[error("{0}")]
+    Msg(String),
+}
+
+impl From<String> for BatchError {
+    fn from(s: String) -> Self {
+        BatchError::Msg(s)
+    }
+}
+
+/// The binary's commands report errors as text.
+impl From<BatchError> for String {
+    fn from(e: BatchError) -> Self {
+        e.to_string()
+    }
+}
+
+/// A batch step's result.
+pub type BatchResult<T> = Result<T, BatchError>;
+
+/// The [`BatchError::Io`] of `path`.
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BatchError + '_ {
+    move |source| BatchError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// SHA-256 of a file, hex.
 pub fn sha256_file(path: &Path) -> BatchResult<String> {
-    let mut f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut f = std::fs::File::open(path).map_err(io(path))?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 20];
     loop {
-        let n = f
-            .read(&mut buf)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let n = f.read(&mut buf).map_err(io(path))?;
         if n == 0 {
             break;
         }
@@ -167,18 +210,16 @@ fn hex(d: &[u8]) -> String {
 /// The inputs, hashed (size and SHA-256), in the order given.
 pub fn hash_inputs(paths: &[PathBuf]) -> BatchResult<Vec<Input>> {
     if paths.len() > MAX_INPUTS {
-        return Err(format!(
+        return Err(BatchError::Msg(format!(
             "{} inputs: a batch holds at most {MAX_INPUTS}; split the cohort into several batches",
             paths.len()
-        ));
+        )));
     }
     use rayon::prelude::*;
     paths
         .par_iter()
         .map(|p| {
-            let bytes = std::fs::metadata(p)
-                .map_err(|e| format!("{}: {e}", p.display()))?
-                .len();
+            let bytes = std::fs::metadata(p).map_err(io(p))?.len();
             Ok(Input {
                 path: p.clone(),
                 bytes,
@@ -304,19 +345,19 @@ impl Manifest {
         let m: Manifest = serde_json::from_str(&text)
             .map_err(|e| format!("{}: not a vestib batch manifest: {e}", p.display()))?;
         if m.tasks.len() > MAX_TASKS || m.inputs.len() > MAX_INPUTS {
-            return Err(format!(
+            return Err(BatchError::Msg(format!(
                 "{}: {} tasks and {} inputs, more than a batch holds ({MAX_TASKS}, {MAX_INPUTS})",
                 p.display(),
                 m.tasks.len(),
                 m.inputs.len()
-            ));
+            )));
         }
         for (i, t) in m.tasks.iter().enumerate() {
             if t.id != i || t.inputs.iter().any(|&k| k >= m.inputs.len()) {
-                return Err(format!(
+                return Err(BatchError::Msg(format!(
                     "{}: task {i} is damaged (its id or an input index is out of place); plan the batch again",
                     p.display()
-                ));
+                )));
             }
         }
         Ok(m)
@@ -324,9 +365,9 @@ impl Manifest {
 
     /// Writes `dir/manifest.json` (atomically: a temporary file, then rename).
     pub fn write(&self, dir: &Path) -> BatchResult<()> {
-        std::fs::create_dir_all(dir.join("parts"))
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
-        let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())? + "\n";
+        std::fs::create_dir_all(dir.join("parts")).map_err(io(dir))?;
+        let text =
+            serde_json::to_string_pretty(self).map_err(|e| BatchError::Msg(e.to_string()))? + "\n";
         write_atomic(&dir.join(MANIFEST), text.as_bytes())
     }
 
@@ -338,10 +379,10 @@ impl Manifest {
     /// The task `id`, or an error naming the range.
     pub fn task(&self, id: usize) -> BatchResult<&Task> {
         self.tasks.get(id).ok_or_else(|| {
-            format!(
+            BatchError::Msg(format!(
                 "task {id}: this batch has tasks 0 to {}",
                 self.tasks.len().saturating_sub(1)
-            )
+            ))
         })
     }
 }
@@ -349,8 +390,8 @@ impl Manifest {
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> BatchResult<()> {
     let tmp = tmp_name(path);
-    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
 }
 
 fn tmp_name(path: &Path) -> PathBuf {
@@ -435,7 +476,7 @@ pub fn task_state(dir: &Path, id: usize, manifest_sha256: &str) -> TaskState {
                 Ok(_) => {
                     return TaskState::Missing(Some(format!("{name} changed since it was written")))
                 }
-                Err(e) => return TaskState::Missing(Some(e)),
+                Err(e) => return TaskState::Missing(Some(e.to_string())),
             }
         }
         return if rec.errors.is_empty() {
@@ -482,7 +523,7 @@ pub fn run_task(
     m: &Manifest,
     id: usize,
     threads: usize,
-    work: &dyn Fn(&Task, &Path) -> BatchResult<WorkReport>,
+    work: &dyn Fn(&Task, &Path) -> Result<WorkReport, String>,
 ) -> BatchResult<Ran> {
     let task = m.task(id)?;
     let digest = Manifest::digest(dir)?;
@@ -491,7 +532,7 @@ pub fn run_task(
     }
     let part = part_dir(dir, id);
     let tmp = tmp_name(&part);
-    std::fs::create_dir_all(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
     let (t0, c0) = (std::time::Instant::now(), cpu_time_s());
     let result = work(task, &tmp);
     let failed = failed_path(dir, id);
@@ -506,12 +547,15 @@ pub fn run_task(
                 .collect();
             let v = serde_json::json!({"task": id, "error": e, "inputs": inputs, "points": task.points});
             write_atomic(&failed, (v.to_string() + "\n").as_bytes())?;
-            return Err(format!("task {id}: {e}"));
+            return Err(BatchError::Task {
+                task: id,
+                message: e,
+            });
         }
     };
     let mut files: Vec<(String, String)> = Vec::new();
-    for entry in std::fs::read_dir(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))? {
-        let entry = entry.map_err(|e| format!("{}: {e}", tmp.display()))?;
+    for entry in std::fs::read_dir(&tmp).map_err(io(&tmp))? {
+        let entry = entry.map_err(io(&tmp))?;
         let name = entry.file_name().to_string_lossy().into_owned();
         files.push((name.clone(), sha256_file(&entry.path())?));
     }
@@ -526,12 +570,13 @@ pub fn run_task(
         peak_rss_mb: peak_rss_mb(),
         threads,
     };
-    let text = serde_json::to_string_pretty(&rec).map_err(|e| e.to_string())? + "\n";
-    std::fs::write(tmp.join("record.json"), text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    let text =
+        serde_json::to_string_pretty(&rec).map_err(|e| BatchError::Msg(e.to_string()))? + "\n";
+    std::fs::write(tmp.join("record.json"), text).map_err(io(&tmp))?;
     if part.exists() {
-        std::fs::remove_dir_all(&part).map_err(|e| format!("{}: {e}", part.display()))?;
+        std::fs::remove_dir_all(&part).map_err(io(&part))?;
     }
-    std::fs::rename(&tmp, &part).map_err(|e| format!("{}: {e}", part.display()))?;
+    std::fs::rename(&tmp, &part).map_err(io(&part))?;
     let _ = std::fs::remove_file(&failed);
     Ok(if report.errors.is_empty() {
         Ran::Done
@@ -584,7 +629,7 @@ pub fn task_threads(flag: Option<usize>) -> BatchResult<usize> {
         return if (1..=1024).contains(&n) {
             Ok(n)
         } else {
-            Err(format!("--threads {n}: give 1 to 1024"))
+            Err(format!("--threads {n}: give 1 to 1024").into())
         };
     }
     if let Ok(v) = std::env::var("SLURM_CPUS_PER_TASK") {
@@ -594,7 +639,9 @@ pub fn task_threads(flag: Option<usize>) -> BatchResult<usize> {
             .ok()
             .filter(|n| (1..=1024).contains(n))
             .ok_or_else(|| {
-                format!("SLURM_CPUS_PER_TASK={v}: not a thread count; pass --threads N")
+                BatchError::Msg(format!(
+                    "SLURM_CPUS_PER_TASK={v}: not a thread count; pass --threads N"
+                ))
             });
     }
     Ok(std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -606,13 +653,15 @@ pub fn task_id(flag: Option<usize>) -> BatchResult<usize> {
         return Ok(i);
     }
     match std::env::var("SLURM_ARRAY_TASK_ID") {
-        Ok(v) => v
-            .trim()
-            .parse()
-            .map_err(|_| format!("SLURM_ARRAY_TASK_ID={v}: not a task index; pass --task I")),
+        Ok(v) => v.trim().parse().map_err(|_| {
+            BatchError::Msg(format!(
+                "SLURM_ARRAY_TASK_ID={v}: not a task index; pass --task I"
+            ))
+        }),
         Err(_) => Err(
             "which task? pass --task I (or run inside a Slurm array, which sets \
              SLURM_ARRAY_TASK_ID), or --all to run every task here"
+                .to_string()
                 .into(),
         ),
     }
@@ -727,7 +776,7 @@ mod tests {
         assert_eq!(run_task(dir.path(), &m, 0, 1, &work).unwrap(), Ran::Skipped);
         assert_eq!(runs.load(std::sync::atomic::Ordering::Relaxed), 1);
         let e = run_task(dir.path(), &m, 1, 1, &work).unwrap_err();
-        assert!(e.contains("broken"), "{e}");
+        assert!(e.to_string().contains("broken"), "{e}");
         let d = Manifest::digest(dir.path()).unwrap();
         assert_eq!(
             task_state(dir.path(), 1, &d),

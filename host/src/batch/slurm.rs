@@ -3,7 +3,7 @@
 //! that runs after the array (`--dependency=afterany`). Resources are suggested from
 //! the plan's measured cost unless given.
 
-use super::{array_spec, BatchResult, Manifest};
+use super::{array_spec, io, BatchError, BatchResult, Manifest};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -61,8 +61,8 @@ pub fn write_scripts(
     exe: &Path,
 ) -> BatchResult<(PathBuf, PathBuf)> {
     let sdir = dir.join("slurm");
-    std::fs::create_dir_all(sdir.join("logs")).map_err(|e| format!("{}: {e}", sdir.display()))?;
-    let dir = std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(sdir.join("logs")).map_err(io(&sdir))?;
+    let dir = std::fs::canonicalize(dir).map_err(io(dir))?;
     let logs = dir.join("slurm").join("logs");
     let q = |p: &Path| shell_quote(&p.display().to_string());
     let mut array = format!(
@@ -143,17 +143,20 @@ pub fn sbatch(script: &Path, args: &[String]) -> BatchResult<String> {
             )
         })?;
     if !out.status.success() {
-        return Err(format!(
+        return Err(BatchError::Msg(format!(
             "sbatch {}: {}",
             script.display(),
             String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        )));
     }
     // `--parsable` prints `jobid[;cluster]`.
     let text = String::from_utf8_lossy(&out.stdout);
     let id = text.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(format!("sbatch printed `{}`, not a job id", text.trim()));
+        return Err(BatchError::Msg(format!(
+            "sbatch printed `{}`, not a job id",
+            text.trim()
+        )));
     }
     Ok(id)
 }

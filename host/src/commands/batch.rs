@@ -461,7 +461,8 @@ fn run_tasks(a: &RunArgs) -> CmdResult {
             .map(|&id| {
                 let r = batch::run_task(&dir, &m, id, per_task, &|t, tmp| {
                     task_work(&m, t, tmp, per_task)
-                });
+                })
+                .map_err(String::from);
                 bar.inc(1);
                 (id, r)
             })
