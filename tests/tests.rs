@@ -19,6 +19,7 @@ mod modal_scenes;
 mod motion_ground_truth;
 mod nystagmus;
 mod serial_stream;
+mod slurm_cluster;
 mod sph_scenes;
 mod study_pipeline;
 mod units_plausibility;
