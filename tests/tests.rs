@@ -20,6 +20,7 @@ mod modal_scenes;
 mod motion_ground_truth;
 mod nystagmus;
 mod serial_stream;
+mod slurm_batch;
 mod slurm_cluster;
 mod sph_scenes;
 mod study_pipeline;
