@@ -9,7 +9,8 @@ use crate::util::{run_vestib, workspace_root};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-fn ok(o: &Output, what: &str) -> String {
+/// stdout of a vestib run that must succeed (else its stderr and stdout).
+pub fn ok(o: &Output, what: &str) -> String {
     assert!(
         o.status.success(),
         "{what}: {}\n{}",
@@ -21,47 +22,6 @@ fn ok(o: &Output, what: &str) -> String {
 
 fn vestib(dir: &Path, args: &[&str]) -> Output {
     run_vestib(dir, args)
-}
-
-/// A raw `.gt3x` of `seconds` at 30 Hz of a walking-like signal (1/256 g).
-pub fn write_raw_gt3x(path: &Path, seconds: u32, phase: f64) {
-    use std::io::Write;
-    use vestib::testdata::raw_files::{gt3x_activity2, gt3x_record, write_gt3x};
-    // 2023-06-13 08:00:00 as .NET ticks.
-    let ticks: i64 = (1_686_643_200 + 62_135_596_800) * 10_000_000;
-    let info = format!(
-        "Serial Number: TAS1H52220588\nDevice Type: Link\nSample Rate: 30\nStart Date: {ticks}\nAcceleration Scale: 256.0\nTimeZone: 00:00:00\n"
-    );
-    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    write_gt3x(file, &info, |log| {
-        for s in 0..seconds {
-            // Active in the first half hour of each hour, still (lying) otherwise.
-            let active = (s / 1800) % 2 == 0;
-            let samples: Vec<[i16; 3]> = (0..30)
-                .map(|k| {
-                    let t = f64::from(s) + f64::from(k) / 30.0;
-                    let a = if active {
-                        0.6 * (2.0 * std::f64::consts::PI * 1.9 * t + phase).sin()
-                    } else {
-                        0.0
-                    };
-                    [
-                        (a * 128.0) as i16,
-                        (256.0 + a * 200.0) as i16,
-                        (a * 64.0) as i16,
-                    ]
-                })
-                .collect();
-            log.write_all(&gt3x_record(
-                0x1A,
-                1_686_643_200 + s,
-                &gt3x_activity2(&samples),
-                false,
-            ))?;
-        }
-        Ok(())
-    })
-    .unwrap();
 }
 
 fn files_in(dir: &Path) -> Vec<PathBuf> {
@@ -102,7 +62,7 @@ fn a_cohort_batch_merges_to_the_single_machine_files_and_resumes() {
         "synth",
     );
     let inputs = d.join("cohort/epochs");
-    write_raw_gt3x(&inputs.join("R01.gt3x"), 7200, 0.0);
+    vestib::testdata::raw_files::write_activity_gt3x(&inputs.join("R01.gt3x"), 7200, 30).unwrap();
     std::fs::write(inputs.join("BAD.csv"), "not,an,epoch,file\n1,2\n").unwrap();
     let mut files: Vec<String> = files_in(&inputs)
         .iter()

@@ -8,22 +8,12 @@
 //! `VESTIB_SLURM_COHORT=N` sets the cohort's size (default 200). Skipped without Slurm
 //! (`slurm_cluster::Cluster::start`), failing instead under `VESTIB_REQUIRE_SLURM=1`.
 
-use crate::cli_batch::same_files;
+use crate::cli_batch::{ok, same_files};
 use crate::slurm_cluster::{Cluster, JobEnd};
 use crate::util::{vestib_bin, workspace_root};
 use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
-
-fn ok(o: Output, what: &str) -> String {
-    assert!(
-        o.status.success(),
-        "{what}: {}\n{}",
-        String::from_utf8_lossy(&o.stderr),
-        String::from_utf8_lossy(&o.stdout)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// `vestib ARGS` in `dir` with the cluster's environment (its sbatch, its conf).
 fn vestib(c: &Cluster, dir: &Path, args: &[&str]) -> Output {
@@ -83,7 +73,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     let mut single: Vec<&str> = vec!["epochs"];
     single.extend(files.iter().map(String::as_str));
     single.extend(["--out-dir", "single"]);
-    ok(vestib(&c, d, &single), "vestib epochs");
+    ok(&vestib(&c, d, &single), "vestib epochs");
     let mut plan: Vec<&str> = vec!["batch", "plan", "epochs"];
     plan.extend(files.iter().map(String::as_str));
     plan.extend([
@@ -94,9 +84,9 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
         "--out",
         "cohort.batch",
     ]);
-    ok(vestib(&c, d, &plan), "batch plan epochs");
+    ok(&vestib(&c, d, &plan), "batch plan epochs");
     let out = ok(
-        vestib(
+        &vestib(
             &c,
             d,
             &[
@@ -134,16 +124,16 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     let mut sweep = vec!["sweep", scene];
     sweep.extend(design);
     sweep.extend(["--out", "sweep-single"]);
-    ok(vestib(&c, d, &sweep), "vestib sweep");
+    ok(&vestib(&c, d, &sweep), "vestib sweep");
     for b in ["sweep.batch", "sweep2.batch"] {
         let mut plan = vec!["batch", "plan", "sweep", scene];
         plan.extend(design);
         let merged = format!("{b}-merged");
         plan.extend(["--points-per-task", "50", "--out-dir", &merged, "--out", b]);
-        ok(vestib(&c, d, &plan), "batch plan sweep");
+        ok(&vestib(&c, d, &plan), "batch plan sweep");
     }
     let out = ok(
-        vestib(
+        &vestib(
             &c,
             d,
             &[
@@ -166,7 +156,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
 
     // The second sweep: one task at a time; task 5 is cancelled while it runs.
     let out = ok(
-        vestib(
+        &vestib(
             &c,
             d,
             &[
@@ -220,7 +210,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     let before: Vec<_> = (0..10).filter(|&t| t != 5).map(stamp).collect();
     // The resubmission: an array of the one missing task, then the merge.
     let out = ok(
-        vestib(&c, d, &["batch", "slurm", "sweep2.batch", "--submit"]),
+        &vestib(&c, d, &["batch", "slurm", "sweep2.batch", "--submit"]),
         "batch slurm resubmit",
     );
     assert!(out.contains("(1 tasks: --array=5)"), "{out}");
