@@ -42,7 +42,8 @@
 //! test so the docs stay true.
 
 #![cfg_attr(not(test), no_std)]
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: one module, `activity::counts_x86`, allows it (AVX2 intrinsics).
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 // Index loops over parallel per-axis arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]

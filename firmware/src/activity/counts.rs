@@ -202,9 +202,9 @@ enum Resampler {
 /// The band-pass on three axes, direct form II transposed in scipy `lfilter`'s operation
 /// order. Memory: 200 bytes.
 #[derive(Clone, Copy, Debug)]
-struct BandPass {
-    z: [[f64; 8]; 3],
-    started: bool,
+pub(super) struct BandPass {
+    pub(super) z: [[f64; 8]; 3],
+    pub(super) started: bool,
 }
 
 impl BandPass {
@@ -343,20 +343,20 @@ pub(crate) fn trim(filtered: f64) -> u32 {
 /// ```
 #[derive(Clone, Debug)]
 pub struct ActivityCounter {
-    params: CountsParams,
+    pub(super) params: CountsParams,
     resampler: Resampler,
-    band_pass: BandPass,
-    last_finite: [f64; 3],
+    pub(super) band_pass: BandPass,
+    pub(super) last_finite: [f64; 3],
     /// Sum of the trimmed 30 Hz values of the current 10 Hz block.
-    block_sum: [u32; 3],
+    pub(super) block_sum: [u32; 3],
     /// Sum of the 10 Hz values of the current epoch.
-    epoch_sum: [u32; 3],
+    pub(super) epoch_sum: [u32; 3],
     /// 30 Hz samples in the current block (0..3).
-    block_len: u8,
+    pub(super) block_len: u8,
     /// 10 Hz blocks in the current epoch.
-    epoch_len: u32,
+    pub(super) epoch_len: u32,
     /// Index of the epoch being filled.
-    epoch_index: u32,
+    pub(super) epoch_index: u32,
 }
 
 impl ActivityCounter {
@@ -406,12 +406,46 @@ impl ActivityCounter {
     }
 
     /// Many raw samples at once, the same counts as [`Self::push`] on each in turn
-    /// (bit-exact, tested), about twice as fast on a host: the 30 Hz samples are
-    /// staged in chunks of `SLICE_CHUNK` (128), rounded in one vectorisable pass, and
-    /// band-passed with the three axes as the lanes of one `[f64; 4]`.
-    /// `sink` gets each completed epoch. Slices may have any length and may be mixed
-    /// with `push`; call [`Self::finish`] at the end. Stack: 10 KiB.
+    /// (bit-exact, tested). `sink` gets each completed epoch. Slices may have any length
+    /// and may be mixed with `push`; call [`Self::finish`] at the end.
+    ///
+    /// At 30, 60 and 90 Hz on an x86-64 processor with AVX2 and FMA (detected at run
+    /// time) the samples go through the vector loop of `counts_x86.rs`, about 5x faster
+    /// than the portable path (BENCHMARKS.md, "Counts: seven days at 30 Hz"); stack:
+    /// 14 KiB. Otherwise the 30 Hz samples are staged in chunks of `SLICE_CHUNK` (128),
+    /// rounded in one vectorisable pass, and band-passed with the three axes as the
+    /// lanes of one `[f64; 4]`, about twice as fast as `push`; stack: 10 KiB.
     pub fn push_slice(&mut self, samples: &[[f64; 3]], mut sink: impl FnMut(EpochCounts)) {
+        #[cfg(target_arch = "x86_64")]
+        if super::counts_x86::available() {
+            if let Resampler::Rational(r) = &mut self.resampler {
+                if let Some(m) = r.plain_decimation() {
+                    let (m, phase) = (m as usize, r.phase() as usize);
+                    let n = samples.len();
+                    // The samples at phase 0 are kept: the first at `(m - phase) % m`.
+                    let first = (m - phase) % m;
+                    let kept = if n > first {
+                        (n - first).div_ceil(m)
+                    } else {
+                        0
+                    };
+                    r.set_phase(((phase + n) % m) as u8);
+                    super::counts_x86::push_decimated(self, samples, first, m, kept, &mut sink);
+                    for a in 0..3 {
+                        let last = samples.iter().rev().map(|s| s[a]).find(|v| v.is_finite());
+                        if let Some(v) = last {
+                            self.last_finite[a] = v;
+                        }
+                    }
+                    return;
+                }
+            }
+        }
+        self.push_slice_portable(samples, &mut sink)
+    }
+
+    /// [`Self::push_slice`] without the x86-64 vector loop.
+    fn push_slice_portable(&mut self, samples: &[[f64; 3]], mut sink: impl FnMut(EpochCounts)) {
         let mut staged = [[0.0f64; 4]; SLICE_CHUNK];
         let mut n = 0;
         // 30, 60, 90 Hz: no low-pass, keep every M-th sample (Rational30 with L = 1),
@@ -728,6 +762,219 @@ mod tests {
             got.extend(c.finish().map(|e| e.counts));
             assert_eq!(got, expected, "{rate} Hz");
             assert!(expected.iter().any(|e| e[0] > 0), "{rate} Hz: {expected:?}");
+        }
+    }
+
+    /// A deterministic xorshift generator, uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// `minutes` of a random walk per axis (steps of up to 0.02 g, pulled back to
+    /// gravity), at `rate` Hz, in the 1e-4 g steps of the agcounts fixtures.
+    fn random_walk(rate: u16, minutes: usize, seed: u64) -> Vec<[f64; 3]> {
+        let mut rng = Rng(seed);
+        let mut v = [0.05, -0.98, 0.12];
+        (0..rate as usize * 60 * minutes)
+            .map(|_| {
+                for (a, g) in v.iter_mut().zip([0.05, -0.98, 0.12]) {
+                    *a += 0.04 * (rng.next() - 0.5) - 0.01 * (*a - g);
+                }
+                v.map(|a| libm::round(a * 10000.0) / 10000.0)
+            })
+            .collect()
+    }
+
+    /// `minutes` of still periods, walking and running (1.5-3 Hz steps up to 2 g) and
+    /// gravity moving between axes, plus noise, at `rate` Hz.
+    fn activity(rate: u16, minutes: usize, seed: u64) -> Vec<[f64; 3]> {
+        let mut rng = Rng(seed);
+        let n = rate as usize * 60 * minutes;
+        let mut level = 0.0;
+        let mut phase = 0.0;
+        (0..n)
+            .map(|i| {
+                if i % (rate as usize * 20) == 0 {
+                    // A new level every 20 s: still, light, walking or running.
+                    level = [0.0, 0.1, 0.5, 1.0][(rng.next() * 4.0) as usize];
+                }
+                let t = i as f64 / rate as f64;
+                phase += 2.0 * core::f64::consts::PI * (1.5 + 1.5 * level) / rate as f64;
+                let tilt = libm::sin(2.0 * core::f64::consts::PI * t / 600.0);
+                let noise = |r: &mut Rng| 0.01 * (r.next() - 0.5);
+                [
+                    0.3 * tilt + level * 0.9 * libm::sin(phase) + noise(&mut rng),
+                    -0.95 + 0.1 * tilt + level * 2.0 * libm::sin(2.0 * phase) + noise(&mut rng),
+                    0.2 - 0.3 * tilt + level * 0.4 * libm::cos(phase + 1.0) + noise(&mut rng),
+                ]
+            })
+            .collect()
+    }
+
+    /// Everything a later sample can depend on, bit for bit: the band-pass state (any
+    /// NaN as any other), the last finite values and the block and epoch sums.
+    fn assert_same_state(a: &ActivityCounter, b: &ActivityCounter, what: &str) {
+        assert_eq!(a.band_pass.started, b.band_pass.started, "{what}");
+        for ax in 0..3 {
+            for n in 0..8 {
+                let (u, v) = (a.band_pass.z[ax][n], b.band_pass.z[ax][n]);
+                let same = u.to_bits() == v.to_bits() || (u.is_nan() && v.is_nan());
+                assert!(same, "{what}: z[{ax}][{n}] {u:e} != {v:e}");
+            }
+            assert_eq!(
+                a.last_finite[ax].to_bits(),
+                b.last_finite[ax].to_bits(),
+                "{what}"
+            );
+        }
+        assert_eq!(
+            (
+                a.block_sum,
+                a.epoch_sum,
+                a.block_len,
+                a.epoch_len,
+                a.epoch_index
+            ),
+            (
+                b.block_sum,
+                b.epoch_sum,
+                b.block_len,
+                b.epoch_len,
+                b.epoch_index
+            ),
+            "{what}"
+        );
+    }
+
+    /// `push` per sample against `push_slice` (and its portable path) in slices of the
+    /// given lengths (cycled), with the state compared after every slice.
+    fn assert_slices_equal_push(p: CountsParams, raw: &[[f64; 3]], lengths: &[usize], what: &str) {
+        let mut one = ActivityCounter::new(p).unwrap();
+        let mut fast = ActivityCounter::new(p).unwrap();
+        let mut portable = ActivityCounter::new(p).unwrap();
+        let (mut want, mut got, mut got_portable) = (Vec::new(), Vec::new(), Vec::new());
+        let mut at = 0;
+        let mut i = 0;
+        while at < raw.len() {
+            let len = lengths[i % lengths.len()].min(raw.len() - at);
+            let slice = &raw[at..at + len];
+            want.extend(slice.iter().filter_map(|s| one.push(*s)));
+            fast.push_slice(slice, |e| got.push(e));
+            portable.push_slice_portable(slice, |e| got_portable.push(e));
+            at += len;
+            i += 1;
+            let what = std::format!("{what}, {} Hz, after sample {at}", p.sample_rate_hz);
+            assert_same_state(&one, &fast, &what);
+            assert_same_state(&one, &portable, &what);
+        }
+        want.extend(one.finish());
+        got.extend(fast.finish());
+        got_portable.extend(portable.finish());
+        assert_eq!(got, want, "{what}, {} Hz", p.sample_rate_hz);
+        assert_eq!(got_portable, want, "{what}, {} Hz", p.sample_rate_hz);
+        assert!(
+            want.iter().any(|e| e.counts[0] > 0),
+            "{what}: no counts at all"
+        );
+    }
+
+    /// Slice lengths around the vector loop's chunk of 256 30 Hz samples and the block
+    /// of 3, none a multiple of the other, so chunk, block and epoch ends fall anywhere.
+    const AWKWARD: [usize; 9] = [1, 2, 255, 256, 257, 1000, 4096, 7, 12_345];
+
+    #[test]
+    fn push_slice_is_push_bit_for_bit_on_long_random_walks() {
+        for (rate, minutes) in [(30u16, 120), (60, 30), (90, 20), (50, 10), (64, 10)] {
+            let raw = random_walk(rate, minutes, 0x5eed + rate as u64);
+            for epoch_s in [1u16, 60] {
+                let p = CountsParams {
+                    sample_rate_hz: rate,
+                    epoch_s,
+                };
+                assert_slices_equal_push(p, &raw, &AWKWARD, "random walk");
+            }
+        }
+    }
+
+    #[test]
+    fn push_slice_is_push_bit_for_bit_on_activity() {
+        for rate in [30u16, 60, 90, 100] {
+            let raw = activity(rate, 60, 7 + rate as u64);
+            let p = CountsParams {
+                sample_rate_hz: rate,
+                epoch_s: 5,
+            };
+            assert_slices_equal_push(p, &raw, &AWKWARD, "activity");
+            assert_slices_equal_push(p, &raw, &[raw.len()], "activity, one slice");
+        }
+    }
+
+    #[test]
+    fn push_slice_is_push_with_non_finite_and_huge_values() {
+        for rate in [30u16, 60, 90] {
+            let mut raw = activity(rate, 40, 99);
+            let n = raw.len();
+            raw[0] = [f64::NAN; 3]; // before any finite value: held at 0
+            raw[1][2] = f64::INFINITY;
+            // A non-finite value at each lane of a 4-value vector, at chunk ends.
+            for (k, a) in [(255, 0), (256, 1), (257, 2), (511, 2), (512, 0)] {
+                raw[k][a] = f64::NAN;
+            }
+            // A long run of NaN on one axis across many chunks and slices.
+            for s in &mut raw[3000..60_000] {
+                s[1] = f64::NAN;
+            }
+            // Out of the vector rounding's range (|1000 x| >= 2^26) and beyond any
+            // filter: a value whose filtered response overflows to infinity and NaN.
+            raw[70_000][0] = 67_108.9;
+            raw[70_001][0] = -3.0e13;
+            raw[n - 100][2] = 1.0e306;
+            // The last sample of the recording: loaded without reading past the slice.
+            raw[n - 1][0] = f64::NEG_INFINITY;
+            let p = CountsParams {
+                sample_rate_hz: rate,
+                epoch_s: 1,
+            };
+            assert_slices_equal_push(p, &raw, &AWKWARD, "non-finite");
+            assert_slices_equal_push(p, &raw, &[n], "non-finite, one slice");
+        }
+    }
+
+    #[test]
+    fn push_slice_is_push_for_short_recordings_and_mixed_calls() {
+        let raw = activity(30, 2, 3);
+        for n in [0usize, 1, 2, 3, 4, 29, 30, 31, 255, 256, 257, 900] {
+            for rate in [30u16, 60, 90] {
+                let p = CountsParams {
+                    sample_rate_hz: rate,
+                    epoch_s: 1,
+                };
+                let mut one = ActivityCounter::new(p).unwrap();
+                let mut mixed = ActivityCounter::new(p).unwrap();
+                let mut want: Vec<EpochCounts> =
+                    raw[..n].iter().filter_map(|s| one.push(*s)).collect();
+                let mut got = Vec::new();
+                // push, push_slice, push, push_slice ...: the phase at 60 and 90 Hz and
+                // the block in progress carry over both ways.
+                for (i, chunk) in raw[..n].chunks(5).enumerate() {
+                    if i % 2 == 0 {
+                        got.extend(chunk.iter().filter_map(|s| mixed.push(*s)));
+                    } else {
+                        mixed.push_slice(chunk, |e| got.push(e));
+                    }
+                }
+                assert_same_state(&one, &mixed, &std::format!("{n} samples, {rate} Hz"));
+                want.extend(one.finish());
+                got.extend(mixed.finish());
+                assert_eq!(got, want, "{n} samples, {rate} Hz");
+            }
         }
     }
 

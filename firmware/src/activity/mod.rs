@@ -6,6 +6,8 @@
 //! classifies.
 
 pub mod counts;
+#[cfg(target_arch = "x86_64")]
+mod counts_x86;
 mod resample;
 
 pub use counts::{vector_magnitude, ActivityCounter, CountsParams, CountsParamsError, EpochCounts};
