@@ -215,24 +215,35 @@ unsafe fn run(
     sums.store(counter);
 }
 
-/// Four values rounded to 3 decimals (see the module docs), and whether each lane was
-/// in the pass' range (finite, `|1000 x| < 2^26`) as a `movemask` (bit set: out).
+/// Four values rounded to 3 decimals (see the module docs), valid where the value is in
+/// the pass' range (finite, `|1000 x| < 2^26`), and `|1000 x|` (any NaN positive).
 #[target_feature(enable = "avx,avx2,fma")]
 #[inline]
-unsafe fn round4(v: __m256d) -> (__m256d, i32) {
+unsafe fn round4(v: __m256d) -> (__m256d, __m256d) {
     let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
     let rounder = _mm256_set1_pd(ROUNDER);
     let t = _mm256_mul_pd(v, _mm256_set1_pd(1000.0));
-    let out = _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(t, abs_mask), _mm256_set1_pd(FAST_LIMIT));
     let k = _mm256_sub_pd(_mm256_add_pd(t, rounder), rounder);
     let inv = _mm256_set1_pd(0.001);
     let q = _mm256_mul_pd(k, inv);
     let e = _mm256_fnmadd_pd(_mm256_set1_pd(1000.0), q, k); // k - 1000 q, exact
-    (_mm256_fmadd_pd(e, inv, q), _mm256_movemask_pd(out))
+    (_mm256_fmadd_pd(e, inv, q), _mm256_and_pd(t, abs_mask))
+}
+
+/// Which lanes of `|1000 x|` (from [`round4`]) are out of the pass' range, as a
+/// `movemask` (bit set: out; NaN is out).
+#[target_feature(enable = "avx,avx2,fma")]
+#[inline]
+unsafe fn out_of_range(abs_t: __m256d) -> i32 {
+    _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLT_UQ>(
+        abs_t,
+        _mm256_set1_pd(FAST_LIMIT),
+    ))
 }
 
 /// Step 1 for the samples `k0..k0 + c` (`m = 1`): `x[3 i + a]` is sample `k0 + i`, axis
-/// `a`, rounded.
+/// `a`, rounded. The vector loop has no call in it (a call would cost the vector
+/// registers); the values it cannot take are redone after it, in order.
 #[target_feature(enable = "avx,avx2,fma")]
 #[inline]
 unsafe fn round_contiguous(
@@ -242,25 +253,40 @@ unsafe fn round_contiguous(
     held: &mut Held,
     x: &mut [f64; 3 * CHUNK + 4],
 ) {
-    let src = &samples[k0..k0 + c].as_flattened();
+    let src = samples[k0..k0 + c].as_flattened();
     let n = src.len();
-    let mut j = 0;
-    while j + 4 <= n {
-        let (r, out) = round4(_mm256_loadu_pd(src.as_ptr().add(j)));
-        _mm256_storeu_pd(x.as_mut_ptr().add(j), r);
-        if out != 0 {
+    // The largest `|1000 x|` of the chunk, as the high 32 bits of each lane's bit
+    // pattern (for non-negative doubles the bit patterns are in the values' order, NaN
+    // and infinity above all): 2 instructions per vector where a per-vector check takes 5.
+    let mut largest = _mm256_setzero_si256();
+    for v in 0..n / 4 {
+        let (r, abs_t) = round4(_mm256_loadu_pd(src.as_ptr().add(4 * v)));
+        _mm256_storeu_pd(x.as_mut_ptr().add(4 * v), r);
+        largest = _mm256_max_epu32(largest, _mm256_castpd_si256(abs_t));
+    }
+    // 0x4190_0000 is the high half of 2^26, whose low half is 0.
+    let high_halves = _mm256_and_si256(largest, _mm256_set1_epi64x(0x7fff_ffff_0000_0000));
+    let all_in = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(
+        high_halves,
+        _mm256_set1_epi64x(0x418f_ffff_ffff_ffff),
+    ))) == 0;
+    let redo = |x: &mut [f64; 3 * CHUNK + 4], held: &mut Held, j: usize| {
+        let (k, a) = (k0 + j / 3, j % 3);
+        x[j] = round_3_decimals(held.at(samples, k, a));
+    };
+    if !all_in {
+        for v in 0..n / 4 {
+            let (_, abs_t) = round4(_mm256_loadu_pd(src.as_ptr().add(4 * v)));
+            let out = out_of_range(abs_t);
             for l in 0..4 {
                 if out & 1 << l != 0 {
-                    let (k, a) = (k0 + (j + l) / 3, (j + l) % 3);
-                    x[j + l] = round_3_decimals(held.at(samples, k, a));
+                    redo(x, held, 4 * v + l);
                 }
             }
         }
-        j += 4;
     }
-    for j in j..n {
-        let (k, a) = (k0 + j / 3, j % 3);
-        x[j] = round_3_decimals(held.at(samples, k, a));
+    for j in n / 4 * 4..n {
+        redo(x, held, j);
     }
 }
 
@@ -276,16 +302,22 @@ unsafe fn round_strided(
     held: &mut Held,
     x: &mut [f64; 3 * CHUNK + 4],
 ) {
-    for i in 0..c {
-        let k = k0 + i * m;
-        let s = samples[k];
-        let (r, out) = round4(_mm256_set_pd(0.0, s[2], s[1], s[0]));
+    let mut out = [0u8; CHUNK];
+    let mut any = 0;
+    for (i, o) in out[..c].iter_mut().enumerate() {
+        let s = samples[k0 + i * m];
+        let (r, abs_t) = round4(_mm256_set_pd(0.0, s[2], s[1], s[0]));
         // Lane 3 lands on the next sample's first value, which overwrites it.
         _mm256_storeu_pd(x.as_mut_ptr().add(3 * i), r);
-        if out != 0 {
+        let bad = out_of_range(abs_t);
+        *o = bad as u8;
+        any |= bad;
+    }
+    if any != 0 {
+        for (i, &o) in out[..c].iter().enumerate() {
             for a in 0..3 {
-                if out & 1 << a != 0 {
-                    x[3 * i + a] = round_3_decimals(held.at(samples, k, a));
+                if o & 1 << a != 0 {
+                    x[3 * i + a] = round_3_decimals(held.at(samples, k0 + i * m, a));
                 }
             }
         }
@@ -305,14 +337,21 @@ unsafe fn band_pass(
     ahead: *const f64,
     stride: usize,
 ) {
-    assert!(x.len() > 3 * t.len()); // the last sample's lane 3 is x[3 * t.len()]
-    // The coefficients as full vectors in memory, not known to the compiler as splats:
-    // it then takes them as memory operands of the multiplications (one instruction)
-    // instead of a broadcast and a multiplication each, which leaves the front end room
-    // for the serial chain (measured: ~10 % of this pass).
+    // The last sample's lane 3 is `x[3 * t.len()]`.
+    assert!(x.len() > 3 * t.len());
+    // The constants as full vectors in memory, not known to the compiler as splats: it
+    // then takes them as memory operands (one instruction each) instead of a broadcast
+    // and the operation, which leaves the front end room for the serial chain
+    // (measured: ~10 % of this pass).
     let coefficients: [[__m256d; 9]; 2] = core::hint::black_box([
         core::array::from_fn(|n| _mm256_set1_pd(BPF_B[n])),
         core::array::from_fn(|n| _mm256_set1_pd(BPF_A[n])), // a[0] = 1 unused
+    ]);
+    let trim_constants: [__m256d; 4] = core::hint::black_box([
+        _mm256_set1_pd(COUNTS_GAIN),
+        _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX)),
+        _mm256_set1_pd(DEAD_BAND),
+        _mm256_set1_pd(SATURATION),
     ]);
     let [b, a] = &coefficients;
     let [mut z0, mut z1, mut z2, mut z3, mut z4, mut z5, mut z6, mut z7] = *z;
@@ -338,22 +377,19 @@ unsafe fn band_pass(
         z5 = step(z6, 6);
         z6 = step(z7, 7);
         z7 = _mm256_sub_pd(_mm256_mul_pd(b[8], x), _mm256_mul_pd(a[8], yn));
-        *to = trim(yn);
+        *to = trim(yn, &trim_constants);
     }
     *z = [z0, z1, z2, z3, z4, z5, z6, z7];
 }
 
-/// Steps 3-4: gain, `|.|`, dead-band (a NaN counts 0, as in `trim`), saturation, floor.
+/// Steps 3-4: gain, `|.|`, dead-band (a NaN counts 0, as in `trim`), saturation, floor;
+/// `c` holds the gain, the mask of `|.|`, the dead-band and the saturation.
 #[target_feature(enable = "avx,avx2,fma")]
 #[inline]
-unsafe fn trim(y: __m256d) -> __m128i {
-    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-    let v = _mm256_and_pd(_mm256_mul_pd(_mm256_set1_pd(COUNTS_GAIN), y), abs_mask);
-    let v = _mm256_andnot_pd(
-        _mm256_cmp_pd::<_CMP_NGE_UQ>(v, _mm256_set1_pd(DEAD_BAND)),
-        v,
-    );
-    _mm256_cvttpd_epi32(_mm256_min_pd(v, _mm256_set1_pd(SATURATION)))
+unsafe fn trim(y: __m256d, c: &[__m256d; 4]) -> __m128i {
+    let v = _mm256_and_pd(_mm256_mul_pd(y, c[0]), c[1]);
+    let v = _mm256_andnot_pd(_mm256_cmp_pd::<_CMP_NGE_UQ>(v, c[2]), v);
+    _mm256_cvttpd_epi32(_mm256_min_pd(v, c[3]))
 }
 
 /// Steps 5-6 state: the 10 Hz block and epoch sums in integer lanes (lane 3 unused).
@@ -410,10 +446,25 @@ impl Sums {
             }
             rest = tail;
         }
+        // Whole blocks, up to the end of an epoch at a time (no call in the inner loop,
+        // so the sums stay in registers).
         let mut blocks = rest.chunks_exact(3);
-        for b in &mut blocks {
-            self.block_sum = _mm_add_epi32(_mm_add_epi32(b[0], b[1]), b[2]);
-            self.end_block(sink);
+        loop {
+            let take = ((self.blocks_per_epoch - self.epoch_len) as usize).min(blocks.len());
+            if take == 0 {
+                break;
+            }
+            let mut sum = self.epoch_sum;
+            for b in blocks.by_ref().take(take) {
+                sum = _mm_add_epi32(
+                    sum,
+                    mean_floor(_mm_add_epi32(_mm_add_epi32(b[0], b[1]), b[2])),
+                );
+            }
+            self.epoch_sum = sum;
+            self.epoch_len += take as u32 - 1;
+            self.block_sum = _mm_setzero_si128();
+            self.end_epoch_if_complete(sink);
         }
         for &t0 in blocks.remainder() {
             self.block_sum = _mm_add_epi32(self.block_sum, t0);
@@ -425,10 +476,16 @@ impl Sums {
     #[target_feature(enable = "avx,avx2,fma")]
     #[inline]
     unsafe fn end_block(&mut self, sink: &mut impl FnMut(EpochCounts)) {
-        // floor(s / 3) = (s * 43691) >> 17 for 0 <= s <= 384 (3 x 128), checked.
-        let block = _mm_srli_epi32::<17>(_mm_mullo_epi32(self.block_sum, _mm_set1_epi32(43_691)));
-        self.epoch_sum = _mm_add_epi32(self.epoch_sum, block);
+        self.epoch_sum = _mm_add_epi32(self.epoch_sum, mean_floor(self.block_sum));
         self.block_sum = _mm_setzero_si128();
+        self.end_epoch_if_complete(sink);
+    }
+
+    /// One more block is in `epoch_sum` (and `block_sum` is clear): counts it, and ends
+    /// the epoch if that completes it.
+    #[target_feature(enable = "avx,avx2,fma")]
+    #[inline]
+    unsafe fn end_epoch_if_complete(&mut self, sink: &mut impl FnMut(EpochCounts)) {
         self.block_len = 0;
         self.epoch_len += 1;
         if self.epoch_len == self.blocks_per_epoch {
@@ -442,6 +499,14 @@ impl Sums {
             self.epoch_index += 1;
         }
     }
+}
+
+/// Floor of the mean of a block of three trimmed samples from their sum `s`:
+/// `(s * 43691) >> 17`, which is `s / 3` for `0 <= s <= 384` (3 x 128), checked.
+#[target_feature(enable = "avx,avx2,fma")]
+#[inline]
+unsafe fn mean_floor(s: __m128i) -> __m128i {
+    _mm_srli_epi32::<17>(_mm_mullo_epi32(s, _mm_set1_epi32(43_691)))
 }
 
 #[target_feature(enable = "avx,avx2,fma")]
