@@ -24,7 +24,8 @@ fn usage() -> ! {
 enum Path {
     /// `push` per sample (the device's streaming path).
     Push,
-    /// `push_slice` on the whole recording, portable code.
+    /// `push_slice` on the whole recording (its AVX2 loop at 30, 60, 90 Hz where the
+    /// processor has AVX2 and FMA).
     Slice,
 }
 
@@ -94,6 +95,13 @@ fn main() {
         }
     };
     println!("path {path:?}");
+    // Whether `push_slice` can take its AVX2 loop (it checks the same with `cpuid`).
+    #[cfg(target_arch = "x86_64")]
+    let simd =
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    let simd = false;
+    println!("avx2_fma {}", if simd { "yes" } else { "no" });
 
     let mut walls = Vec::with_capacity(runs.max(1));
     let mut counts = Vec::new();
