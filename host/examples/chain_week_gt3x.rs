@@ -165,7 +165,9 @@ impl Body {
                 let p = self.step_phase;
                 [
                     0.05 + 0.4 * amp * (p * 0.5).sin() + self.rng.normal(0.01),
-                    -1.0 + amp * p.sin() + 0.3 * amp * (2.0 * p + 0.4).sin() + self.rng.normal(0.01),
+                    -1.0 + amp * p.sin()
+                        + 0.3 * amp * (2.0 * p + 0.4).sin()
+                        + self.rng.normal(0.01),
                     0.10 + 0.3 * amp * (p + 1.1).cos() + self.rng.normal(0.01),
                 ]
             }
@@ -217,5 +219,9 @@ fn main() -> io::Result<()> {
         Ok(())
     })?;
     let mut stdout = io::stdout();
-    writeln!(stdout, "{} samples at {RATE} Hz, {days} days", seconds * u64::from(RATE))
+    writeln!(
+        stdout,
+        "{} samples at {RATE} Hz, {days} days",
+        seconds * u64::from(RATE)
+    )
 }

@@ -412,7 +412,7 @@ impl ActivityCounter {
     /// At 30, 60 and 90 Hz on an x86-64 processor with AVX2 and FMA (detected at run
     /// time) the samples go through the vector loop of `counts_x86.rs`, about 5x faster
     /// than the portable path (BENCHMARKS.md, "Counts: seven days at 30 Hz"); stack:
-    /// 14 KiB. Otherwise the 30 Hz samples are staged in chunks of `SLICE_CHUNK` (128),
+    /// 11 KiB. Otherwise the 30 Hz samples are staged in chunks of `SLICE_CHUNK` (128),
     /// rounded in one vectorisable pass, and band-passed with the three axes as the
     /// lanes of one `[f64; 4]`, about twice as fast as `push`; stack: 10 KiB.
     pub fn push_slice(&mut self, samples: &[[f64; 3]], mut sink: impl FnMut(EpochCounts)) {
