@@ -12,6 +12,8 @@
 #   AG_RUNS         agcounts runs, median reported (default 3)
 #   RUST_RUNS       vestib runs, median reported (default 5)
 #   DAYS            days of data (default 7)
+#   SPLIT           1: also run `firmware/examples/counts_split.rs` on the data (whether a
+#                   time-split band-pass reaches the sequential state bit for bit)
 #   CARGO_TARGET_DIR  honoured, as everywhere
 #
 # The signal is generated once (numpy, seeded) into a temporary file of little-endian
@@ -42,7 +44,7 @@ trap 'rm -rf "$WORK"' EXIT
 RAW="$WORK/raw.i16"
 
 echo "building the release example ..." >&2
-(cd "$ROOT" && cargo build --quiet --release -p vestib-firmware --example counts_file)
+(cd "$ROOT" && cargo build --quiet --release -p vestib-firmware --example counts_file --example counts_split)
 BIN="${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/counts_file"
 
 echo "generating $DAYS days at $RATE Hz into $RAW ..." >&2
@@ -157,3 +159,7 @@ awk -v n="$SAMPLES" -v ag="$AG_S" -v pu="$PU_S" -v sl="$SL_S" -v agr="$AG_RUNS" 
     printf "| vestib `ActivityCounter::push` per sample (%d runs) | %.3f | %.1f | %.3f | %.1fx |\n", ver, pu, 1e9 * pu / n, pu / ag, ag / pu
     printf "| vestib `ActivityCounter::push_slice` (%d runs) | %.3f | %.1f | %.3f | %.1fx |\n", ver, sl, 1e9 * sl / n, sl / ag, ag / sl
 }'
+if [[ "${SPLIT:-0}" == 1 ]]; then
+    echo
+    "${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/counts_split" "$RAW"
+fi
