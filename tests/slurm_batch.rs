@@ -154,7 +154,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     );
     same_files(&d.join("sweep-single"), &d.join("sweep.batch-merged"));
 
-    // The second sweep: one task at a time; task 5 is cancelled while it runs.
+    // The second sweep: task 5 is cancelled while it runs.
     let out = ok(
         &vestib(
             &c,
@@ -164,7 +164,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
                 "slurm",
                 "sweep2.batch",
                 "--max-concurrent",
-                "1",
+                &k,
                 "--submit",
             ],
         ),
