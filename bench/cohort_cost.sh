@@ -81,12 +81,19 @@ print(f"| merge | {float(merge_wall):.2f} s |")
 print(f"| the same cohort as one `vestib epochs` | {float(single_wall):.2f} s |")
 print()
 per = all_cpu / n
-print("| participant-weeks | nodes x 32 cores | CPU-hours | wall (perfect packing) |")
-print("|---:|---:|---:|---:|")
+# Tasks of 10 files; each task also pays a start-up (Slurm's prolog, the binary, the
+# manifest) taken as 2 s, and its share of the merge is negligible (above).
+files_per_task, startup_s = 10, 2.0
+fmt = lambda h: f"{h*60:.1f} min" if h < 2 else f"{h:.1f} h"
+print(f"| participant-weeks | nodes x 32 cores | CPU-hours | wall, perfect packing | wall, tasks of {files_per_task} files + {startup_s:.0f} s start-up each |")
+print("|---:|---:|---:|---:|---:|")
+import math
 for weeks in (14000, 100000):
     for nodes in (10, 100):
         cpu_h = weeks * per / 3600
-        wall_h = cpu_h / (nodes * 32)
-        wall = f"{wall_h*60:.1f} min" if wall_h < 2 else f"{wall_h:.1f} h"
-        print(f"| {weeks} | {nodes} x 32 | {cpu_h:.1f} | {wall} |")
+        slots = nodes * 32
+        tasks = math.ceil(weeks / files_per_task)
+        task_s = files_per_task * per + startup_s
+        wall_tasks_h = math.ceil(tasks / slots) * task_s / 3600
+        print(f"| {weeks} | {nodes} x 32 | {cpu_h:.1f} | {fmt(cpu_h / slots)} | {fmt(wall_tasks_h)} |")
 EOF
