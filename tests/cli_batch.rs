@@ -265,6 +265,60 @@ fn a_sweep_batch_merges_to_the_single_machine_sweep() {
     );
 }
 
+/// `vestib batch plan counts`: each raw file's counts CSV as `vestib counts FILE
+/// --out DIR/<stem>.counts<N>s.csv` writes it.
+#[test]
+fn a_counts_batch_writes_what_vestib_counts_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("raw")).unwrap();
+    std::fs::create_dir_all(d.join("single")).unwrap();
+    for (name, secs) in [("A", 3600), ("B", 5400), ("C", 1800)] {
+        let f = d.join(format!("raw/{name}.gt3x"));
+        vestib::testdata::raw_files::write_activity_gt3x(&f, secs, 30).unwrap();
+        let out = format!("single/{name}.counts10s.csv");
+        ok(
+            &vestib(
+                d,
+                &[
+                    "counts",
+                    f.to_str().unwrap(),
+                    "--epoch-s",
+                    "10",
+                    "--out",
+                    &out,
+                ],
+            ),
+            "vestib counts",
+        );
+    }
+    ok(
+        &vestib(
+            d,
+            &[
+                "batch",
+                "plan",
+                "counts",
+                "raw/A.gt3x",
+                "raw/B.gt3x",
+                "raw/C.gt3x",
+                "--epoch-s",
+                "10",
+                "--files-per-task",
+                "2",
+                "--out-dir",
+                "merged",
+                "--out",
+                "b",
+            ],
+        ),
+        "batch plan counts",
+    );
+    ok(&vestib(d, &["batch", "run", "b", "--all"]), "batch run");
+    ok(&vestib(d, &["batch", "merge", "b"]), "batch merge");
+    same_files(&d.join("single"), &d.join("merged"));
+}
+
 #[test]
 fn batch_verbs_explain_themselves_and_refuse_bad_options() {
     let dir = tempfile::tempdir().unwrap();
