@@ -46,7 +46,7 @@ use core::fmt;
 
 /// Band-pass numerator of ActiLife (agcounts `INPUT_COEFFICIENTS`; the trailing 0 is
 /// ActiLife's, kept so the filter is the same 8 states).
-pub(crate) const BPF_B: [f64; 9] = [
+pub const BPF_B: [f64; 9] = [
     -0.009341062898525,
     -0.025470289659360,
     -0.004235264826105,
@@ -59,7 +59,7 @@ pub(crate) const BPF_B: [f64; 9] = [
 ];
 
 /// Band-pass denominator of ActiLife (agcounts `OUTPUT_COEFFICIENTS`), `a0 = 1`.
-pub(crate) const BPF_A: [f64; 9] = [
+pub const BPF_A: [f64; 9] = [
     1.0,
     -3.63367395910957,
     5.03689812757486,
@@ -74,7 +74,7 @@ pub(crate) const BPF_A: [f64; 9] = [
 /// scipy 1.17.1 `lfilter_zi(BPF_B, BPF_A)` (`repr` of each value): the filter state for
 /// a constant input of 1. Times the first sample it starts the filter in its steady
 /// state. Stored rather than solved on the device so the start matches bit for bit.
-pub(crate) const BPF_ZI: [f64; 8] = [
+pub const BPF_ZI: [f64; 8] = [
     0.00934106283625817,
     0.034811352721875514,
     0.03904661723434884,
