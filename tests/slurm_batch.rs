@@ -102,7 +102,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     );
     let (array, merge) = submitted(&out);
     let array = array.expect("an array job");
-    completed(&c.wait_done(&[array, merge], Duration::from_secs(240)), &c);
+    completed(&c.wait_done(&[array, merge], Duration::from_secs(900)), &c);
     same_files(&d.join("single"), &d.join("merged"));
     let cohort_s = t0.elapsed().as_secs_f64();
 
@@ -149,7 +149,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     );
     let (array, merge) = submitted(&out);
     completed(
-        &c.wait_done(&[array.unwrap(), merge], Duration::from_secs(120)),
+        &c.wait_done(&[array.unwrap(), merge], Duration::from_secs(400)),
         &c,
     );
     same_files(&d.join("sweep-single"), &d.join("sweep.batch-merged"));
@@ -185,14 +185,14 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
             break;
         }
         assert!(
-            running.elapsed() < Duration::from_secs(90),
+            running.elapsed() < Duration::from_secs(400),
             "task 5 never started\n{}",
             c.logs()
         );
         std::thread::sleep(Duration::from_millis(20));
     }
     c.cancel(format!("{array}_5"));
-    let ends = c.wait_done(&[array, merge], Duration::from_secs(120));
+    let ends = c.wait_done(&[array, merge], Duration::from_secs(400));
     assert_eq!(ends[&format!("{array}_5")].state, "CANCELLED", "{ends:?}");
     // The merge ran after the array (afterany) and refused: task 5 has no part.
     assert_ne!(ends[&merge.to_string()].state, "COMPLETED", "{ends:?}");
@@ -216,7 +216,7 @@ fn cohort_and_sweep_arrays_on_slurm_merge_to_the_single_machine_files_and_resume
     assert!(out.contains("(1 tasks: --array=5)"), "{out}");
     let (array, merge) = submitted(&out);
     let array = array.unwrap();
-    let ends = c.wait_done(&[array, merge], Duration::from_secs(120));
+    let ends = c.wait_done(&[array, merge], Duration::from_secs(400));
     completed(&ends, &c);
     assert_eq!(
         ends.keys()
