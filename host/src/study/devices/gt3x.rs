@@ -56,6 +56,33 @@ const EVENT_IDLE_SLEEP_EXIT: u8 = 0x09;
 /// Individual warnings of one kind listed before only the total is reported.
 const MAX_LISTED: usize = 10;
 
+/// The longest gap between activity records, seconds, that is filled with the last
+/// sample: 24 h. ActiGraph devices stop writing activity records only in idle sleep,
+/// which lasts as long as the device lies still; a device taken off for the night or a
+/// day is back on the body within a day. A longer jump (a 30-day gap, or a second
+/// field of 2^32 - 1 in a damaged record) is a broken timestamp, and filling it would
+/// ask for terabytes from a file of a few hundred bytes, so the reading ends there
+/// with a warning and keeps the samples before it. When `info.txt` states both Start
+/// Date and Last Sample Time, a gap may also be no longer than that declared span.
+pub const MAX_FILL_GAP_S: u32 = 24 * 3600;
+
+/// The largest `info.txt` read, bytes: 64 KiB. A real `info.txt` is a few hundred
+/// bytes (some twenty "Key: Value" lines); anything larger is not one, and a zip entry
+/// could otherwise inflate to gigabytes.
+pub const MAX_INFO_TXT_BYTES: u64 = 64 * 1024;
+
+/// Sample rates accepted from `info.txt`, Hz: ActiGraph devices record at 30 to 100 Hz
+/// in steps of 10, and the count algorithm also takes 32, 64, 128 and 256 Hz; nothing
+/// outside 30-256 Hz is a rate vestib can use, and the rate sizes the per-record
+/// buffers.
+pub const SAMPLE_RATE_RANGE_HZ: std::ops::RangeInclusive<f64> = 30.0..=256.0;
+
+/// Acceleration Scale values accepted from `info.txt`, counts per g: 1 to 100 000. The
+/// devices write 341 (12-bit, +-6 g) or 256 (Link, i16, +-8 g); a 16-bit value needs at
+/// least 1 count per g to mean anything, and a scale above 100 000 would put the whole
+/// i16 range below 0.33 g.
+pub const ACCELERATION_SCALE_RANGE: std::ops::RangeInclusive<f64> = 1.0..=100_000.0;
+
 /// What a `.gt3x` file says about its samples, returned by [`stream_gt3x`] after
 /// the last one.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -192,11 +219,26 @@ pub fn stream_gt3x<S: RawSink + ?Sized>(
                 .hint("a .gt3x holds info.txt and log.bin; this may be another zip file")
         })?;
         let mut bytes = Vec::new();
-        entry.read_to_end(&mut bytes).map_err(|e| {
-            DeviceFileError::new(path, "cannot read info.txt")
-                .at(Location::Entry("info.txt".into()))
-                .caused_by(e)
-        })?;
+        (&mut entry)
+            .take(MAX_INFO_TXT_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| {
+                DeviceFileError::new(path, "cannot read info.txt")
+                    .at(Location::Entry("info.txt".into()))
+                    .caused_by(e)
+            })?;
+        if bytes.len() as u64 > MAX_INFO_TXT_BYTES {
+            return Err(DeviceFileError::new(
+                path,
+                format!(
+                    "info.txt is larger than {} KiB (it declares {} bytes); expected a few hundred bytes of 'Key: Value' lines",
+                    MAX_INFO_TXT_BYTES / 1024,
+                    entry.size()
+                ),
+            )
+            .at(Location::Entry("info.txt".into()))
+            .hint("this is not an ActiGraph .gt3x (the limit is MAX_INFO_TXT_BYTES); re-export the file from ActiLife"));
+        }
         String::from_utf8_lossy(&bytes).into_owned()
     };
     let info = Info::parse(path, &info_text)?;
@@ -268,9 +310,24 @@ struct Info {
     scale: f64,
     scale_warning: Option<String>,
     start_unix_s: Option<f64>,
+    /// `Last Sample Time`, local Unix seconds, when stated.
+    last_sample_unix_s: Option<f64>,
     timezone: Option<String>,
     serial: Option<String>,
     device_type: Option<String>,
+}
+
+impl Info {
+    /// The longest gap filled, seconds: [`MAX_FILL_GAP_S`], or the span `info.txt`
+    /// declares (Start Date to Last Sample Time) when that is shorter.
+    fn max_gap_s(&self) -> u32 {
+        match (self.start_unix_s, self.last_sample_unix_s) {
+            (Some(start), Some(last)) if last >= start => {
+                (last - start).ceil().min(MAX_FILL_GAP_S as f64) as u32
+            }
+            _ => MAX_FILL_GAP_S,
+        }
+    }
 }
 
 /// The decoder's output side: the sink, what has gone into it, and the metadata.
@@ -353,10 +410,10 @@ impl Info {
                         )
                         .at(at_line(line_no))
                     })?;
-                    if !(hz > 0.0 && hz.fract() == 0.0 && hz <= 10_000.0) {
+                    if !(SAMPLE_RATE_RANGE_HZ.contains(&hz) && hz.fract() == 0.0) {
                         return Err(DeviceFileError::new(
                             path,
-                            format!("Sample Rate {value} Hz: expected a positive whole number of Hz"),
+                            format!("Sample Rate {value} Hz: expected a whole number of Hz from 30 to 256"),
                         )
                         .at(at_line(line_no))
                         .hint("ActiGraph devices record at 30 to 100 Hz in steps of 10 (or 32-256); the file may be damaged"));
@@ -364,13 +421,18 @@ impl Info {
                     rate = Some((hz, line_no));
                 }
                 "Acceleration Scale" => {
-                    let s: f64 = value.parse().ok().filter(|s: &f64| *s > 0.0).ok_or_else(|| {
-                        DeviceFileError::new(
-                            path,
-                            format!("Acceleration Scale '{value}': expected a positive number of counts per g, e.g. 256.0"),
-                        )
-                        .at(at_line(line_no))
-                    })?;
+                    let s: f64 = value
+                        .parse()
+                        .ok()
+                        .filter(|s: &f64| ACCELERATION_SCALE_RANGE.contains(s))
+                        .ok_or_else(|| {
+                            DeviceFileError::new(
+                                path,
+                                format!("Acceleration Scale '{value}': expected a number of counts per g from 1 to 100000, e.g. 256.0"),
+                            )
+                            .at(at_line(line_no))
+                            .hint("ActiGraph devices write 341.0 or 256.0; the file may be damaged")
+                        })?;
                     scale = Some(s);
                 }
                 "Start Date" => {
@@ -382,6 +444,14 @@ impl Info {
                         .at(at_line(line_no))
                     })?;
                     info.start_unix_s = (ticks > 0).then(|| dotnet_ticks_to_unix_s(ticks));
+                }
+                // Only bounds gaps; a value that does not parse is ignored.
+                "Last Sample Time" => {
+                    info.last_sample_unix_s = value
+                        .parse::<i64>()
+                        .ok()
+                        .filter(|t| *t > 0)
+                        .map(dotnet_ticks_to_unix_s);
                 }
                 "TimeZone" => info.timezone = Some(value.to_owned()).filter(|v| !v.is_empty()),
                 "Serial Number" => info.serial = Some(value.to_owned()).filter(|v| !v.is_empty()),
@@ -594,7 +664,9 @@ fn decode_log<R: Read, S: RawSink + ?Sized>(reader: R, info: &Info, sink: &mut S
             let expected = format!("{per_s} samples per record, got {}", raw.len());
             note_odd(&mut tally, &place, size, &expected);
         }
-        place_in_time(&mut out, &mut tally, &mut time, second, per_s, &place);
+        if !place_in_time(&mut out, &mut tally, &mut time, second, info, &place) {
+            break;
+        }
         out.recorded(&raw, info.scale);
         time.next_s = Some(second.saturating_add(raw.len().div_ceil(per_s) as u32));
     }
@@ -641,23 +713,27 @@ fn unpack_record(
 }
 
 /// Places a record in time: fills a gap since the last one (explained when the
-/// device announced idle sleep), notes time going back.
+/// device announced idle sleep), notes time going back. `false` (with a warning) when
+/// the gap is longer than [`Info::max_gap_s`]: the reading ends before this record.
 fn place_in_time<S: RawSink + ?Sized>(
     out: &mut Out<S>,
     tally: &mut Tally,
     time: &mut Timeline,
     second: u32,
-    per_s: usize,
+    info: &Info,
     place: &str,
-) {
+) -> bool {
     match time.next_s {
         None => time.first_s = Some(second),
         Some(next) if second > next => {
+            if !gap_fits(out, info, next, second, place) {
+                return false;
+            }
             let explained = time.idle_sleep_since.is_some();
             fill_gap(
                 out,
                 tally,
-                (second - next) as usize * per_s,
+                (second - next) as usize * info.samples_per_s,
                 explained,
                 place,
             );
@@ -673,6 +749,34 @@ fn place_in_time<S: RawSink + ?Sized>(
         Some(_) => {}
     }
     time.idle_sleep_since = None;
+    true
+}
+
+/// Whether the gap from second `next` to `second` may be filled; if not, warns that
+/// the reading ends at `place` and why.
+fn gap_fits<S: RawSink + ?Sized>(
+    out: &mut Out<S>,
+    info: &Info,
+    next: u32,
+    second: u32,
+    place: &str,
+) -> bool {
+    let gap = second - next;
+    let max = info.max_gap_s();
+    if gap <= max {
+        return true;
+    }
+    let why = if max < MAX_FILL_GAP_S {
+        format!("the {max} s info.txt declares from Start Date to Last Sample Time")
+    } else {
+        format!("the {} h vestib fills (MAX_FILL_GAP_S)", MAX_FILL_GAP_S / 3600)
+    };
+    out.meta.warnings.push(format!(
+        "{place} of log.bin is at second {second}, {gap} s ({:.1} h) after second {next} where the samples stopped; a gap longer than {why} is a damaged timestamp, not idle sleep, so reading stopped there and kept the {} samples before it",
+        gap as f64 / 3600.0,
+        out.meta.samples
+    ));
+    false
 }
 
 /// After the last record: idle sleep left open, the start, the tallies as warnings.
@@ -686,7 +790,7 @@ fn finish_log<S: RawSink + ?Sized>(
     if let (Some(_), Some(next), Some(last)) =
         (time.idle_sleep_since, time.next_s, time.last_record_s)
     {
-        if last > next {
+        if last > next && gap_fits(out, info, next, last, "the last record") {
             let n = (last - next) as usize * info.samples_per_s;
             fill_gap(out, tally, n, true, "the end of log.bin");
         }
@@ -1240,5 +1344,90 @@ mod tests {
                 .contains("info.txt line 2: Sample Rate 'fast'"),
             "{e}"
         );
+    }
+    /// A tiny `.gt3x` of ACTIVITY2 records at the given seconds (30 Hz, scale 256).
+    fn tiny_gt3x(dir: &Path, name: &str, info_extra: &str, seconds: &[u32]) -> std::path::PathBuf {
+        use crate::testdata::raw_files::{gt3x_activity2, gt3x_record, write_gt3x};
+        let path = dir.join(name);
+        let info = format!("Serial Number: TAS1\nSample Rate: 30\nAcceleration Scale: 256.0\n{info_extra}");
+        let samples = vec![[1i16, 2, 256]; 30];
+        write_gt3x(File::create(&path).unwrap(), &info, |log| {
+            for s in seconds {
+                log.write_all(&gt3x_record(TYPE_ACTIVITY2, *s, &gt3x_activity2(&samples), false))?;
+            }
+            Ok(())
+        })
+        .unwrap();
+        path
+    }
+
+    /// Issue 18: records at second 0 and 2^32 - 1 asked for terabytes of filled
+    /// samples; now the reading stops at the jump with a warning naming the record.
+    #[test]
+    fn hostile_time_jump_ends_the_segment_with_a_warning() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = tiny_gt3x(dir.path(), "jump.gt3x", "", &[0, 1, u32::MAX]);
+        let t = std::time::Instant::now();
+        let r = read_gt3x(&path).unwrap();
+        assert!(t.elapsed().as_secs() < 5);
+        assert_eq!(r.len(), 60);
+        assert_eq!(r.filled_count(), 0);
+        let w = r.warnings.iter().find(|w| w.contains("reading stopped")).expect("gap warning");
+        assert!(w.contains("record 3") && w.contains("second 4294967295"), "{w}");
+        assert!(w.contains("MAX_FILL_GAP_S"), "{w}");
+
+        // 30 days: still too long; 2 h: filled.
+        let path = tiny_gt3x(dir.path(), "month.gt3x", "", &[0, 30 * 86_400]);
+        assert_eq!(read_gt3x(&path).unwrap().len(), 30);
+        let path = tiny_gt3x(dir.path(), "nap.gt3x", "", &[0, 7_200]);
+        let r = read_gt3x(&path).unwrap();
+        assert_eq!(r.len(), 7_201 * 30);
+        assert_eq!(r.filled_count(), 7_199 * 30);
+    }
+
+    /// A gap may not be longer than the span info.txt declares.
+    #[test]
+    fn gap_longer_than_the_declared_span_is_not_filled() {
+        let dir = tempfile::tempdir().unwrap();
+        let ticks = |s: i64| (s + super::super::DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;
+        let extra = format!("Start Date: {}\nLast Sample Time: {}\n", ticks(0), ticks(600));
+        let path = tiny_gt3x(dir.path(), "span.gt3x", &extra, &[0, 3_600]);
+        let r = read_gt3x(&path).unwrap();
+        assert_eq!(r.len(), 30);
+        assert!(
+            r.warnings.iter().any(|w| w.contains("600 s info.txt declares")),
+            "{:?}",
+            r.warnings
+        );
+    }
+
+    #[test]
+    fn implausible_rate_and_scale_are_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        for (info, want) in [
+            ("Sample Rate: 4000000000\n", "Sample Rate 4000000000 Hz"),
+            ("Sample Rate: 1\n", "Sample Rate 1 Hz"),
+            ("Sample Rate: 30\nAcceleration Scale: NaN\n", "Acceleration Scale 'NaN'"),
+            ("Sample Rate: 30\nAcceleration Scale: inf\n", "Acceleration Scale 'inf'"),
+            ("Sample Rate: 30\nAcceleration Scale: 1e-300\n", "Acceleration Scale '1e-300'"),
+        ] {
+            let path = dir.path().join("bad.gt3x");
+            write_zip(&path, &[("info.txt".into(), info.as_bytes().to_vec()), ("log.bin".into(), vec![])]);
+            let e = read_gt3x(&path).unwrap_err().to_string();
+            assert!(e.contains(want) && e.contains("info.txt line"), "{info}: {e}");
+        }
+    }
+
+    /// Issue 18: a zip-bomb info.txt is refused after 64 KiB, not inflated whole.
+    #[test]
+    fn huge_info_txt_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bomb.gt3x");
+        let mut info = b"Sample Rate: 30\n".to_vec();
+        info.resize(50 << 20, b' ');
+        write_zip(&path, &[("info.txt".into(), info), ("log.bin".into(), vec![])]);
+        let e = read_gt3x(&path).unwrap_err().to_string();
+        assert!(e.contains("info.txt is larger than 64 KiB"), "{e}");
+        assert!(e.contains("bomb.gt3x"), "{e}");
     }
 }
