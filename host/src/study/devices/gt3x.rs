@@ -769,7 +769,10 @@ fn gap_fits<S: RawSink + ?Sized>(
     let why = if max < MAX_FILL_GAP_S {
         format!("the {max} s info.txt declares from Start Date to Last Sample Time")
     } else {
-        format!("the {} h vestib fills (MAX_FILL_GAP_S)", MAX_FILL_GAP_S / 3600)
+        format!(
+            "the {} h vestib fills (MAX_FILL_GAP_S)",
+            MAX_FILL_GAP_S / 3600
+        )
     };
     out.meta.warnings.push(format!(
         "{place} of log.bin is at second {second}, {gap} s ({:.1} h) after second {next} where the samples stopped; a gap longer than {why} is a damaged timestamp, not idle sleep, so reading stopped there and kept the {} samples before it",
@@ -1349,11 +1352,18 @@ mod tests {
     fn tiny_gt3x(dir: &Path, name: &str, info_extra: &str, seconds: &[u32]) -> std::path::PathBuf {
         use crate::testdata::raw_files::{gt3x_activity2, gt3x_record, write_gt3x};
         let path = dir.join(name);
-        let info = format!("Serial Number: TAS1\nSample Rate: 30\nAcceleration Scale: 256.0\n{info_extra}");
+        let info = format!(
+            "Serial Number: TAS1\nSample Rate: 30\nAcceleration Scale: 256.0\n{info_extra}"
+        );
         let samples = vec![[1i16, 2, 256]; 30];
         write_gt3x(File::create(&path).unwrap(), &info, |log| {
             for s in seconds {
-                log.write_all(&gt3x_record(TYPE_ACTIVITY2, *s, &gt3x_activity2(&samples), false))?;
+                log.write_all(&gt3x_record(
+                    TYPE_ACTIVITY2,
+                    *s,
+                    &gt3x_activity2(&samples),
+                    false,
+                ))?;
             }
             Ok(())
         })
@@ -1372,8 +1382,15 @@ mod tests {
         assert!(t.elapsed().as_secs() < 5);
         assert_eq!(r.len(), 60);
         assert_eq!(r.filled_count(), 0);
-        let w = r.warnings.iter().find(|w| w.contains("reading stopped")).expect("gap warning");
-        assert!(w.contains("record 3") && w.contains("second 4294967295"), "{w}");
+        let w = r
+            .warnings
+            .iter()
+            .find(|w| w.contains("reading stopped"))
+            .expect("gap warning");
+        assert!(
+            w.contains("record 3") && w.contains("second 4294967295"),
+            "{w}"
+        );
         assert!(w.contains("MAX_FILL_GAP_S"), "{w}");
 
         // 30 days: still too long; 2 h: filled.
@@ -1390,12 +1407,18 @@ mod tests {
     fn gap_longer_than_the_declared_span_is_not_filled() {
         let dir = tempfile::tempdir().unwrap();
         let ticks = |s: i64| (s + super::super::DOTNET_EPOCH_TO_UNIX_S) * 10_000_000;
-        let extra = format!("Start Date: {}\nLast Sample Time: {}\n", ticks(0), ticks(600));
+        let extra = format!(
+            "Start Date: {}\nLast Sample Time: {}\n",
+            ticks(0),
+            ticks(600)
+        );
         let path = tiny_gt3x(dir.path(), "span.gt3x", &extra, &[0, 3_600]);
         let r = read_gt3x(&path).unwrap();
         assert_eq!(r.len(), 30);
         assert!(
-            r.warnings.iter().any(|w| w.contains("600 s info.txt declares")),
+            r.warnings
+                .iter()
+                .any(|w| w.contains("600 s info.txt declares")),
             "{:?}",
             r.warnings
         );
@@ -1407,14 +1430,32 @@ mod tests {
         for (info, want) in [
             ("Sample Rate: 4000000000\n", "Sample Rate 4000000000 Hz"),
             ("Sample Rate: 1\n", "Sample Rate 1 Hz"),
-            ("Sample Rate: 30\nAcceleration Scale: NaN\n", "Acceleration Scale 'NaN'"),
-            ("Sample Rate: 30\nAcceleration Scale: inf\n", "Acceleration Scale 'inf'"),
-            ("Sample Rate: 30\nAcceleration Scale: 1e-300\n", "Acceleration Scale '1e-300'"),
+            (
+                "Sample Rate: 30\nAcceleration Scale: NaN\n",
+                "Acceleration Scale 'NaN'",
+            ),
+            (
+                "Sample Rate: 30\nAcceleration Scale: inf\n",
+                "Acceleration Scale 'inf'",
+            ),
+            (
+                "Sample Rate: 30\nAcceleration Scale: 1e-300\n",
+                "Acceleration Scale '1e-300'",
+            ),
         ] {
             let path = dir.path().join("bad.gt3x");
-            write_zip(&path, &[("info.txt".into(), info.as_bytes().to_vec()), ("log.bin".into(), vec![])]);
+            write_zip(
+                &path,
+                &[
+                    ("info.txt".into(), info.as_bytes().to_vec()),
+                    ("log.bin".into(), vec![]),
+                ],
+            );
             let e = read_gt3x(&path).unwrap_err().to_string();
-            assert!(e.contains(want) && e.contains("info.txt line"), "{info}: {e}");
+            assert!(
+                e.contains(want) && e.contains("info.txt line"),
+                "{info}: {e}"
+            );
         }
     }
 
@@ -1425,7 +1466,10 @@ mod tests {
         let path = dir.path().join("bomb.gt3x");
         let mut info = b"Sample Rate: 30\n".to_vec();
         info.resize(50 << 20, b' ');
-        write_zip(&path, &[("info.txt".into(), info), ("log.bin".into(), vec![])]);
+        write_zip(
+            &path,
+            &[("info.txt".into(), info), ("log.bin".into(), vec![])],
+        );
         let e = read_gt3x(&path).unwrap_err().to_string();
         assert!(e.contains("info.txt is larger than 64 KiB"), "{e}");
         assert!(e.contains("bomb.gt3x"), "{e}");
