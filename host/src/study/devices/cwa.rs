@@ -61,12 +61,26 @@
 //!   data block's rate (the header rate is only checked against it). Gaps
 //!   (timestamp jumps of more than 1 s + 2 samples from where the previous block
 //!   should have ended, or sequence-id jumps) are reported in warnings; a forward
-//!   gap (up to two weeks) is filled with the last sample and flagged in `filled`,
-//!   so that sample `i` is at `start_unix_s + i / rate` throughout (up to the
-//!   device's clock drift; no resampling).
+//!   gap (up to [`MAX_FILL_GAP_S`] and [`MAX_FILL_GAP_SAMPLES`]) is filled with the
+//!   last sample and flagged in `filled`, so that sample `i` is at
+//!   `start_unix_s + i / rate` throughout (up to the device's clock drift; no
+//!   resampling). A longer forward jump ends the reading there, with a warning,
+//!   keeping the samples before it.
 //! * No data blocks at all is an error.
 
 use super::{Collected, RawSink};
+
+/// The longest forward gap between data blocks, seconds, that is filled with the last
+/// sample: 24 h, as for `.gt3x` (`gt3x::MAX_FILL_GAP_S`). An AX3/AX6 records without
+/// pause while it logs, so a real gap is a short stop (a block lost, the clock set);
+/// a jump of days is a damaged timestamp. Beyond it the reading ends.
+pub const MAX_FILL_GAP_S: f64 = 24.0 * 3600.0;
+
+/// The most samples one gap is filled with: 24 h at 100 Hz, 8.64 million (some
+/// 110 MB in a whole-file [`CwaRecording`]). The device's rate goes up to 3200 Hz, at
+/// which 24 h would be 276 million samples; the bound is on samples, not time, so a
+/// hostile file cannot ask for more memory than a day at the usual rate.
+pub const MAX_FILL_GAP_SAMPLES: usize = 24 * 3600 * 100;
 use std::fmt::Write as _;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -284,6 +298,9 @@ fn decode_blocks<R: Read, S: RawSink + ?Sized>(
         }
         if bi >= header.first_data_block {
             d.block(bi, &blk, &mut warnings, sink);
+            if d.stopped {
+                break;
+            }
         }
     }
     d.warn(&mut warnings);
@@ -465,6 +482,8 @@ struct Decoder {
     /// (t0, count, seq) of the previous kept block.
     prev: Option<(f64, usize, u32)>,
     gyro_default_used: bool,
+    /// Set when a gap too long to fill ended the reading (the warning says where).
+    stopped: bool,
 }
 
 impl Decoder {
@@ -492,6 +511,7 @@ impl Decoder {
             gyro: Vec::with_capacity(40),
             prev: None,
             gyro_default_used: false,
+            stopped: false,
         }
     }
 
@@ -531,7 +551,10 @@ impl Decoder {
         if b.session != 0 && b.session != self.session_id {
             self.other_session.add(bi);
         }
-        self.timing(bi, &b, sink);
+        self.timing(bi, &b, warnings, sink);
+        if self.stopped {
+            return;
+        }
         self.unpack(&b, &blk[30..510]);
         if !self.acc.is_empty() {
             if b.axes == 6 {
@@ -544,8 +567,15 @@ impl Decoder {
     }
 
     /// The block's first-sample time; a jump from where the previous block ended is a
-    /// gap, forward gaps of up to two weeks filled with the last sample.
-    fn timing<S: RawSink + ?Sized>(&mut self, bi: usize, b: &DataBlock, sink: &mut S) {
+    /// gap, forward gaps of up to [`MAX_FILL_GAP_S`] filled with the last sample; a
+    /// longer one stops the reading (`self.stopped`, with a warning).
+    fn timing<S: RawSink + ?Sized>(
+        &mut self,
+        bi: usize,
+        b: &DataBlock,
+        warnings: &mut Vec<String>,
+        sink: &mut S,
+    ) {
         let rate_hz = self.rate_hz;
         let mut ts_offset = b.ts_offset;
         let mut t = match decode_timestamp(b.ts) {
@@ -570,6 +600,18 @@ impl Decoder {
             Some((pt0, pc, pseq)) => {
                 let jump = t0 - (pt0 + pc as f64 / rate_hz);
                 let seq_jump = b.seq != pseq.wrapping_add(1);
+                let fill = jump * rate_hz;
+                if jump > MAX_FILL_GAP_S || fill > MAX_FILL_GAP_SAMPLES as f64 {
+                    warnings.push(format!(
+                        "data block {bi}: timestamp {jump:+.0} s ({:.1} h, {fill:.0} samples at {rate_hz} Hz) after the previous block's end (sample {}); a forward gap longer than {} h or {MAX_FILL_GAP_SAMPLES} samples (MAX_FILL_GAP_S, MAX_FILL_GAP_SAMPLES) is a damaged timestamp, so reading stopped there and kept the {} samples before it",
+                        jump / 3600.0,
+                        self.samples,
+                        MAX_FILL_GAP_S / 3600.0,
+                        self.samples
+                    ));
+                    self.stopped = true;
+                    return;
+                }
                 if jump.abs() > 1.0 + 2.0 / rate_hz || seq_jump {
                     self.gap(bi, jump, seq_jump.then_some((pseq, b.seq)), sink);
                 }
@@ -579,8 +621,8 @@ impl Decoder {
     }
 
     /// A gap of `jump` s before block `bi`: counted, described (the first ten), and a
-    /// forward one of up to two weeks filled with the last sample so that time stays
-    /// uniform; a backward or absurd jump is not.
+    /// forward one (bounded by `timing`) filled with the last sample so that time stays
+    /// uniform; a backward jump is not.
     fn gap<S: RawSink + ?Sized>(
         &mut self,
         bi: usize,
@@ -590,7 +632,7 @@ impl Decoder {
     ) {
         self.n_gaps += 1;
         self.gap_total_s += jump;
-        let fill = if jump > 0.0 && jump < 14.0 * 86_400.0 {
+        let fill = if jump > 0.0 {
             (jump * self.rate_hz).round() as usize
         } else {
             0
@@ -969,6 +1011,50 @@ mod tests {
         assert_eq!(r.acc_g.len(), 160);
         assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
         assert!(r.warnings[0].contains("truncated"));
+    }
+
+    /// Issue 18: a block 13 days on was filled (at 3200 Hz, 3.6 billion samples); a
+    /// gap beyond a day or 8.64 million samples now ends the reading with a warning.
+    #[test]
+    fn hostile_time_jump_ends_the_reading() {
+        use crate::testdata::raw_files::{cwa_block, cwa_header, cwa_timestamp};
+        for (rate_code, ts2, kept) in [
+            // 100 Hz, 13 days on: too long.
+            (0x4A, cwa_timestamp(2020, 1, 15, 3, 4, 0), 80),
+            // 3200 Hz, 1 h on: 11.5 million samples, too many.
+            (0x4F, cwa_timestamp(2020, 1, 2, 4, 4, 0), 80),
+            // 100 Hz, 1 h on: filled.
+            (0x4A, cwa_timestamp(2020, 1, 2, 4, 4, 0), 160 + 360_000 - 80),
+        ] {
+            let mut f = cwa_header(rate_code);
+            let vals = [[1i16, 2, 256]; 80];
+            f.extend(cwa_block(
+                0,
+                cwa_timestamp(2020, 1, 2, 3, 4, 0),
+                0,
+                rate_code,
+                &vals,
+            ));
+            f.extend(cwa_block(1, ts2, 0, rate_code, &vals));
+            f.extend(cwa_block(2, ts2 + 1, 0, rate_code, &vals));
+            let t = std::time::Instant::now();
+            let r = read_cwa(write(&f).path()).unwrap();
+            assert!(t.elapsed().as_secs() < 5);
+            if kept == 80 {
+                assert_eq!(r.acc_g.len(), 80, "{:?}", r.warnings);
+                let w = r
+                    .warnings
+                    .iter()
+                    .find(|w| w.contains("reading stopped"))
+                    .expect("warning");
+                assert!(
+                    w.contains("data block 3") && w.contains("MAX_FILL_GAP"),
+                    "{w}"
+                );
+            } else {
+                assert!(r.acc_g.len() >= kept, "{} {:?}", r.acc_g.len(), r.warnings);
+            }
+        }
     }
 
     #[test]
