@@ -185,8 +185,19 @@ pub fn read_epochs(path: &Path) -> Result<EpochRecording, DeviceFileError> {
     }
 }
 
-/// The bytes of a gzip-compressed file (`.csv.gz`; several members are read as one).
+/// The most bytes a gzip-compressed epoch file (`.csv.gz`) may inflate to: 2 GiB. The
+/// text is parsed whole, and a year of 1-s epochs (31.6 million rows of some 60 bytes)
+/// is under 2 GB; a week of 60-s epochs, the usual file, is under 1 MB. Deflate
+/// reaches ratios of 1000:1, so a 2 MB file could otherwise ask for 2 GB and more.
+pub const MAX_GZIP_INFLATED_BYTES: u64 = 2 << 30;
+
+/// The bytes of a gzip-compressed file (`.csv.gz`; several members are read as one),
+/// at most [`MAX_GZIP_INFLATED_BYTES`].
 fn read_gzip(path: &Path) -> Result<Vec<u8>, DeviceFileError> {
+    read_gzip_capped(path, MAX_GZIP_INFLATED_BYTES)
+}
+
+fn read_gzip_capped(path: &Path, cap: u64) -> Result<Vec<u8>, DeviceFileError> {
     use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| {
         DeviceFileError::new(path, "cannot read the file")
@@ -195,12 +206,23 @@ fn read_gzip(path: &Path) -> Result<Vec<u8>, DeviceFileError> {
     })?;
     let mut bytes = Vec::new();
     flate2::read::MultiGzDecoder::new(std::io::BufReader::new(file))
+        .take(cap + 1)
         .read_to_end(&mut bytes)
         .map_err(|e| {
             DeviceFileError::new(path, "not a readable gzip file")
                 .caused_by(e)
                 .hint("decompress it or check it is complete")
         })?;
+    if bytes.len() as u64 > cap {
+        return Err(DeviceFileError::new(
+            path,
+            format!(
+                "inflates to more than {} MiB; an epoch file is expected to be far smaller (a year of 1-s epochs is under 2 GB)",
+                cap >> 20
+            ),
+        )
+        .hint("this is not an epoch CSV or holds far more than one recording (the limit is MAX_GZIP_INFLATED_BYTES); split it, or decompress it and check what it holds"));
+    }
     Ok(bytes)
 }
 
@@ -351,6 +373,31 @@ mod tests {
         assert_eq!(parse_utc_offset_s("+05:30"), Some(5 * 3600 + 1800));
         assert_eq!(parse_utc_offset_s("01:00:00"), Some(3600));
         assert_eq!(parse_utc_offset_s("Eastern"), None);
+    }
+
+    /// Issue 18: a gzip bomb is refused at the cap, naming the file and the cap,
+    /// instead of being inflated whole.
+    #[test]
+    fn gzip_bomb_is_refused_at_the_cap() {
+        use std::io::Write;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bomb.csv.gz");
+        let mut gz = flate2::write::GzEncoder::new(
+            std::fs::File::create(&path).unwrap(),
+            flate2::Compression::best(),
+        );
+        let zeros = vec![b'0'; 1 << 20];
+        for _ in 0..8 {
+            gz.write_all(&zeros).unwrap();
+        }
+        gz.finish().unwrap();
+        assert_eq!(read_gzip_capped(&path, 16 << 20).unwrap().len(), 8 << 20);
+        let e = read_gzip_capped(&path, 4 << 20).unwrap_err().to_string();
+        assert!(
+            e.contains("bomb.csv.gz") && e.contains("more than 4 MiB"),
+            "{e}"
+        );
+        assert!(e.contains("MAX_GZIP_INFLATED_BYTES"), "{e}");
     }
 
     #[test]
