@@ -10,6 +10,24 @@ use super::{dotnet_ticks_to_unix_s, DeviceFileError, EpochRecording, Location};
 use rusqlite::{Connection, OpenFlags};
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The longest an `.agd` query may run without giving a row, seconds: 30. ActiLife
+/// writes plain tables, so every row comes in microseconds; the slowest legitimate
+/// wait is the sort before the first `data` row, a few seconds for a year of 1-s
+/// epochs (31.6 million rows). A query past this is a hostile schema (a recursive
+/// view, a pathological index) and is interrupted with an error.
+pub const MAX_AGD_WAIT_S: u64 = 30;
+
+/// SQLite virtual-machine steps between checks of [`MAX_AGD_WAIT_S`]: some
+/// microseconds of work, so the check costs nothing and fires promptly.
+const PROGRESS_EVERY_OPS: i32 = 100_000;
+
+/// The tables read, which ActiLife writes as plain tables; a view of the same name
+/// (which could compute rows without end) is refused.
+const AGD_TABLES: [&str; 2] = ["settings", "data"];
 
 /// Setting names that have been seen holding a time zone in `.agd` files.
 const TIMEZONE_SETTINGS: [&str; 3] = ["timezone", "TimeZone", "time zone"];
@@ -25,7 +43,10 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, DeviceFileError> {
         OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )
     .map_err(|e| sqlite_error(path, "cannot open the file as SQLite", e))?;
+    let watchdog = guard_queries(path, &db, MAX_AGD_WAIT_S)?;
+    check_tables(path, &db)?;
 
+    watchdog.mark();
     let settings = read_settings(path, &db)?;
     let lookup: HashMap<&str, &str> = settings
         .iter()
@@ -79,7 +100,8 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, DeviceFileError> {
             .filter(|v| !v.is_empty()),
         ..Default::default()
     };
-    read_data(path, &db, &mut rec)?;
+    watchdog.mark();
+    read_data(path, &db, &mut rec, &watchdog)?;
 
     rec.start_unix_s = match (start_unix_s, rec.timestamps_unix_s.first()) {
         (Some(s), _) => s,
@@ -95,7 +117,92 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, DeviceFileError> {
     Ok(rec)
 }
 
+/// When the last row came, for the progress handler of [`guard_queries`].
+struct Watchdog {
+    start: Instant,
+    /// Milliseconds from `start` to the last row (or query start).
+    last_row: Arc<AtomicU64>,
+}
+
+impl Watchdog {
+    /// A row has come (or a query starts): the wait starts again.
+    fn mark(&self) {
+        self.last_row
+            .store(self.start.elapsed().as_millis() as u64, Ordering::Relaxed);
+    }
+}
+
+/// Installs the progress handler that interrupts a query giving no row for
+/// `limit_s` ([`MAX_AGD_WAIT_S`]); the returned watchdog is marked at each row.
+fn guard_queries(path: &Path, db: &Connection, limit_s: u64) -> Result<Watchdog, DeviceFileError> {
+    let start = Instant::now();
+    let last_row = Arc::new(AtomicU64::new(0));
+    let seen = Arc::clone(&last_row);
+    db.progress_handler(
+        PROGRESS_EVERY_OPS,
+        Some(move || {
+            let now = start.elapsed().as_millis() as u64;
+            now.saturating_sub(seen.load(Ordering::Relaxed)) > limit_s * 1000
+        }),
+    )
+    .map_err(|e| sqlite_error(path, "cannot set up the SQLite connection", e))?;
+    Ok(Watchdog { start, last_row })
+}
+
+/// Refuses a file whose `settings` or `data` is not a plain table (a view, which can
+/// compute rows without end, or a virtual table).
+fn check_tables(path: &Path, db: &Connection) -> Result<(), DeviceFileError> {
+    for name in AGD_TABLES {
+        let kind: Option<String> = db
+            .query_row(
+                "SELECT type FROM sqlite_master WHERE lower(name) = ?1 ORDER BY type = 'table' DESC LIMIT 1",
+                [name],
+                |row| row.get(0),
+            )
+            .map(Some)
+            .or_else(|e| match e {
+                rusqlite::Error::QueryReturnedNoRows => Ok(None),
+                e => Err(sqlite_error(path, "cannot read the database schema", e)),
+            })?;
+        let sql: Option<String> = db
+            .query_row(
+                "SELECT sql FROM sqlite_master WHERE lower(name) = ?1 AND type = 'table'",
+                [name],
+                |row| row.get(0),
+            )
+            .ok()
+            .flatten();
+        let virtual_table = sql.is_some_and(|s| s.to_ascii_uppercase().contains("VIRTUAL"));
+        match kind.as_deref() {
+            // A missing table is reported by the reader that needs it.
+            None => {}
+            Some("table") if !virtual_table => {}
+            Some(other) => {
+                let what = if virtual_table {
+                    "virtual table"
+                } else {
+                    other
+                };
+                return Err(DeviceFileError::new(
+                    path,
+                    format!("'{name}' is a {what}, not a table; ActiLife writes settings and data as plain tables"),
+                )
+                .hint("the file was not written by ActiLife or has been altered; vestib reads only plain tables, so re-export it from ActiLife"));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn sqlite_error(path: &Path, what: &str, e: rusqlite::Error) -> DeviceFileError {
+    if e.sqlite_error_code() == Some(rusqlite::ErrorCode::OperationInterrupted) {
+        return DeviceFileError::new(
+            path,
+            format!("{what}: a query gave no row within the time limit ({MAX_AGD_WAIT_S} s) and was stopped"),
+        )
+        .caused_by(e)
+        .hint("ActiLife's tables answer in milliseconds; this file's schema makes SQLite compute without end (the limit is MAX_AGD_WAIT_S); re-export it from ActiLife");
+    }
     DeviceFileError::new(path, what.to_owned())
         .caused_by(e)
         .hint("an .agd file is an SQLite database written by ActiLife; check that this is one and that it is not truncated")
@@ -121,7 +228,9 @@ fn read_data(
     path: &Path,
     db: &Connection,
     rec: &mut EpochRecording,
+    watchdog: &Watchdog,
 ) -> Result<(), DeviceFileError> {
+    let mark = || watchdog.mark();
     let columns: Vec<String> = {
         let mut stmt = db
             .prepare("SELECT name FROM pragma_table_info('data')")
@@ -156,6 +265,7 @@ fn read_data(
     let mut stmt = db
         .prepare(&sql)
         .map_err(|e| sqlite_error(path, "cannot read the data table", e))?;
+    mark();
     let mut rows = stmt
         .query([])
         .map_err(|e| sqlite_error(path, "cannot read the data table", e))?;
@@ -165,6 +275,7 @@ fn read_data(
         sqlite_error(path, "cannot read the data table", e).at(Location::Row(row_no + 1))
     })? {
         row_no += 1;
+        mark();
         let at = Location::Row(row_no);
         let ticks: i64 = row.get(0).map_err(|e| {
             sqlite_error(path, "dataTimestamp: expected .NET ticks (an integer)", e).at(at.clone())
@@ -319,6 +430,52 @@ mod tests {
             rec.warnings[1].contains("data row 3 is 120 s after row 2"),
             "{}",
             rec.warnings[1]
+        );
+    }
+
+    /// Issue 18: a `data` that is a recursive view (rows without end) was read until
+    /// memory ran out; now it is refused before any query on it.
+    #[test]
+    fn recursive_view_is_refused_quickly() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("recursive.agd");
+        {
+            let db = Connection::open(&path).unwrap();
+            db.execute_batch(
+                "CREATE TABLE settings (settingID INTEGER PRIMARY KEY, settingName VARCHAR(64), settingValue VARCHAR(8192));
+                 INSERT INTO settings (settingName, settingValue) VALUES ('epochlength', '60');
+                 CREATE VIEW data AS WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r)
+                   SELECT x AS dataTimestamp, x AS axis1, x AS axis2, x AS axis3 FROM r;",
+            )
+            .unwrap();
+        }
+        let t = Instant::now();
+        let e = read_agd(&path).unwrap_err().to_string();
+        assert!(t.elapsed().as_secs() < 5);
+        assert!(
+            e.contains("recursive.agd") && e.contains("'data' is a view"),
+            "{e}"
+        );
+    }
+
+    /// A query that computes without giving a row is interrupted (with a 1 s limit
+    /// here instead of MAX_AGD_WAIT_S).
+    #[test]
+    fn endless_query_is_interrupted() {
+        let db = Connection::open_in_memory().unwrap();
+        let _dog = guard_queries(Path::new("x.agd"), &db, 1).unwrap();
+        let t = Instant::now();
+        let r: Result<i64, _> = db.query_row(
+            "WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r) SELECT sum(x) FROM r",
+            [],
+            |row| row.get(0),
+        );
+        let e = sqlite_error(Path::new("x.agd"), "cannot read", r.unwrap_err());
+        assert!(t.elapsed().as_secs() < 5);
+        assert!(
+            e.to_string()
+                .contains("x.agd: cannot read: a query gave no row"),
+            "{e}"
         );
     }
 
