@@ -120,8 +120,12 @@ pub(super) fn read_header(path: &Path, lines: &[&str]) -> Result<Header, DeviceF
                     .ok_or_else(|| bad(path, line_no, "Start Date", v, &h.date_format))?,
             );
         } else if let Some(v) = value_after("Epoch Period (hh:mm:ss)") {
-            let s =
-                parse_hms(v).ok_or_else(|| bad(path, line_no, "Epoch Period", v, "hh:mm:ss"))?;
+            let s = parse_hms_span(v)
+                .filter(|s| *s <= MAX_EPOCH_PERIOD_S)
+                .ok_or_else(|| {
+                    bad(path, line_no, "Epoch Period", v, "hh:mm:ss of at most 01:00:00")
+                        .hint("ActiLife writes epochs of 00:00:01 to 00:01:00; fix the header line or re-export the file")
+                })?;
             h.epoch = Some((s, line_no));
         } else if let Some(v) = value_after("Current Battery Voltage") {
             h.mode = v
@@ -240,13 +244,39 @@ pub(super) fn looks_like_time(cell: &str) -> bool {
     cell.contains(':') && cell.chars().next().is_some_and(|c| c.is_ascii_digit())
 }
 
-/// `HH:MM:SS` (or `HH:MM`) to seconds.
+/// The longest Epoch Period accepted, seconds: 1 h. ActiLife offers epochs of 1 s to
+/// 60 s (and a few minutes when re-integrating); an hour is past any of them, and
+/// bounds the times computed from it.
+pub(super) const MAX_EPOCH_PERIOD_S: u32 = 3600;
+
+/// The years a date may have: 1900 to 2100. ActiGraph devices date from 2005 on;
+/// the span leaves room for clocks never set (2000-01-01) without letting a huge year
+/// through to the date arithmetic.
+pub(super) const YEAR_RANGE: std::ops::RangeInclusive<i64> = 1900..=2100;
+
+/// `HH:MM:SS` (or `HH:MM`) to seconds, hours below 24 (a time of day; see
+/// [`parse_hms_span`] for a duration).
 pub(super) fn parse_hms(text: &str) -> Option<u32> {
-    let mut parts = text.trim().split(':').map(|p| p.trim().parse::<u32>().ok());
+    parse_hms_span(text).filter(|s| *s < 86_400)
+}
+
+/// `HH:MM:SS` (or `HH:MM`) to seconds, any number of hours that fits (checked: a huge
+/// hour field is `None`, never a wrapped value).
+pub(super) fn parse_hms_span(text: &str) -> Option<u32> {
+    let mut parts = text.trim().split(':').map(|p| {
+        let p = p.trim();
+        // ASCII digits only (`u32::from_str` would take a leading '+').
+        (!p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| p.parse::<u32>().ok())
+            .flatten()
+    });
     let h = parts.next()??;
     let m = parts.next()??;
     let s = parts.next().unwrap_or(Some(0))?;
-    (parts.next().is_none() && m < 60 && s < 60).then_some(h * 3600 + m * 60 + s)
+    if parts.next().is_some() || m >= 60 || s >= 60 {
+        return None;
+    }
+    h.checked_mul(3600)?.checked_add(m * 60 + s)
 }
 
 /// `HH:MM:SS.fff` (or without the fraction) to seconds.
@@ -303,6 +333,9 @@ impl DateOrder {
         let get = |k: u8| self.0.iter().position(|c| *c == k).map_or(0, |i| nums[i]);
         let (y, m, d) = (get(b'y'), get(b'M'), get(b'd'));
         let y = if y < 100 { 2000 + y } else { y };
+        if !YEAR_RANGE.contains(&y) {
+            return None;
+        }
         crate::clock::days_since_1970(y, m, d)
     }
 }

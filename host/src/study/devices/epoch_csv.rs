@@ -341,4 +341,117 @@ Current Battery Voltage: 4.19     Mode = 61\r\n\
         );
         assert!(e.hint.is_some());
     }
+    /// Issue 18: `Epoch Period 000020000000:01:00` wrapped `h * 3600` in u32 (a panic
+    /// in debug builds); a huge year reached the date arithmetic. Both are errors
+    /// naming the line now.
+    #[test]
+    fn huge_epoch_period_and_year_are_errors_naming_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let body = "Date,Time,Axis1\r\n6/13/2023,08:34:00,1\r\n";
+        for (from, to, want) in [
+            (
+                "00:00:05",
+                "000020000000:01:00",
+                "line 5: Epoch Period '000020000000:01:00'",
+            ),
+            ("00:00:05", "4294967295:00:00", "line 5: Epoch Period"),
+            ("00:00:05", "02:00:00", "at most 01:00:00"),
+            (
+                "Start Date 6/13/2023",
+                "Start Date 6/13/99999999",
+                "line 4: Start Date",
+            ),
+            (
+                "Start Date 6/13/2023",
+                "Start Date 6/13/2200",
+                "line 4: Start Date",
+            ),
+            (
+                "Start Time 08:34:00",
+                "Start Time 4294967295:00:00",
+                "line 3: Start Time",
+            ),
+        ] {
+            let p = dir.path().join("e.csv");
+            std::fs::write(&p, format!("{}{body}", HEADER.replace(from, to))).unwrap();
+            let e = read_epoch_csv(&p).unwrap_err().to_string();
+            assert!(e.contains("e.csv") && e.contains(want), "{to}: {e}");
+        }
+        let p = write(
+            dir.path(),
+            "y.csv",
+            "Date,Time,Axis1\r\n6/13/300000,08:34:00,1\r\n",
+        );
+        let e = read_epoch_csv(&p).unwrap_err().to_string();
+        assert!(e.contains("line 12: Date '6/13/300000'"), "{e}");
+    }
+
+    /// Odd inputs (fuzz-style) never panic: every one is a result, good or an error.
+    #[test]
+    fn odd_inputs_never_panic() {
+        let path = Path::new("odd.csv");
+        let odd_values = [
+            "",
+            " ",
+            ":",
+            "::",
+            ":::",
+            "1:",
+            ":1",
+            "\u{0663}\u{0663}:\u{0663}\u{0663}",
+            "\u{ff11}:00:00",
+            "99999999999999999999999:00:00",
+            "-1:00:00",
+            "+1:00:00",
+            "00:60:00",
+            "1.5:00",
+            "é",
+            "00:00:0é",
+            "\u{feff}",
+            "\0",
+            "/",
+            "//",
+            "1/1/",
+            "13/13/13",
+            "0/0/0",
+            "2/30/2023",
+            "1/1/-5",
+            "\u{0663}/\u{0663}/2023",
+        ];
+        let mut cases: Vec<String> = vec![
+            String::new(),
+            "\n".repeat(20),
+            ",".repeat(20),
+            format!("{HEADER}"),
+            format!("{HEADER}\r\n\r\n,\r\n;\r\n"),
+            format!("{HEADER},,,\r\n,,,\r\n"),
+            format!("{HEADER}Date,Time,Axis1\r\n"),
+            format!("{HEADER}Date,Time,Axis1\r\n,,\r\n"),
+            format!("{HEADER}\u{e9}\u{e9}\u{e9}\r\n\u{e9},\u{e9}\r\n"),
+            format!("{HEADER}Axis1\r\n99999999999999999999999999\r\n1e400\r\nNaN\r\n-0\r\n"),
+            HEADER.replace("date format M/d/yyyy", "date format"),
+            HEADER.replace("date format M/d/yyyy", "date format \u{e9}"),
+            HEADER.replace("Mode = 61", "Mode = 99999999999999999999"),
+            HEADER.replace("GT3X+", "at \u{e9} Hz"),
+        ];
+        for v in odd_values {
+            for key in ["Start Time 08:34:00", "Start Date 6/13/2023", "00:00:05"] {
+                let to = match key {
+                    "00:00:05" => v.to_owned(),
+                    k => format!("{} {v}", &k[..10]),
+                };
+                cases.push(format!("{}Axis1\r\n1\r\n", HEADER.replace(key, &to)));
+            }
+            cases.push(format!("{HEADER}Date,Time,Axis1\r\n{v},{v},{v}\r\n"));
+            cases.push(format!("{HEADER}{v}\r\n{v}\r\n"));
+        }
+        for text in &cases {
+            let _ = read_epoch_csv_text(path, text);
+            let _ = read_epoch_csv_text(path, &text.replace("\r\n", "\n"));
+            // Cut at every char boundary of the header's end: truncated files too.
+            for (i, _) in text.char_indices().filter(|(i, _)| i % 37 == 0) {
+                let _ = read_epoch_csv_text(path, &text[..i]);
+            }
+        }
+    }
 }
