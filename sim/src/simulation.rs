@@ -184,6 +184,49 @@ pub enum SimError {
         /// The otoconium's canal.
         canal: CanalId,
     },
+    /// The run would take more than [`MAX_STEPS`] steps or record more than
+    /// [`MAX_OUTPUT_ROWS`] outputs (refused before anything is allocated).
+    TooLarge {
+        /// Integrator steps the run would take (`duration_s / dt_s`).
+        steps: f64,
+        /// Outputs it would record (`steps / (output_every_s / dt_s)`).
+        rows: f64,
+        /// End time, s.
+        duration_s: f64,
+        /// Time step, s.
+        dt_s: f64,
+        /// Output interval, s.
+        output_every_s: f64,
+    },
+}
+
+/// Most integrator steps one run may take: 1e8 is a day of head motion (86 400 s) at
+/// the default 1 ms step, a few minutes of wall time for the six canals; more is a
+/// typo in `duration_s` or `dt_s` (or a recording's time stamps), not a study.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// Most output rows one run may record: 1e7 is that day at the default 10 ms output
+/// interval; each row holds every canal's and otoconium's state (a few hundred bytes
+/// for the six canals), so 1e7 rows are already gigabytes in memory.
+pub const MAX_OUTPUT_ROWS: f64 = 1e7;
+
+/// The steps and outputs a run of `duration_s` at `dt_s`, recording every
+/// `output_every_s`, takes, in floating point (no overflow): an error if either is not
+/// finite or above [`MAX_STEPS`] / [`MAX_OUTPUT_ROWS`].
+pub fn run_size(duration_s: f64, dt_s: f64, output_every_s: f64) -> Result<(f64, f64), SimError> {
+    let steps = (duration_s / dt_s).ceil().max(1.0);
+    let every = (output_every_s / dt_s).round().max(1.0);
+    let rows = (steps / every).ceil() + 1.0;
+    if !(steps <= MAX_STEPS && rows <= MAX_OUTPUT_ROWS) {
+        return Err(SimError::TooLarge {
+            steps,
+            rows,
+            duration_s,
+            dt_s,
+            output_every_s,
+        });
+    }
+    Ok((steps, every))
 }
 
 impl fmt::Display for SimError {
@@ -225,6 +268,22 @@ impl fmt::Display for SimError {
             SimError::AttachedToUnsimulatedCanal { canal } => write!(
                 f,
                 "an otoconium is attached to the {canal} cupula, but that canal is not simulated; add \"{canal}\" to the canals"
+            ),
+            SimError::TooLarge {
+                steps,
+                rows,
+                duration_s,
+                dt_s,
+                output_every_s,
+            } => write!(
+                f,
+                "duration_s = {} s at dt_s = {} s is {steps:.3e} steps and \
+                 {rows:.3e} outputs (output_every_s = {} s): at most \
+                 {MAX_STEPS:.0e} steps and {MAX_OUTPUT_ROWS:.0e} outputs; shorten the \
+                 duration or use a larger dt_s / output_every_s",
+                crate::scene::num(*duration_s),
+                crate::scene::num(*dt_s),
+                crate::scene::num(*output_every_s)
             ),
         }
     }
@@ -455,8 +514,9 @@ impl Stepper {
 pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimOutput, SimError> {
     let start = std::time::Instant::now();
     let mut stepper = Stepper::new(setup)?;
-    let n_steps = (setup.duration_s / setup.dt_s).ceil().max(1.0) as usize;
-    let every = ((setup.output_every_s / setup.dt_s).round() as usize).max(1);
+    let (n_steps, every) = run_size(setup.duration_s, setup.dt_s, setup.output_every_s)?;
+    // Both are whole numbers below MAX_STEPS, exactly representable.
+    let (n_steps, every) = (n_steps as usize, every as usize);
     let mut out = SimOutput {
         t_s: Vec::with_capacity(n_steps / every + 2),
         canals: stepper
@@ -596,7 +656,11 @@ fn record(
 
 fn validate(s: &SimulationSetup) -> Result<(), SimError> {
     s.cupula.validate().map_err(SimError::Cupula)?;
-    for (name, value_s) in [("dt_s", s.dt_s), ("duration_s", s.duration_s)] {
+    for (name, value_s) in [
+        ("dt_s", s.dt_s),
+        ("duration_s", s.duration_s),
+        ("output_every_s", s.output_every_s),
+    ] {
         if !(value_s.is_finite() && value_s > 0.0) {
             return Err(SimError::NotPositiveSeconds { name, value_s });
         }
@@ -727,5 +791,42 @@ mod tests {
              simulated; add \"left-horizontal\" to the canals"
         );
         assert!(validate(&setup()).is_ok());
+    }
+
+    #[test]
+    fn a_run_beyond_the_step_or_output_cap_is_refused_before_allocating() {
+        use crate::motion::profiles::{Profile, SinusoidParams};
+        let still = |duration_s: f64| {
+            let p = Profile::Sinusoid(SinusoidParams {
+                amplitude_deg_s: 0.0,
+                frequency_hz: 1.0,
+                phase_deg: 0.0,
+            });
+            crate::motion::ProfileMotion::new(Vector::new(0.0, 0.0, 1.0), p, duration_s).unwrap()
+        };
+        // 1e308 s used to ask Vec::with_capacity for ~1e310 rows: a capacity overflow.
+        for (duration_s, dt_s, output_every_s) in
+            [(1e308, 1e-3, 0.01), (1e302, 1e-3, 1.0), (2e5, 1e-3, 1.0), (1e8, 1.0, 0.0f64)]
+        {
+            let s = SimulationSetup {
+                duration_s,
+                dt_s,
+                output_every_s: output_every_s.max(dt_s),
+                ..setup()
+            };
+            let e = simulate(&s, &still(1.0)).unwrap_err();
+            assert!(matches!(e, SimError::TooLarge { .. }), "{e}");
+            let m = e.to_string();
+            assert!(
+                m.contains("at most 1e8 steps and 1e7 outputs") && m.contains("duration_s"),
+                "{m}"
+            );
+        }
+        // The caps themselves: 1e8 steps are allowed, one more is not.
+        assert!(run_size(1e8, 1.0, 100.0).is_ok());
+        assert!(run_size(1e8 + 1.0, 1.0, 100.0).is_err());
+        assert!(run_size(5e4, 1e-3, 0.01).is_ok(), "half a day");
+        assert!(run_size(5e4, 1e-3, 1e-3).is_err(), "5e7 rows");
+        assert!(simulate(&setup(), &still(1.0)).is_ok());
     }
 }

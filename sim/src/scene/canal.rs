@@ -184,8 +184,20 @@ const DEFAULT_GAP_RATIO: f64 = 0.05;
 /// ref. 22; REFERENCE section 4): a population's default `diameter_um`.
 const OTOCONIA_DIAMETER_RANGE_UM: [f64; 2] = [3.0, 30.0];
 
-/// Most otoconia one scene may declare (populations and counts together).
+/// Most otoconia one scene may declare, summed over every `[[otoconia]]` table
+/// (`count` x `population`, clumps counting one per copy): 10 000 is a few times the
+/// otoconia a BPPV canal plausibly holds (a clot of hundreds to thousands) and keeps a
+/// run's per-output traces (a few dozen bytes each) under a gigabyte at the output cap.
 const MAX_OTOCONIA: usize = 10_000;
+
+/// Longest `[scene] duration_s`, s: a day, the [`crate::simulation::MAX_STEPS`] cap at
+/// the default 1 ms step; longer runs are typos (1e308), not studies.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+
+/// Densest otoconium a scene may declare, kg/m^3: calcite is 2710 (the default);
+/// 20 000 (about gold's) leaves room for heavy test particles and rejects typos whose
+/// settling speed no step resolves.
+const MAX_OTOCONIUM_DENSITY_KG_M3: f64 = 20_000.0;
 
 /// A recording named by a scene's `[motion] kind = "recording"`, replayed by the host.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -319,16 +331,37 @@ impl Scene {
         let dt_s = meta.dt_s.unwrap_or(1e-3);
         if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
             return Err(err(format!(
-                "[scene] dt_s = {dt_s}: use a step in (0, 1] s"
+                "[scene] dt_s = {}: use a step in (0, 1] s",
+                super::num(dt_s)
             )));
         }
-        let output_every_s = meta.output_every_s.unwrap_or(0.01).max(dt_s);
+        let output_every_s = meta.output_every_s.unwrap_or(0.01);
+        if !(output_every_s > 0.0 && output_every_s <= MAX_DURATION_S) {
+            return Err(err(format!(
+                "[scene] output_every_s = {}: use an interval in (0, {MAX_DURATION_S:.0}] s \
+                 (it is rounded to whole steps of dt_s)",
+                super::num(output_every_s)
+            )));
+        }
+        let output_every_s = output_every_s.max(dt_s);
         if let Some(d) = meta.duration_s {
-            if !(d.is_finite() && d > 0.0) {
+            if !(d > 0.0 && d <= MAX_DURATION_S) {
                 return Err(err(format!(
-                    "[scene] duration_s = {d}: use a positive number of seconds"
+                    "[scene] duration_s = {}: use a positive number of seconds, at most \
+                     {MAX_DURATION_S:.0} (a day)",
+                    super::num(d)
                 )));
             }
+            if let Err(e) = crate::simulation::run_size(d, dt_s, output_every_s) {
+                return Err(err(format!("[scene] duration_s / dt_s: {e}")));
+            }
+        }
+        let threshold_pl = meta.threshold_pl.unwrap_or(30.0);
+        if !(threshold_pl > 0.0 && threshold_pl <= 1e6) {
+            return Err(err(format!(
+                "[scene] threshold_pl = {}: use a volume in (0, 1e6] pL (default 30)",
+                super::num(threshold_pl)
+            )));
         }
         let motion = scene_motion(raw.motion, path).map_err(err)?;
         let eye = raw.eye.unwrap_or_default();
@@ -352,7 +385,7 @@ impl Scene {
             duration_s: meta.duration_s,
             // Squires et al. 2004: ~30 pL of cupula volume displacement, ~2 deg/s of
             // nystagmus, is about the perception threshold.
-            threshold_pl: meta.threshold_pl.unwrap_or(30.0),
+            threshold_pl,
             motion,
             eye,
             transport,
@@ -570,8 +603,8 @@ fn otoconia(
         let density = o
             .density_kg_m3
             .unwrap_or(crate::constants::OTOCONIA_DENSITY_KG_M3);
-        if !(density.is_finite() && density > fluid.density_kg_m3) {
-            return Err(err(format!("{here}: density_kg_m3 = {density} must exceed the endolymph's {} for the otoconium to sink", fluid.density_kg_m3)));
+        if !(density > fluid.density_kg_m3 && density <= MAX_OTOCONIUM_DENSITY_KG_M3) {
+            return Err(err(format!("{here}: density_kg_m3 = {} must exceed the endolymph's {} for the otoconium to sink, and be at most {MAX_OTOCONIUM_DENSITY_KG_M3:.0}", super::num(density), fluid.density_kg_m3)));
         }
         let at = if o.attached { StartAt::Cupula } else { at };
         let face = match (&o.attachment, o.attached) {
@@ -823,4 +856,66 @@ fn scene_motion(table: toml::Table, path: &Path) -> Result<SceneMotion, String> 
         SceneMotion::Spec(spec)
     };
     Ok(motion)
+}
+
+#[cfg(test)]
+mod tests {
+    //! Hostile scene values (issue 18): refused at parse time, naming the key and the
+    //! range, never a capacity overflow, an endless run or NaN downstream.
+
+    use super::*;
+
+    const HEAD: &str = "[labyrinth]\ncanals = [\"right\"]\n[motion]\nkind = \"keyframes\"\n\
+                        keys = [ { t_s = 0 }, { t_s = 1 } ]\n";
+
+    fn parse(scene: &str, rest: &str) -> Result<Scene, String> {
+        let text = format!("[scene]\nname = \"h\"\n{scene}\n{HEAD}{rest}");
+        Scene::from_toml(&text, Path::new("h.toml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn time_stepping_keys_must_be_finite_and_in_range() {
+        for (line, key) in [
+            ("duration_s = 1e308", "duration_s = 1e308"),
+            ("duration_s = nan", "duration_s = NaN"),
+            ("duration_s = inf", "duration_s = inf"),
+            ("output_every_s = nan", "output_every_s = NaN"),
+            ("output_every_s = -1", "output_every_s = -1"),
+            ("threshold_pl = nan", "threshold_pl = NaN"),
+            ("dt_s = nan", "dt_s = NaN"),
+        ] {
+            let e = parse(line, "").unwrap_err();
+            assert!(e.starts_with("h.toml: [scene] ") && e.contains(key), "{e}");
+            assert!(e.contains("use"), "{e}");
+        }
+        // Within a day, but more steps than the cap: the estimate and the keys.
+        let e = parse("duration_s = 80000\ndt_s = 1e-6", "").unwrap_err();
+        assert!(
+            e.contains("[scene] duration_s / dt_s") && e.contains("8.000e10 steps"),
+            "{e}"
+        );
+        assert!(e.contains("at most 1e8 steps"), "{e}");
+        assert!(parse("duration_s = 60\ndt_s = 0.001", "").is_ok());
+    }
+
+    #[test]
+    fn otoconia_are_bounded_across_tables_and_their_density_is_checked() {
+        let one = "[[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 7.5\ncount = 1000\n";
+        let e = parse("", &one.repeat(11)).unwrap_err();
+        assert!(
+            e.contains("[[otoconia]] #11") && e.contains("more than 10000"),
+            "{e}"
+        );
+        let pop = "[[otoconia]]\ncanal = \"right-posterior\"\npopulation = 10000\ncount = 2\n";
+        let e = parse("", pop).unwrap_err();
+        assert!(e.contains("20000 more otoconia"), "{e}");
+        assert!(parse("", &one.repeat(10)).is_ok());
+        for d in ["nan", "1e308", "inf"] {
+            let t = format!(
+                "[[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 7.5\ndensity_kg_m3 = {d}\n"
+            );
+            let e = parse("", &t).unwrap_err();
+            assert!(e.contains("density_kg_m3") && e.contains("at most 20000"), "{e}");
+        }
+    }
 }

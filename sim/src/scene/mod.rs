@@ -267,6 +267,16 @@ impl SceneFile {
     }
 }
 
+/// A number as an error quotes it: plain, or in exponent form when it is huge or tiny
+/// (`1e308` rather than 309 digits).
+pub(crate) fn num(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// toml's message with the line it points at.
 fn toml_message(text: &str, e: &toml::de::Error) -> String {
     match e.span() {
