@@ -14,6 +14,7 @@ mod counts_vs_agcounts;
 mod epochs_pipeline;
 mod figures;
 mod fusion_vs_imufusion;
+mod hostile_limits;
 mod long_replay;
 mod maneuvers;
 mod modal_scenes;

@@ -2,7 +2,7 @@
 
 use super::sim::SweepDesignArgs;
 use super::study::EpochsArgs;
-use super::values::parse_from_str;
+use super::values::{parse_finite, parse_from_str};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -98,7 +98,7 @@ pub struct PlanOpts {
     pub out: PathBuf,
     /// Group the work so each task takes about M minutes of CPU (from the measured
     /// sample), e.g. --target-task-min 20.
-    #[arg(long, value_name = "M")]
+    #[arg(value_parser = parse_finite, long, value_name = "M")]
     pub target_task_min: Option<f64>,
     /// Tasks at once for the wall-time projection, e.g. the array's %K or a cluster's
     /// cores. Default: this machine's cores.

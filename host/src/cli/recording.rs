@@ -31,7 +31,7 @@ pub struct InputArgs {
     #[arg(long, value_name = "UNIT", value_parser = parse_time_unit)]
     pub time_unit: Option<vestib_firmware::TimeUnit>,
     /// Sample rate when the file has no time column, Hz.
-    #[arg(long, value_name = "HZ")]
+    #[arg(value_parser = parse_finite, long, value_name = "HZ")]
     pub rate_hz: Option<f64>,
     /// Field delimiter of a delimited file: one ASCII character, `tab`, or `space`
     /// (runs of whitespace). Default: detected.
@@ -96,14 +96,14 @@ pub struct MotionArgs {
     pub calibration: CalibrationArgs,
     /// Pendulum: pivot-to-sensor radius R_P, m. Default: the file's `pivot_radius_m`,
     /// else 0.20.
-    #[arg(long, value_name = "M")]
+    #[arg(value_parser = parse_finite, long, value_name = "M")]
     pub pivot_radius_m: Option<f64>,
     /// Pendulum: pivot-to-point radius R_Q of the reported displacement, m.
-    #[arg(long, value_name = "M", default_value_t = 0.20)]
+    #[arg(value_parser = parse_finite, long, value_name = "M", default_value_t = 0.20)]
     pub point_radius_m: f64,
     /// Low-pass the calibrated accelerometer (2nd-order Butterworth, -3 dB at HZ)
     /// before the estimator. Default: none.
-    #[arg(long, value_name = "HZ")]
+    #[arg(value_parser = parse_finite_f32, long, value_name = "HZ")]
     pub lowpass_hz: Option<f32>,
     /// Print the summary as JSON instead of text.
     #[arg(long)]
@@ -119,31 +119,31 @@ pub struct SynthArgs {
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Sample rate, Hz.
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 200.0)]
     pub rate_hz: f64,
     /// Output unit: V (BIOPAC-style analog: 1.5 V at 0 g, 0.300 V/g, 0-3 V rails) or g.
     #[arg(long, default_value = "V", value_parser = parse_acc_unit)]
     pub acc_unit: vestib_firmware::AccUnit,
     /// White noise per axis, g (standard deviation).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.0)]
     pub noise_g: f64,
     /// Bound of the per-axis offset error, g (each axis drawn in [-B, B] with --seed).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.0)]
     pub offset_error_g: f64,
     /// Bound of the per-axis relative gain error (0.03 = 3 %).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.0)]
     pub gain_error: f64,
     /// Offset drift, g/s.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.0)]
     pub drift_g_per_s: f64,
     /// Also write gyroscope columns (deg/s).
     #[arg(long)]
     pub gyro: bool,
     /// Gyro white noise, deg/s.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.0)]
     pub gyro_noise_dps: f64,
     /// Pivot-to-sensor radius, m (the sensor moves on a sphere of this radius).
-    #[arg(long, default_value_t = 0.20)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.20)]
     pub pivot_radius_m: f64,
     /// Seed of the sensor errors and noise.
     #[arg(long, default_value_t = 1)]
@@ -152,10 +152,10 @@ pub struct SynthArgs {
     #[arg(long, value_name = "SIDE", value_parser = parse_side)]
     pub side: Option<vestib_sim::motion::Side>,
     /// Clinical maneuvers: hold in each position, s (the maneuver's `hold_s`).
-    #[arg(long, value_name = "S")]
+    #[arg(value_parser = parse_finite, long, value_name = "S")]
     pub hold_s: Option<f64>,
     /// Clinical maneuvers: duration of each move, s (the maneuver's `transition_s`).
-    #[arg(long, value_name = "S")]
+    #[arg(value_parser = parse_finite, long, value_name = "S")]
     pub transition_s: Option<f64>,
     /// Clinical maneuvers: a named parameter set (epley: `thesis-19s`, the thesis'
     /// 19-s Epley with the supine head turn at 5.4-11.5 s).
@@ -179,7 +179,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = 100)]
     pub block_len: u16,
     /// A block is still when every axis' SD is below this, g.
-    #[arg(long, default_value_t = 0.03)]
+    #[arg(value_parser = parse_finite_f32, long, default_value_t = 0.03)]
     pub max_std_g: f32,
     /// Print JSON instead of text.
     #[arg(long)]

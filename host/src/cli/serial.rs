@@ -62,13 +62,13 @@ pub struct StreamArgs {
     /// Stop after this many seconds without an intact sample, whether the port is
     /// there or has gone away: the device or emulator has finished. This is a normal
     /// end (exit status 0, counters printed). 0: never.
-    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "S", default_value_t = 10.0)]
     pub idle_timeout_s: f64,
     /// When the port goes away, try to reopen it every 0.5 s for this many seconds,
     /// then give up (exit status 1, counters printed, recording kept). Only this is an
     /// error: with an idle timeout shorter than this, a port that goes away and stays
     /// away ends the stream normally at the idle timeout.
-    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "S", default_value_t = 30.0)]
     pub reconnect_timeout_s: f64,
     /// Print the final counters as JSON (and no live view; status lines go to stderr).
     #[arg(long)]
@@ -95,12 +95,12 @@ pub struct EmulateArgs {
     pub baud: u32,
     /// Speed-up over the recording's own timing: 1 = real time, 10 = ten times faster,
     /// 0 = as fast as the reader takes it.
-    #[arg(long, value_name = "K", default_value_t = 1.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "K", default_value_t = 1.0)]
     pub rate_x: f64,
     /// Damage, probability P: each byte has a bit flipped with probability P and is
     /// dropped with probability P/2; before each sample a stray text line is inserted
     /// with probability P.
-    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "P", default_value_t = 0.0)]
     pub corrupt: f64,
     /// Seed of the damage (the same seed damages the same bytes).
     #[arg(long, default_value_t = 1)]
@@ -115,11 +115,11 @@ pub struct EmulateArgs {
     pub link: Option<PathBuf>,
     /// Drop the connection after this many seconds (with --pty both ends are closed,
     /// so the reader sees a hang-up and what it had not read yet is lost).
-    #[arg(long, value_name = "T")]
+    #[arg(value_parser = parse_finite, long, value_name = "T")]
     pub disconnect_after_s: Option<f64>,
     /// Seconds between dropping the connection and coming back (a new pair with
     /// --pty), then playing on from the next sample.
-    #[arg(long, value_name = "D", default_value_t = 1.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "D", default_value_t = 1.0)]
     pub reconnect_after_s: f64,
     /// How many times to drop the connection, each --disconnect-after-s after the
     /// last (re)connection.
@@ -141,7 +141,7 @@ pub struct EmulateArgs {
     pub truth: Option<PathBuf>,
     /// At the end, wait up to this many seconds for the reader to take what is still
     /// buffered before closing.
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(value_parser = parse_finite, long, value_name = "S", default_value_t = 5.0)]
     pub linger_s: f64,
     /// Print the final report as JSON (one object, after the slave path with --pty).
     #[arg(long)]

@@ -6,6 +6,10 @@ use clap::Args;
 use std::path::PathBuf;
 use vestib::motion::Method;
 
+/// Largest time step a flag may set, s: the same (0, 1] s a canal scene's `[scene]
+/// dt_s` allows (the cupula's long time constant is ~5 s; a coarser step says nothing).
+const MAX_DT_S: f64 = 1.0;
+
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// The scene file (see sim/scenes/ for examples).
@@ -14,7 +18,7 @@ pub struct SimulateArgs {
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Override the scene's time step, s.
-    #[arg(long, value_name = "S")]
+    #[arg(value_parser = parse_finite, long, value_name = "S")]
     pub dt_s: Option<f64>,
     /// Override the scene's integrator: exponential, tr-bdf2, rk4.
     #[arg(long, value_parser = parse_integrator)]
@@ -45,7 +49,7 @@ pub struct ReplayArgs {
     pub calibration: CalibrationArgs,
     /// Butterworth low-pass of the calibrated accelerometer before the estimator, -3 dB
     /// frequency in Hz (as `vestib motion --lowpass-hz`).
-    #[arg(long, value_name = "HZ")]
+    #[arg(value_parser = parse_finite_f32, long, value_name = "HZ")]
     pub lowpass_hz: Option<f32>,
     /// Output folder. Default: <recording stem>-replay in the current directory.
     #[arg(long, short)]
@@ -69,7 +73,7 @@ pub struct ConvergenceArgs {
     #[arg(long, default_value_t = 6)]
     pub levels: usize,
     /// Largest step, s. Default: 8 x the scene's dt.
-    #[arg(long, value_name = "S")]
+    #[arg(value_parser = parse_finite, long, value_name = "S")]
     pub dt_max_s: Option<f64>,
     /// Output folder for convergence.csv and convergence.png.
     #[arg(long, short)]
@@ -85,13 +89,13 @@ pub struct ToneArgs {
     #[arg(long)]
     pub mode: Option<usize>,
     /// Or the frequency itself, Hz.
-    #[arg(long)]
+    #[arg(value_parser = parse_finite, long)]
     pub frequency_hz: Option<f64>,
     /// Duration, s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 10.0)]
     pub seconds: f64,
     /// Peak amplitude, fraction of full scale.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 0.5)]
     pub amplitude: f64,
     /// Output WAV file.
     #[arg(long, default_value = "tone.wav")]
@@ -143,9 +147,8 @@ impl SimulateArgs {
     /// The validated settings of `vestib simulate`.
     pub fn settings(&self) -> Result<crate::commands::simulate::Simulate, String> {
         if let Some(dt) = self.dt_s {
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(format!("--dt-s {dt}: give a time step > 0 s"));
-            }
+            // The scene's own rule for `[scene] dt_s`: the flag cannot bypass it.
+            check_range("--dt-s", dt, 0.0, MAX_DT_S, "s (the scene's dt_s range)")?;
         }
         Ok(crate::commands::simulate::Simulate {
             scene: self.scene.clone(),
@@ -180,9 +183,7 @@ impl ConvergenceArgs {
     /// The validated settings of `vestib convergence`.
     pub fn settings(&self) -> Result<crate::commands::convergence::Convergence, String> {
         if let Some(dt) = self.dt_max_s {
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(format!("--dt-max-s {dt}: give a time step > 0 s"));
-            }
+            check_range("--dt-max-s", dt, 0.0, MAX_DT_S, "s (the scene's dt_s range)")?;
         }
         Ok(crate::commands::convergence::Convergence {
             scene: self.scene.clone(),

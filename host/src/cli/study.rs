@@ -129,7 +129,7 @@ pub struct EpochsArgs {
     #[arg(long, default_value = "axis1", value_parser = parse_from_str::<vestib::study::epochs::NonWearAxis>)]
     pub nonwear_axis: vestib::study::epochs::NonWearAxis,
     /// Hours of wear for a valid day (thesis 8; NHANES 10).
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(value_parser = parse_finite, long, default_value_t = 8.0)]
     pub min_wear_h: f64,
     /// Valid days for a valid participant (thesis 5; NHANES 4).
     #[arg(long, default_value_t = 5)]
@@ -204,9 +204,24 @@ impl SynthCohortArgs {
     }
 }
 
+/// Most random permutations of a Spearman permutation test: 1e7 resolve p down to
+/// 1e-7 (far below any reported threshold) in seconds per pair; more only costs time.
+pub const MAX_PERMUTATIONS: usize = 10_000_000;
+
+/// `--permutations` in 1 to [`MAX_PERMUTATIONS`].
+fn check_permutations(p: Option<usize>) -> Result<(), String> {
+    match p {
+        Some(n) if n == 0 || n > MAX_PERMUTATIONS => Err(format!(
+            "--permutations {n}: use 1 to {MAX_PERMUTATIONS} (1e7 resolve p to 1e-7)"
+        )),
+        _ => Ok(()),
+    }
+}
+
 impl StudyArgs {
     /// The validated settings of `vestib study`.
     pub fn settings(&self) -> Result<crate::commands::study::Study, String> {
+        check_permutations(self.permutations)?;
         let (scale, bands) = dhi_scale_and_bands(&self.scale, &self.bands)?;
         Ok(crate::commands::study::Study {
             settings: vestib::study::report::StudySettings {
@@ -245,6 +260,7 @@ impl StatsArgs {
     pub fn settings(&self) -> Result<crate::commands::stats::Stats, String> {
         use crate::commands::stats::Test;
         let name = format!("{:?}", self.test).to_lowercase();
+        check_permutations(self.permutations)?;
         let y = || {
             self.y
                 .clone()
@@ -292,6 +308,7 @@ impl StatsArgs {
 impl EpochsArgs {
     /// The validated settings of `vestib epochs`.
     pub fn settings(&self) -> Result<crate::commands::epochs::Epochs, String> {
+        check_range("--min-wear-h", self.min_wear_h, 0.0, 24.0, "hours of a day")?;
         // A file holding the cut points, or the cut points themselves.
         let cut = std::path::Path::new(&self.cutpoints);
         let text = if cut.is_file() {

@@ -12,6 +12,47 @@ where
     s.parse::<T>().map_err(|e| e.to_string())
 }
 
+/// Largest magnitude any numeric flag may have: no option of vestib means anything
+/// beyond 1e9 in its unit (seconds: 31 years; Hz; metres; hours; g), and larger values
+/// are typos that overflow what is computed from them (step counts, buffer sizes).
+/// Each command's `settings()` then checks its own, narrower range.
+pub(super) const MAX_OPTION_MAGNITUDE: f64 = 1e9;
+
+/// A finite number of at most [`MAX_OPTION_MAGNITUDE`]: the one value parser of every
+/// f64 flag (`nan`, `inf` and `1e308` are refused here, naming the flag via clap).
+pub(super) fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: expected a number"))?;
+    finite(v).map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// [`parse_finite`] for the f32 flags.
+pub(super) fn parse_finite_f32(s: &str) -> Result<f32, String> {
+    parse_finite(s).map(|v| v as f32)
+}
+
+/// The rule of [`parse_finite`] on a value already read.
+fn finite(v: f64) -> Result<f64, String> {
+    if v.is_finite() && v.abs() <= MAX_OPTION_MAGNITUDE {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected a finite number of magnitude at most {MAX_OPTION_MAGNITUDE:e}"
+        ))
+    }
+}
+
+/// `value` for `flag` in `(lo, hi]` (false for NaN), else an error naming both.
+pub(super) fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+    if value > lo && value <= hi {
+        Ok(())
+    } else {
+        Err(format!("{flag} {value}: give a value in ({lo}, {hi}] {unit}"))
+    }
+}
+
 /// An accelerometer unit (`vestib_firmware::units`).
 pub(super) fn parse_acc_unit(s: &str) -> Result<vestib_firmware::AccUnit, String> {
     s.parse().map_err(|e| format!("`{s}`: {e}"))
@@ -54,9 +95,13 @@ pub(super) fn parse_delimiter(s: &str) -> Result<u8, String> {
 
 /// Three numbers separated by commas, `X,Y,Z` (`vestib::table::cells::numbers`).
 pub(super) fn parse_triple(s: &str) -> Result<[f64; 3], String> {
-    vestib::table::cells::numbers::<3>(s).ok_or_else(|| {
+    let v = vestib::table::cells::numbers::<3>(s).ok_or_else(|| {
         format!("`{s}`: expected three numbers separated by commas, e.g. 1.5,1.5,1.5")
-    })
+    })?;
+    for x in v {
+        finite(x).map_err(|e| format!("`{s}`: {e} in each of X,Y,Z"))?;
+    }
+    Ok(v)
 }
 
 /// A number of seconds >= 0, for `flag`.

@@ -71,13 +71,38 @@ pub enum CohortError {
         /// The epoch length given, s.
         epoch_s: u32,
     },
+    /// More participants than [`MAX_PARTICIPANTS`] or days outside 1 to [`MAX_DAYS`].
+    #[error(
+        "--n {n} --days {days}: use 1 to {MAX_PARTICIPANTS} participants and 1 to {MAX_DAYS} days"
+    )]
+    TooLarge {
+        /// Participants asked for.
+        n: usize,
+        /// Days asked for.
+        days: usize,
+    },
 }
+
+/// Most participants `vestib synth cohort` writes: 100 000 is the largest cohort the
+/// benchmarks project (BENCHMARKS.md: 100 000 participant-weeks), already ~10^5 epoch
+/// files; more is a typo that would fill the disk.
+pub const MAX_PARTICIPANTS: usize = 100_000;
+
+/// Most days of recording per synthetic participant: a year (accelerometer studies
+/// wear a device for a week, rarely a month).
+pub const MAX_DAYS: usize = 366;
 
 impl CohortSettings {
     /// Checks the settings: at least one participant, 60 s or 5 s epochs.
     pub fn validate(&self) -> Result<(), CohortError> {
         if self.n == 0 {
             return Err(CohortError::NoParticipants);
+        }
+        if self.n > MAX_PARTICIPANTS || self.days == 0 || self.days > MAX_DAYS {
+            return Err(CohortError::TooLarge {
+                n: self.n,
+                days: self.days,
+            });
         }
         if self.epoch_s != 5 && self.epoch_s != 60 {
             return Err(CohortError::EpochLength {
