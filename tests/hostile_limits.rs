@@ -32,7 +32,11 @@ fn non_finite_and_huge_time_steps_are_refused_naming_the_flag() {
     let dir = tempfile::tempdir().unwrap();
     let s = scene(dir.path(), "");
     for v in ["nan", "inf", "1e308"] {
-        refused(dir.path(), &["simulate", &s, "--dt-s", v], &["--dt-s", "finite"]);
+        refused(
+            dir.path(),
+            &["simulate", &s, "--dt-s", v],
+            &["--dt-s", "finite"],
+        );
         refused(
             dir.path(),
             &["convergence", &s, "--dt-max-s", v],
@@ -40,10 +44,11 @@ fn non_finite_and_huge_time_steps_are_refused_naming_the_flag() {
         );
     }
     for v in ["0", "2", "-1"] {
-        refused(dir.path(), &["simulate", &s, "--dt-s", v], &["--dt-s", "(0, 1]"]);
+        let (dt, dt_max) = (format!("--dt-s={v}"), format!("--dt-max-s={v}"));
+        refused(dir.path(), &["simulate", &s, &dt], &["--dt-s", "(0, 1]"]);
         refused(
             dir.path(),
-            &["convergence", &s, "--dt-max-s", v],
+            &["convergence", &s, &dt_max],
             &["--dt-max-s", "(0, 1]"],
         );
     }
@@ -59,7 +64,7 @@ fn other_f64_flags_go_through_the_same_finite_parser() {
     );
     refused(
         dir.path(),
-        &["motion", "x.csv", "--acc-offset", "NaN,0,0"],
+        &["motion", "x.csv", "--acc-offset", "1e308,0,0"],
         &["--acc-offset", "finite"],
     );
 }
@@ -68,12 +73,20 @@ fn other_f64_flags_go_through_the_same_finite_parser() {
 fn a_scene_beyond_the_step_cap_is_refused_with_the_estimate() {
     let dir = tempfile::tempdir().unwrap();
     let s = scene(dir.path(), "duration_s = 1e308");
-    refused(dir.path(), &["simulate", &s], &["[scene] duration_s = 1e308", "86400"]);
+    refused(
+        dir.path(),
+        &["simulate", &s],
+        &["[scene] duration_s = 1e308", "86400"],
+    );
     let s = scene(dir.path(), "duration_s = 80000\ndt_s = 1e-5");
     refused(
         dir.path(),
         &["simulate", &s],
-        &["[scene] duration_s / dt_s", "8.000e9 steps", "at most 1e8 steps"],
+        &[
+            "[scene] duration_s / dt_s",
+            "8.000e9 steps",
+            "at most 1e8 steps",
+        ],
     );
     // --dt-s cannot smuggle in what the scene would refuse.
     let s = scene(dir.path(), "duration_s = 80000");
@@ -96,7 +109,14 @@ fn work_that_follows_a_count_is_capped() {
     refused(
         dir.path(),
         &[
-            "stats", "spearman", "t.csv", "--x", "a", "--y", "b", "--permutations",
+            "stats",
+            "spearman",
+            "t.csv",
+            "--x",
+            "a",
+            "--y",
+            "b",
+            "--permutations",
             "1000000000000",
         ],
         &["--permutations", "10000000"],

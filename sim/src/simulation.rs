@@ -805,9 +805,12 @@ mod tests {
             crate::motion::ProfileMotion::new(Vector::new(0.0, 0.0, 1.0), p, duration_s).unwrap()
         };
         // 1e308 s used to ask Vec::with_capacity for ~1e310 rows: a capacity overflow.
-        for (duration_s, dt_s, output_every_s) in
-            [(1e308, 1e-3, 0.01), (1e302, 1e-3, 1.0), (2e5, 1e-3, 1.0), (1e8, 1.0, 0.0f64)]
-        {
+        for (duration_s, dt_s, output_every_s) in [
+            (1e308, 1e-3, 0.01),
+            (1e302, 1e-3, 1.0),
+            (2e5, 1e-3, 1.0),
+            (1e8, 1.0, 0.0f64),
+        ] {
             let s = SimulationSetup {
                 duration_s,
                 dt_s,

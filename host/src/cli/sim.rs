@@ -183,7 +183,13 @@ impl ConvergenceArgs {
     /// The validated settings of `vestib convergence`.
     pub fn settings(&self) -> Result<crate::commands::convergence::Convergence, String> {
         if let Some(dt) = self.dt_max_s {
-            check_range("--dt-max-s", dt, 0.0, MAX_DT_S, "s (the scene's dt_s range)")?;
+            check_range(
+                "--dt-max-s",
+                dt,
+                0.0,
+                MAX_DT_S,
+                "s (the scene's dt_s range)",
+            )?;
         }
         Ok(crate::commands::convergence::Convergence {
             scene: self.scene.clone(),

@@ -45,11 +45,19 @@ fn finite(v: f64) -> Result<f64, String> {
 }
 
 /// `value` for `flag` in `(lo, hi]` (false for NaN), else an error naming both.
-pub(super) fn check_range(flag: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+pub(super) fn check_range(
+    flag: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), String> {
     if value > lo && value <= hi {
         Ok(())
     } else {
-        Err(format!("{flag} {value}: give a value in ({lo}, {hi}] {unit}"))
+        Err(format!(
+            "{flag} {value}: give a value in ({lo}, {hi}] {unit}"
+        ))
     }
 }
 

@@ -915,7 +915,10 @@ mod tests {
                 "[[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 7.5\ndensity_kg_m3 = {d}\n"
             );
             let e = parse("", &t).unwrap_err();
-            assert!(e.contains("density_kg_m3") && e.contains("at most 20000"), "{e}");
+            assert!(
+                e.contains("density_kg_m3") && e.contains("at most 20000"),
+                "{e}"
+            );
         }
     }
 }
