@@ -27,6 +27,7 @@
 pub mod batch;
 pub mod choice;
 pub mod clock;
+pub mod limits;
 pub mod motion;
 pub mod output;
 pub mod recording;

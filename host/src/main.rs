@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    vestib::limits::set_allow_large(cli.allow_large);
     if !matches!(cli.command, Command::Stream(_) | Command::Emulate(_)) {
         quiet_on_closed_pipe();
     }

@@ -32,6 +32,7 @@ pub mod cupula;
 pub mod eye;
 pub mod geometry;
 pub mod integrate;
+pub mod limits;
 pub mod live;
 pub mod math;
 pub mod modal;

@@ -16,6 +16,7 @@
 use crate::cupula::{CupulaParamError, CupulaParams};
 use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::{Integrator, IntegratorKind, SecondOrderSystem, State2};
+use crate::limits;
 use crate::math::Vector;
 use crate::motion::{HeadMotion, HeadState};
 use crate::otoconia::{
@@ -184,8 +185,8 @@ pub enum SimError {
         /// The otoconium's canal.
         canal: CanalId,
     },
-    /// The run would take more than [`MAX_STEPS`] steps or record more than
-    /// [`MAX_OUTPUT_ROWS`] outputs (refused before anything is allocated).
+    /// The run would take more than [`limits::STEPS`] steps or record more than
+    /// [`limits::OUTPUT_ROWS`] outputs (refused before anything is allocated).
     TooLarge {
         /// Integrator steps the run would take (`duration_s / dt_s`).
         steps: f64,
@@ -200,24 +201,14 @@ pub enum SimError {
     },
 }
 
-/// Most integrator steps one run may take: 1e8 is a day of head motion (86 400 s) at
-/// the default 1 ms step, a few minutes of wall time for the six canals; more is a
-/// typo in `duration_s` or `dt_s` (or a recording's time stamps), not a study.
-pub const MAX_STEPS: f64 = 1e8;
-
-/// Most output rows one run may record: 1e7 is that day at the default 10 ms output
-/// interval; each row holds every canal's and otoconium's state (a few hundred bytes
-/// for the six canals), so 1e7 rows are already gigabytes in memory.
-pub const MAX_OUTPUT_ROWS: f64 = 1e7;
-
 /// The steps and outputs a run of `duration_s` at `dt_s`, recording every
 /// `output_every_s`, takes, in floating point (no overflow): an error if either is not
-/// finite or above [`MAX_STEPS`] / [`MAX_OUTPUT_ROWS`].
+/// finite or above [`limits::STEPS`] / [`limits::OUTPUT_ROWS`].
 pub fn run_size(duration_s: f64, dt_s: f64, output_every_s: f64) -> Result<(f64, f64), SimError> {
     let steps = (duration_s / dt_s).ceil().max(1.0);
     let every = (output_every_s / dt_s).round().max(1.0);
     let rows = (steps / every).ceil() + 1.0;
-    if !(steps <= MAX_STEPS && rows <= MAX_OUTPUT_ROWS) {
+    if !(limits::STEPS.allows(steps) && limits::OUTPUT_ROWS.allows(rows)) {
         return Err(SimError::TooLarge {
             steps,
             rows,
@@ -278,12 +269,13 @@ impl fmt::Display for SimError {
             } => write!(
                 f,
                 "duration_s = {} s at dt_s = {} s is {steps:.3e} steps and \
-                 {rows:.3e} outputs (output_every_s = {} s): at most \
-                 {MAX_STEPS:.0e} steps and {MAX_OUTPUT_ROWS:.0e} outputs; shorten the \
+                 {rows:.3e} outputs (output_every_s = {} s): {} and {}; shorten the \
                  duration or use a larger dt_s / output_every_s",
                 crate::scene::num(*duration_s),
                 crate::scene::num(*dt_s),
-                crate::scene::num(*output_every_s)
+                crate::scene::num(*output_every_s),
+                limits::STEPS.hint(),
+                limits::OUTPUT_ROWS.hint()
             ),
         }
     }
@@ -512,11 +504,22 @@ impl Stepper {
 
 /// Runs the setup against a head motion.
 pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimOutput, SimError> {
+    simulate_observed(setup, motion, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress` with the fraction of steps done (0..=1) every
+/// half per cent of the run, for a progress display.
+pub fn simulate_observed(
+    setup: &SimulationSetup,
+    motion: &dyn HeadMotion,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimOutput, SimError> {
     let start = std::time::Instant::now();
     let mut stepper = Stepper::new(setup)?;
     let (n_steps, every) = run_size(setup.duration_s, setup.dt_s, setup.output_every_s)?;
-    // Both are whole numbers below MAX_STEPS, exactly representable.
+    // Both are whole numbers below the step limit, exactly representable.
     let (n_steps, every) = (n_steps as usize, every as usize);
+    let report_every = (n_steps / 200).max(1);
     let mut out = SimOutput {
         t_s: Vec::with_capacity(n_steps / every + 2),
         canals: stepper
@@ -592,6 +595,9 @@ pub fn simulate(setup: &SimulationSetup, motion: &dyn HeadMotion) -> Result<SimO
         };
         stepper.step(&drive, &mut out.events)?;
         head = end;
+        if (k + 1) % report_every == 0 {
+            progress((k + 1) as f64 / n_steps as f64);
+        }
         if (k + 1) % every == 0 || k + 1 == n_steps {
             record(
                 &mut out,

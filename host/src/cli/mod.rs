@@ -32,6 +32,13 @@ use clap::{Parser, Subcommand};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Raise every resource limit (steps and outputs of a run, simulated duration,
+    /// otoconia, SPH particles, time gaps filled, bytes inflated, permutations,
+    /// synthetic participants) to its large value, for the rare run that needs it.
+    /// Without it, a request beyond a limit is refused up front with its estimate;
+    /// ARCHITECTURE.md ("Limits") lists them.
+    #[arg(long, global = true)]
+    pub allow_large: bool,
 }
 
 #[derive(Subcommand, Debug)]

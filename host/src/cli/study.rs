@@ -204,15 +204,14 @@ impl SynthCohortArgs {
     }
 }
 
-/// Most random permutations of a Spearman permutation test: 1e7 resolve p down to
-/// 1e-7 (far below any reported threshold) in seconds per pair; more only costs time.
-pub const MAX_PERMUTATIONS: usize = 10_000_000;
-
-/// `--permutations` in 1 to [`MAX_PERMUTATIONS`].
+/// `--permutations` within [`vestib::limits::PERMUTATIONS`] (1e7 resolve p down to
+/// 1e-7, far below any reported threshold, in seconds per pair; more only costs time).
 fn check_permutations(p: Option<usize>) -> Result<(), String> {
+    let limit = vestib::limits::PERMUTATIONS;
     match p {
-        Some(n) if n == 0 || n > MAX_PERMUTATIONS => Err(format!(
-            "--permutations {n}: use 1 to {MAX_PERMUTATIONS} (1e7 resolve p to 1e-7)"
+        Some(n) if n == 0 || !limit.allows(n as f64) => Err(format!(
+            "--permutations {n}: use at least 1, {}",
+            limit.hint()
         )),
         _ => Ok(()),
     }

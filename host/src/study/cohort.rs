@@ -71,9 +71,11 @@ pub enum CohortError {
         /// The epoch length given, s.
         epoch_s: u32,
     },
-    /// More participants than [`MAX_PARTICIPANTS`] or days outside 1 to [`MAX_DAYS`].
+    /// More participants than [`crate::limits::COHORT_PARTICIPANTS`] or days outside 1
+    /// to [`MAX_DAYS`].
     #[error(
-        "--n {n} --days {days}: use 1 to {MAX_PARTICIPANTS} participants and 1 to {MAX_DAYS} days"
+        "--n {n} --days {days}: use 1 to {MAX_DAYS} days and {}",
+        crate::limits::COHORT_PARTICIPANTS.hint()
     )]
     TooLarge {
         /// Participants asked for.
@@ -82,11 +84,6 @@ pub enum CohortError {
         days: usize,
     },
 }
-
-/// Most participants `vestib synth cohort` writes: 100 000 is the largest cohort the
-/// benchmarks project (BENCHMARKS.md: 100 000 participant-weeks), already ~10^5 epoch
-/// files; more is a typo that would fill the disk.
-pub const MAX_PARTICIPANTS: usize = 100_000;
 
 /// Most days of recording per synthetic participant: a year (accelerometer studies
 /// wear a device for a week, rarely a month).
@@ -98,7 +95,10 @@ impl CohortSettings {
         if self.n == 0 {
             return Err(CohortError::NoParticipants);
         }
-        if self.n > MAX_PARTICIPANTS || self.days == 0 || self.days > MAX_DAYS {
+        if !crate::limits::COHORT_PARTICIPANTS.allows(self.n as f64)
+            || self.days == 0
+            || self.days > MAX_DAYS
+        {
             return Err(CohortError::TooLarge {
                 n: self.n,
                 days: self.days,

@@ -64,6 +64,7 @@
 use crate::cupula::CupulaParams;
 use crate::geometry::{CanalDimensions, CanalId, Labyrinth};
 use crate::integrate::IntegratorKind;
+use crate::limits;
 use crate::math::Vector;
 use crate::motion::{HeadMotion, MotionSpec};
 use crate::otoconia::{
@@ -183,16 +184,6 @@ const DEFAULT_GAP_RATIO: f64 = 0.05;
 /// The published size range of human otoconia, diameter, um (the thesis, after its
 /// ref. 22; REFERENCE section 4): a population's default `diameter_um`.
 const OTOCONIA_DIAMETER_RANGE_UM: [f64; 2] = [3.0, 30.0];
-
-/// Most otoconia one scene may declare, summed over every `[[otoconia]]` table
-/// (`count` x `population`, clumps counting one per copy): 10 000 is a few times the
-/// otoconia a BPPV canal plausibly holds (a clot of hundreds to thousands) and keeps a
-/// run's per-output traces (a few dozen bytes each) under a gigabyte at the output cap.
-const MAX_OTOCONIA: usize = 10_000;
-
-/// Longest `[scene] duration_s`, s: a day, the [`crate::simulation::MAX_STEPS`] cap at
-/// the default 1 ms step; longer runs are typos (1e308), not studies.
-pub const MAX_DURATION_S: f64 = 86_400.0;
 
 /// Densest otoconium a scene may declare, kg/m^3: calcite is 2710 (the default);
 /// 20 000 (about gold's) leaves room for heavy test particles and rejects typos whose
@@ -336,20 +327,21 @@ impl Scene {
             )));
         }
         let output_every_s = meta.output_every_s.unwrap_or(0.01);
-        if !(output_every_s > 0.0 && output_every_s <= MAX_DURATION_S) {
+        if !(output_every_s > 0.0 && limits::DURATION_S.allows(output_every_s)) {
             return Err(err(format!(
-                "[scene] output_every_s = {}: use an interval in (0, {MAX_DURATION_S:.0}] s \
+                "[scene] output_every_s = {}: use a positive interval in s, {} \
                  (it is rounded to whole steps of dt_s)",
-                super::num(output_every_s)
+                super::num(output_every_s),
+                limits::DURATION_S.hint()
             )));
         }
         let output_every_s = output_every_s.max(dt_s);
         if let Some(d) = meta.duration_s {
-            if !(d > 0.0 && d <= MAX_DURATION_S) {
+            if !(d > 0.0 && limits::DURATION_S.allows(d)) {
                 return Err(err(format!(
-                    "[scene] duration_s = {}: use a positive number of seconds, at most \
-                     {MAX_DURATION_S:.0} (a day)",
-                    super::num(d)
+                    "[scene] duration_s = {}: use a positive number of seconds, {}",
+                    super::num(d),
+                    limits::DURATION_S.hint()
                 )));
             }
             if let Err(e) = crate::simulation::run_size(d, dt_s, output_every_s) {
@@ -671,10 +663,12 @@ fn otoconia(
                 "{here}: seed draws a population; add population = N"
             )));
         }
-        let n = count * sizes.population().unwrap_or(1);
-        if otoconia.len() + n > MAX_OTOCONIA {
+        let n = count.saturating_mul(sizes.population().unwrap_or(1));
+        if !limits::OTOCONIA.allows(otoconia.len().saturating_add(n) as f64) {
             return Err(err(format!(
-                "{here}: {n} more otoconia make more than {MAX_OTOCONIA} in the scene; use fewer"
+                "{here}: {n} more otoconia make {} in the scene: {}; use fewer",
+                otoconia.len().saturating_add(n),
+                limits::OTOCONIA.hint()
             )));
         }
         let mut rng = crate::random::SplitMix64::new(o.seed.unwrap_or(1));
@@ -759,8 +753,11 @@ impl Sizes {
                 Ok(Self::Clump(radii.clone()))
             }
             (None, None, Some(n)) => {
-                if n == 0 || n > MAX_OTOCONIA {
-                    return Err(format!("population = {n}: use 1 to {MAX_OTOCONIA}"));
+                if n == 0 || !limits::OTOCONIA.allows(n as f64) {
+                    return Err(format!(
+                        "population = {n}: use at least 1, {}",
+                        limits::OTOCONIA.hint()
+                    ));
                 }
                 let [lo, hi] = o.diameter_um.unwrap_or(OTOCONIA_DIAMETER_RANGE_UM);
                 if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 1000.0)

@@ -61,7 +61,7 @@
 //!   data block's rate (the header rate is only checked against it). Gaps
 //!   (timestamp jumps of more than 1 s + 2 samples from where the previous block
 //!   should have ended, or sequence-id jumps) are reported in warnings; a forward
-//!   gap (up to [`MAX_FILL_GAP_S`] and [`MAX_FILL_GAP_SAMPLES`]) is filled with the
+//!   gap (up to [`crate::limits::GAP_FILL_S`] and `GAP_FILL_SAMPLES`) is filled with the
 //!   last sample and flagged in `filled`, so that sample `i` is at
 //!   `start_unix_s + i / rate` throughout (up to the device's clock drift; no
 //!   resampling). A longer forward jump ends the reading there, with a warning,
@@ -70,17 +70,7 @@
 
 use super::{Collected, RawSink};
 
-/// The longest forward gap between data blocks, seconds, that is filled with the last
-/// sample: 24 h, as for `.gt3x` (`gt3x::MAX_FILL_GAP_S`). An AX3/AX6 records without
-/// pause while it logs, so a real gap is a short stop (a block lost, the clock set);
-/// a jump of days is a damaged timestamp. Beyond it the reading ends.
-pub const MAX_FILL_GAP_S: f64 = 24.0 * 3600.0;
-
-/// The most samples one gap is filled with: 24 h at 100 Hz, 8.64 million (some
-/// 110 MB in a whole-file [`CwaRecording`]). The device's rate goes up to 3200 Hz, at
-/// which 24 h would be 276 million samples; the bound is on samples, not time, so a
-/// hostile file cannot ask for more memory than a day at the usual rate.
-pub const MAX_FILL_GAP_SAMPLES: usize = 24 * 3600 * 100;
+use crate::limits::{GAP_FILL_S, GAP_FILL_SAMPLES};
 use std::fmt::Write as _;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -567,7 +557,7 @@ impl Decoder {
     }
 
     /// The block's first-sample time; a jump from where the previous block ended is a
-    /// gap, forward gaps of up to [`MAX_FILL_GAP_S`] filled with the last sample; a
+    /// gap, forward gaps of up to [`GAP_FILL_S`] filled with the last sample; a
     /// longer one stops the reading (`self.stopped`, with a warning).
     fn timing<S: RawSink + ?Sized>(
         &mut self,
@@ -601,12 +591,14 @@ impl Decoder {
                 let jump = t0 - (pt0 + pc as f64 / rate_hz);
                 let seq_jump = b.seq != pseq.wrapping_add(1);
                 let fill = jump * rate_hz;
-                if jump > MAX_FILL_GAP_S || fill > MAX_FILL_GAP_SAMPLES as f64 {
+                let (max_s, max_fill) = (GAP_FILL_S, GAP_FILL_SAMPLES);
+                if !(max_s.allows(jump) && max_fill.allows(fill)) {
                     warnings.push(format!(
-                        "data block {bi}: timestamp {jump:+.0} s ({:.1} h, {fill:.0} samples at {rate_hz} Hz) after the previous block's end (sample {}); a forward gap longer than {} h or {MAX_FILL_GAP_SAMPLES} samples (MAX_FILL_GAP_S, MAX_FILL_GAP_SAMPLES) is a damaged timestamp, so reading stopped there and kept the {} samples before it",
+                        "data block {bi}: timestamp {jump:+.0} s ({:.1} h, {fill:.0} samples at {rate_hz} Hz) after the previous block's end (sample {}); a forward gap beyond {} or {} is a damaged timestamp, so reading stopped there and kept the {} samples before it",
                         jump / 3600.0,
                         self.samples,
-                        MAX_FILL_GAP_S / 3600.0,
+                        max_s.hint(),
+                        max_fill.hint(),
                         self.samples
                     ));
                     self.stopped = true;
@@ -1048,7 +1040,7 @@ mod tests {
                     .find(|w| w.contains("reading stopped"))
                     .expect("warning");
                 assert!(
-                    w.contains("data block 3") && w.contains("MAX_FILL_GAP"),
+                    w.contains("data block 3") && w.contains("--allow-large"),
                     "{w}"
                 );
             } else {

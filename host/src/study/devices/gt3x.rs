@@ -56,15 +56,18 @@ const EVENT_IDLE_SLEEP_EXIT: u8 = 0x09;
 /// Individual warnings of one kind listed before only the total is reported.
 const MAX_LISTED: usize = 10;
 
-/// The longest gap between activity records, seconds, that is filled with the last
-/// sample: 24 h. ActiGraph devices stop writing activity records only in idle sleep,
-/// which lasts as long as the device lies still; a device taken off for the night or a
-/// day is back on the body within a day. A longer jump (a 30-day gap, or a second
-/// field of 2^32 - 1 in a damaged record) is a broken timestamp, and filling it would
-/// ask for terabytes from a file of a few hundred bytes, so the reading ends there
-/// with a warning and keeps the samples before it. When `info.txt` states both Start
-/// Date and Last Sample Time, a gap may also be no longer than that declared span.
-pub const MAX_FILL_GAP_S: u32 = 24 * 3600;
+/// The longest forward gap between log records that is filled with the last sample,
+/// s: [`crate::limits::GAP_FILL_S`], a day. ActiGraph devices stop writing activity
+/// records only in idle sleep, which lasts as long as the device lies still; a device
+/// taken off for the night or a day is back on the body within a day. A longer jump (a
+/// 30-day gap, or a second field of 2^32 - 1 in a damaged record) is a broken timestamp,
+/// and filling it would ask for terabytes from a file of a few hundred bytes, so the
+/// reading ends there with a warning and keeps the samples before it. When `info.txt`
+/// states both Start Date and Last Sample Time, a gap may also be no longer than that
+/// declared span.
+fn max_fill_gap_s() -> u32 {
+    crate::limits::GAP_FILL_S.get() as u32
+}
 
 /// The largest `info.txt` read, bytes: 64 KiB. A real `info.txt` is a few hundred
 /// bytes (some twenty "Key: Value" lines); anything larger is not one, and a zip entry
@@ -318,14 +321,14 @@ struct Info {
 }
 
 impl Info {
-    /// The longest gap filled, seconds: [`MAX_FILL_GAP_S`], or the span `info.txt`
+    /// The longest gap filled, seconds: [`max_fill_gap_s`], or the span `info.txt`
     /// declares (Start Date to Last Sample Time) when that is shorter.
     fn max_gap_s(&self) -> u32 {
         match (self.start_unix_s, self.last_sample_unix_s) {
             (Some(start), Some(last)) if last >= start => {
-                (last - start).ceil().min(MAX_FILL_GAP_S as f64) as u32
+                (last - start).ceil().min(max_fill_gap_s() as f64) as u32
             }
-            _ => MAX_FILL_GAP_S,
+            _ => max_fill_gap_s(),
         }
     }
 }
@@ -766,13 +769,10 @@ fn gap_fits<S: RawSink + ?Sized>(
     if gap <= max {
         return true;
     }
-    let why = if max < MAX_FILL_GAP_S {
+    let why = if max < max_fill_gap_s() {
         format!("the {max} s info.txt declares from Start Date to Last Sample Time")
     } else {
-        format!(
-            "the {} h vestib fills (MAX_FILL_GAP_S)",
-            MAX_FILL_GAP_S / 3600
-        )
+        crate::limits::GAP_FILL_S.hint()
     };
     out.meta.warnings.push(format!(
         "{place} of log.bin is at second {second}, {gap} s ({:.1} h) after second {next} where the samples stopped; a gap longer than {why} is a damaged timestamp, not idle sleep, so reading stopped there and kept the {} samples before it",
@@ -1391,7 +1391,7 @@ mod tests {
             w.contains("record 3") && w.contains("second 4294967295"),
             "{w}"
         );
-        assert!(w.contains("MAX_FILL_GAP_S"), "{w}");
+        assert!(w.contains("--allow-large"), "{w}");
 
         // 30 days: still too long; 2 h: filled.
         let path = tiny_gt3x(dir.path(), "month.gt3x", "", &[0, 30 * 86_400]);

@@ -39,6 +39,7 @@ pub use gt3x::{
     read_gt3x, stream_gt3x, Gt3xMeta, RawRecording, DEFAULT_SCALE_GT3X_PLUS, DEFAULT_SCALE_LINK,
 };
 
+use crate::limits;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -185,43 +186,65 @@ pub fn read_epochs(path: &Path) -> Result<EpochRecording, DeviceFileError> {
     }
 }
 
-/// The most bytes a gzip-compressed epoch file (`.csv.gz`) may inflate to: 2 GiB. The
-/// text is parsed whole, and a year of 1-s epochs (31.6 million rows of some 60 bytes)
-/// is under 2 GB; a week of 60-s epochs, the usual file, is under 1 MB. Deflate
-/// reaches ratios of 1000:1, so a 2 MB file could otherwise ask for 2 GB and more.
-pub const MAX_GZIP_INFLATED_BYTES: u64 = 2 << 30;
-
 /// The bytes of a gzip-compressed file (`.csv.gz`; several members are read as one),
-/// at most [`MAX_GZIP_INFLATED_BYTES`].
+/// within [`limits::GZIP_INFLATED_BYTES`] and [`limits::GZIP_RATIO`].
 fn read_gzip(path: &Path) -> Result<Vec<u8>, DeviceFileError> {
-    read_gzip_capped(path, MAX_GZIP_INFLATED_BYTES)
+    read_gzip_capped(path, limits::GZIP_INFLATED_BYTES.get() as u64)
 }
 
+/// Inflating stops beyond `cap` bytes, or beyond [`limits::GZIP_RATIO`] times the
+/// file's size once past 64 MiB; a last member whose trailer (ISIZE, the size modulo
+/// 2^32, RFC 1952 section 2.3.1) already says more than `cap` is refused before any
+/// inflating.
 fn read_gzip_capped(path: &Path, cap: u64) -> Result<Vec<u8>, DeviceFileError> {
-    use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| {
+    use std::io::{Read, Seek, SeekFrom};
+    let open_err = |e: std::io::Error| {
         DeviceFileError::new(path, "cannot read the file")
             .caused_by(e)
             .hint("check the path and that the file is readable")
-    })?;
+    };
+    let mut file = std::fs::File::open(path).map_err(open_err)?;
+    let compressed = file.metadata().map_err(open_err)?.len();
+    let too_big = |what: String| {
+        DeviceFileError::new(path, what).hint(format!(
+            "an epoch file is expected to be far smaller (a year of 1-s epochs is under 2 GB): \
+             this is not an epoch CSV, or holds far more than one recording; split it, or \
+             decompress it and check what it holds ({})",
+            limits::GZIP_INFLATED_BYTES.hint()
+        ))
+    };
+    if compressed >= 18 {
+        let mut isize = [0u8; 4];
+        file.seek(SeekFrom::End(-4))
+            .and_then(|_| file.read_exact(&mut isize))
+            .and_then(|_| file.seek(SeekFrom::Start(0)).map(|_| ()))
+            .map_err(open_err)?;
+        let declared = u64::from(u32::from_le_bytes(isize));
+        if declared > cap {
+            return Err(too_big(format!(
+                "its gzip trailer says it inflates to {} MiB, more than {} MiB",
+                declared >> 20,
+                cap >> 20
+            )));
+        }
+    }
+    let by_ratio = (limits::GZIP_RATIO.get() * compressed as f64) as u64;
+    let stop = cap.min(by_ratio.max(64 << 20));
     let mut bytes = Vec::new();
     flate2::read::MultiGzDecoder::new(std::io::BufReader::new(file))
-        .take(cap + 1)
+        .take(stop + 1)
         .read_to_end(&mut bytes)
         .map_err(|e| {
             DeviceFileError::new(path, "not a readable gzip file")
                 .caused_by(e)
                 .hint("decompress it or check it is complete")
         })?;
-    if bytes.len() as u64 > cap {
-        return Err(DeviceFileError::new(
-            path,
-            format!(
-                "inflates to more than {} MiB; an epoch file is expected to be far smaller (a year of 1-s epochs is under 2 GB)",
-                cap >> 20
-            ),
-        )
-        .hint("this is not an epoch CSV or holds far more than one recording (the limit is MAX_GZIP_INFLATED_BYTES); split it, or decompress it and check what it holds"));
+    if bytes.len() as u64 > stop {
+        return Err(too_big(format!(
+            "inflates to more than {} MiB ({} times its {compressed} bytes)",
+            stop >> 20,
+            bytes.len() as u64 / compressed.max(1)
+        )));
     }
     Ok(bytes)
 }
@@ -397,7 +420,21 @@ mod tests {
             e.contains("bomb.csv.gz") && e.contains("more than 4 MiB"),
             "{e}"
         );
-        assert!(e.contains("MAX_GZIP_INFLATED_BYTES"), "{e}");
+        assert!(
+            e.contains("trailer") && e.contains("--allow-large"),
+            "refused before inflating: {e}"
+        );
+        // A second member whose trailer says 1 byte: the trailer passes, inflating stops
+        // at the cap.
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap();
+        let mut gz = flate2::write::GzEncoder::new(&mut f, flate2::Compression::best());
+        gz.write_all(b"x").unwrap();
+        gz.finish().unwrap();
+        let e = read_gzip_capped(&path, 4 << 20).unwrap_err().to_string();
+        assert!(e.contains("inflates to more than 4 MiB"), "{e}");
     }
 
     #[test]
