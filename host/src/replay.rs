@@ -7,6 +7,7 @@
 //! (`vestib_sim::simulation`) -> a [`CanalRun`]; `crate::output::sim` writes it.
 
 use crate::motion::{self, CalibrationOverrides, Method, MotionError, MotionRun, MotionSummary};
+use crate::output::progress::Progress;
 use crate::recording::{self, ReadError, ReadOptions, Recording};
 use std::path::PathBuf;
 use vestib_sim::eye::{EyeParams, EyeTrace};
@@ -14,7 +15,7 @@ use vestib_sim::geometry::{CanalDimensions, CanalId};
 use vestib_sim::integrate::IntegratorKind;
 use vestib_sim::motion::HeadMotion;
 use vestib_sim::scene::{Scene, SceneError, SceneMotion};
-use vestib_sim::simulation::{simulate, SimError, SimOutput, SimulationSetup};
+use vestib_sim::simulation::{simulate, simulate_observed, SimError, SimOutput, SimulationSetup};
 use vestib_sim::summary::{clinical, Summary};
 
 /// The positional-response threshold of a replay without a scene, pL.
@@ -106,7 +107,7 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> Result<Replay, ReplayError
             "replay".to_string(),
         ),
     };
-    let out = simulate(&setup, &motion).map_err(|source| ReplayError::Sim {
+    let out = simulate_shown(&setup, &motion, &title).map_err(|source| ReplayError::Sim {
         path: rec.source.clone(),
         source,
     })?;
@@ -179,13 +180,34 @@ pub fn scene_motion(scene: &Scene) -> Result<(Box<dyn HeadMotion>, Vec<String>),
     }
 }
 
+/// Runs `setup` with a progress bar (or, in a log, a status line every 10 s) when the
+/// run takes more than a few seconds: above 1e7 canal- or otoconium-steps.
+fn simulate_shown(
+    setup: &SimulationSetup,
+    motion: &dyn HeadMotion,
+    name: &str,
+) -> Result<SimOutput, SimError> {
+    // Refused before any display starts when it is beyond the limits.
+    let (steps, _) =
+        vestib_sim::simulation::run_size(setup.duration_s, setup.dt_s, setup.output_every_s)?;
+    if steps * (setup.canals.len() + setup.otoconia.len()) as f64 <= 1e7 {
+        return simulate(setup, motion);
+    }
+    let progress = Progress::start(&format!("simulate {name}"));
+    let out = simulate_observed(setup, motion, &mut |f| progress.set(f, ""));
+    progress.finish();
+    out
+}
+
 /// Runs a canal scene; returns the run and the description of its motion.
 pub fn run_canal_scene(scene: &Scene) -> Result<(CanalRun, String), ReplayError> {
     let (motion, warnings) = scene_motion(scene)?;
     let setup = scene.setup(motion.as_ref());
-    let out = simulate(&setup, motion.as_ref()).map_err(|source| ReplayError::Sim {
-        path: scene.source.clone(),
-        source,
+    let out = simulate_shown(&setup, motion.as_ref(), &scene.name).map_err(|source| {
+        ReplayError::Sim {
+            path: scene.source.clone(),
+            source,
+        }
     })?;
     let (summary, eye) = clinical(&out, scene.threshold_pl, &scene.eye);
     let run = CanalRun {

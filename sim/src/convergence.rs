@@ -104,6 +104,10 @@ pub fn dt_ladder(
         .map(|k| ladder.dt_max_s.unwrap_or(base.dt_s * 8.0) / 2f64.powi(k as i32))
         .collect();
     let out_every = dts[0];
+    // The finest run (the reference at an eighth of the finest step) within the limits,
+    // before anything is run or allocated.
+    crate::simulation::run_size(base.duration_s, dts[levels - 1] / 8.0, out_every)
+        .map_err(ConvergenceError::Reference)?;
     let (kind, reference) = reference(scene, &base, motion.as_ref(), dts[levels - 1], out_every)?;
     obs.start(kind, out_every);
     let scale = reference

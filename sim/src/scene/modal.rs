@@ -74,6 +74,17 @@ fn default_otoconium_um() -> f64 {
     50.0
 }
 
+/// Most modes a free-vibration study computes: the thesis reports the first six; beyond
+/// 50 the eigen-solves cost more than the study.
+const MAX_MODES: usize = 50;
+
+/// Largest attached otoconium (or clump) of a modal scene, um: a third of the cupula's
+/// 0.6 mm thickness ([`crate::modal::geometry::CupulaGeometry`]).
+const MAX_OTOCONIUM_SIZE_UM: f64 = 200.0;
+
+/// Most attached otoconia of a modal scene (each is a block of mesh elements).
+const MAX_MODAL_OTOCONIA: usize = 100;
+
 /// A parsed free-vibration scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModalScene {
@@ -88,11 +99,42 @@ pub struct ModalScene {
 impl ModalScene {
     /// Checks the `[modal]` table; `path` names the file in errors.
     pub(crate) fn new(head: SceneHead, spec: ModalSpec, path: &Path) -> Result<Self, SceneError> {
-        if spec.modes == 0 || spec.target_mode == 0 || spec.target_mode > spec.modes {
-            return Err(SceneError {
-                path: path.to_path_buf(),
-                message: "[modal] needs modes >= 1 and 1 <= target_mode <= modes".into(),
-            });
+        let err = |message: String| SceneError {
+            path: path.to_path_buf(),
+            message,
+        };
+        if spec.modes == 0 || spec.modes > MAX_MODES {
+            return Err(err(format!(
+                "[modal] modes = {}: use 1 to {MAX_MODES}",
+                spec.modes
+            )));
+        }
+        if spec.target_mode == 0 || spec.target_mode > spec.modes {
+            return Err(err("[modal] needs 1 <= target_mode <= modes".into()));
+        }
+        if let Some(l) = spec.levels.iter().find(|l| !(1..=4).contains(*l)) {
+            return Err(err(format!(
+                "[modal] levels: {l} is not a refinement level; use 1 to 4 (M1..M4)"
+            )));
+        }
+        let size = spec.otoconium_size_um;
+        if !(size.is_finite() && size > 0.0 && size <= MAX_OTOCONIUM_SIZE_UM) {
+            return Err(err(format!(
+                "[modal] otoconium_size_um = {}: use a size in (0, {MAX_OTOCONIUM_SIZE_UM}] um \
+                 (otoconia are 3-30 um; clumps up to a third of the cupula's thickness)",
+                super::num(size)
+            )));
+        }
+        // They are stacked 1.5 sizes apart around 3/4 of the cupula's height (about 1 mm).
+        let stack_um = 1.5 * size * spec.otoconia as f64;
+        if spec.otoconia > MAX_MODAL_OTOCONIA || stack_um > 500.0 {
+            return Err(err(format!(
+                "[modal] otoconia = {} of {} um stack {stack_um:.0} um along the cupula: use \
+                 at most {MAX_MODAL_OTOCONIA} and a stack of at most 500 um (a quarter of the \
+                 cupula's height)",
+                spec.otoconia,
+                super::num(size)
+            )));
         }
         Ok(Self {
             head,

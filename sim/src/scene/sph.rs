@@ -165,6 +165,17 @@ impl SphScene {
         }
         let case = Case::from_spec(s).map_err(err)?;
         case.checked_t_end_s(s).map_err(err)?;
+        let limit = crate::limits::SPH_PARTICLES;
+        for n in std::iter::once(s.resolution()).chain(s.levels.iter().copied()) {
+            let estimate = case.particle_estimate(n);
+            if !limit.allows(estimate) {
+                return Err(err(format!(
+                    "[sph] resolution {n} places about {estimate:.3e} particles: {}; use a \
+                     coarser resolution",
+                    limit.hint()
+                )));
+            }
+        }
         Ok(Self {
             head,
             source: path.to_path_buf(),

@@ -197,6 +197,35 @@ impl Case {
         }
     }
 
+    /// Particles (fluid and the three wall layers) a run at `resolution` places, from
+    /// the case's bounding geometry, in floating point: what
+    /// [`crate::limits::SPH_PARTICLES`] is checked against before anything is built.
+    /// `resolution` is particles across (channel width, tube diameter, sphere diameter)
+    /// or, for the canal, the fluid count.
+    pub fn particle_estimate(&self, resolution: usize) -> f64 {
+        let n = resolution as f64;
+        // Wall layers on each side, in particle spacings.
+        let w = 3.0;
+        match self {
+            Case::Channel(c) => (c.length_m / (c.width_m / n)) * (n + 2.0 * w),
+            Case::Torus { torus, .. } | Case::Profile { torus, .. } => {
+                let dx = 2.0 * torus.tube_radius_m / n;
+                let r = torus.tube_radius_m + w * dx;
+                2.0 * std::f64::consts::PI * torus.major_radius_m * std::f64::consts::PI * r * r
+                    / dx.powi(3)
+            }
+            // The ampulla, its walls and the sealing slab come to about three times the
+            // fluid at the thesis' resolutions.
+            Case::Canal { .. } => 4.0 * n,
+            Case::Settling(st) => {
+                let dx = 2.0 * st.sphere_radius_m / n;
+                let r = st.tube_radius_m + w * dx;
+                let len = 2.0 * (st.sphere_radius_m + st.cap_gap_m) + 2.0 * w * dx;
+                std::f64::consts::PI * r * r * len / dx.powi(3)
+            }
+        }
+    }
+
     /// End time of a run of this case as `s` declares it, s (`s` is the table the case
     /// was built from, whose run length [`crate::scene::SphScene`] checked).
     pub fn t_end_s(&self, s: &SphSpec) -> f64 {
