@@ -251,9 +251,12 @@ pub(super) fn excerpt(s: &str) -> String {
 /// Checks `opts.rate_hz`: a positive finite number of Hz.
 pub(super) fn check_rate_option(path: &Path, opts: &DelimitedOptions) -> Result<(), ReadError> {
     match opts.rate_hz {
-        Some(rate) if !(rate.is_finite() && rate > 0.0) => Err(ReadError::new(
+        Some(rate) if !super::valid_rate_hz(rate) => Err(ReadError::new(
             path,
-            format!("the sample rate must be a positive number of Hz, not {rate}"),
+            format!(
+                "the sample rate must be a positive number of Hz, at most {:e}, not {rate}",
+                super::MAX_RATE_HZ
+            ),
         )
         .hint("pass --rate-hz with the sensor's rate, e.g. --rate-hz 200")),
         _ => Ok(()),
@@ -1235,7 +1238,7 @@ pub(super) fn preamble_rate_hz(text: &str, before: usize) -> Option<f64> {
             let before_number = head[..start].trim_end();
             let names_rate =
                 l.contains("rate") || before_number.ends_with(" at") || before_number == "at";
-            (names_rate && number.is_finite() && number > 0.0).then_some(number)
+            (names_rate && super::valid_rate_hz(number)).then_some(number)
         })
 }
 
@@ -1281,8 +1284,10 @@ fn parse_rows(
         layout.delim.split(line.text, &mut fields);
         match parse_row(ctx, &line, &fields, cols) {
             Ok((t, acc, gyro)) => {
-                if let (Some(t), Some(unit)) = (t, time_unit) {
-                    rows.t.push(unit.value_to_seconds(t));
+                if let (Some(t), Some(unit), Some(c)) = (t, time_unit, cols.time) {
+                    let t = unit.value_to_seconds(t);
+                    super::check_time_stamp(ctx.path, line.number, c + 1, t)?;
+                    rows.t.push(t);
                 }
                 rows.acc.push(acc);
                 if let (Some(g), Some(v)) = (rows.gyro.as_mut(), gyro) {

@@ -250,6 +250,45 @@ impl ReadError {
     }
 }
 
+/// Highest sample rate a recording may state, Hz: 1 MHz, far above any accelerometer
+/// (MEMS parts sample at up to a few kHz, lab sensors at tens of kHz); a larger rate is a
+/// typo, and the rate sets the time of every sample.
+pub const MAX_RATE_HZ: f64 = 1e6;
+
+/// Whether `rate_hz` is a usable sample rate: positive and at most [`MAX_RATE_HZ`].
+pub fn valid_rate_hz(rate_hz: f64) -> bool {
+    rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ
+}
+
+/// Largest magnitude of a time stamp, s: 1e11 s is some 3000 years, beyond any clock a
+/// recording uses (Unix time, a device's seconds since power-on). A stamp that is NaN,
+/// infinite or beyond it is a damaged value or a wrong `--time-unit`; it cannot be held
+/// like a sensor's out-of-range reading, since every later step depends on it.
+pub const MAX_TIME_STAMP_S: f64 = 1e11;
+
+/// `Ok` for a usable time stamp (finite, at most [`MAX_TIME_STAMP_S`] in magnitude);
+/// otherwise the error naming the file, line and column.
+pub(crate) fn check_time_stamp(
+    path: &Path,
+    line: usize,
+    column: usize,
+    t_s: f64,
+) -> Result<(), ReadError> {
+    if t_s.abs() <= MAX_TIME_STAMP_S {
+        return Ok(());
+    }
+    Err(ReadError::new(
+        path,
+        format!(
+            "the time stamp is {t_s:e} s: expected a finite time of at most \
+             {MAX_TIME_STAMP_S:e} s in magnitude"
+        ),
+    )
+    .at_line(line)
+    .at_column(column)
+    .hint("fix or delete the line; if every stamp is this large, check --time-unit"))
+}
+
 /// The median of the positive steps of `t_s`, s, if there is one.
 pub fn median_step_s(t_s: &[f64]) -> Option<f64> {
     let mut steps: Vec<f64> = t_s

@@ -182,6 +182,7 @@ fn read_rows(
             v[c] = parse_sample_value(field)
                 .ok_or_else(|| number_error(path, line.number, c + 1, Some(names[c]), field))?;
         }
+        super::check_time_stamp(path, line.number, 1, v[0])?;
         rec.t_s.push(v[0]);
         rec.acc.push([v[1], v[2], v[3]]);
         if let Some(g) = rec.gyro.as_mut() {
@@ -326,9 +327,10 @@ fn apply_meta(meta: &mut RecordingMeta, key: &str, value: &str) -> Result<(), (S
     };
     match key {
         "rate_hz" => {
-            let r = numbers::<1>(value).filter(|[r]| *r > 0.0);
-            meta.rate_hz =
-                Some(r.ok_or_else(|| bad("a positive number of Hz", Some("--rate-hz")))?[0]);
+            let r = numbers::<1>(value).filter(|[r]| super::valid_rate_hz(*r));
+            meta.rate_hz = Some(
+                r.ok_or_else(|| bad("a positive number of Hz, at most 1e6", Some("--rate-hz")))?[0],
+            );
         }
         "acc_unit" => {
             let u = AccUnit::parse(value).ok_or_else(|| {

@@ -339,7 +339,12 @@ where
     R: io::Read,
     S: hound::Sample + Into<f64>,
 {
-    let frames = reader.duration() as usize;
+    // The data chunk's header states the frame count; a damaged one can claim gigabytes,
+    // so room is made for no more frames than the file's bytes can hold.
+    let spec = reader.spec();
+    let frame_bytes = u64::from(spec.channels) * u64::from(spec.bits_per_sample).div_ceil(8);
+    let file_bytes = std::fs::metadata(wav).map_or(0, |m| m.len());
+    let frames = u64::from(reader.duration()).min(file_bytes / frame_bytes.max(1)) as usize;
     let mut out = Frames {
         acc: Vec::with_capacity(frames),
         gyro: ch.gyro.map(|_| Vec::with_capacity(frames)),
@@ -394,10 +399,13 @@ pub fn read_wav(path: &Path) -> Result<Recording, ReadError> {
     let (acc_unit, gyro_unit) = units(&sidecar_path, &sc, integer)?;
     let mut meta = sidecar_meta(&sidecar_path, &sc)?;
     let t0 = sc.t0_s.unwrap_or(0.0);
-    if !t0.is_finite() {
+    if t0.is_nan() || t0.abs() > super::MAX_TIME_STAMP_S {
         return Err(ReadError::new(
             &sidecar_path,
-            "`t0_s` must be a finite number of s",
+            format!(
+                "`t0_s` must be a finite number of s, at most {:e} in magnitude",
+                super::MAX_TIME_STAMP_S
+            ),
         ));
     }
     if spec.sample_rate == 0 {
@@ -786,6 +794,31 @@ mod tests {
         assert_eq!(back.acc[..], rec.acc[..398]);
         assert_eq!(back.skipped.len(), 1);
         assert_eq!(back.skipped[0].line, 399);
+    }
+
+    /// Fuzzing (issue 18) found a data chunk whose header claims 2.9 GB in a 2 KB file;
+    /// room was made for all of it before reading. Now the file's size bounds it.
+    #[test]
+    fn a_data_chunk_claiming_gigabytes_reads_what_is_there() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("claims.wav");
+        let rec = recording(&path, false);
+        write_wav(&path, &rec).expect("writes");
+        let mut bytes = std::fs::read(&path).expect("read");
+        let at = bytes
+            .windows(4)
+            .position(|w| w == b"data")
+            .expect("data chunk")
+            + 4;
+        bytes[at..at + 4].copy_from_slice(&0xFFFF_FF00u32.to_le_bytes());
+        std::fs::write(&path, &bytes).expect("patch");
+        let back = read_wav(&path).expect("reads the frames there are");
+        assert_eq!(back.acc[..], rec.acc[..]);
+        assert_eq!(
+            back.skipped.len(),
+            1,
+            "the claimed rest is reported missing"
+        );
     }
 
     #[test]

@@ -60,7 +60,11 @@ pub fn describe_columns(t: &Table, names: &[String]) -> Result<Vec<ColumnSummary
     let all_numeric: Vec<String>;
     let names = if names.is_empty() {
         all_numeric = (0..t.headers.len())
-            .filter(|&c| t.numeric_at(c).is_ok_and(|v| v.iter().any(|x| !x.is_nan())))
+            .filter(|&c| match t.numeric_at(c) {
+                Ok(v) => v.iter().any(|x| !x.is_nan()),
+                // A number out of range is an error below, not a text column.
+                Err(e) => matches!(e, TableError::OutOfRange { .. }),
+            })
             .map(|c| t.headers[c].clone())
             .collect();
         if all_numeric.is_empty() {
@@ -78,6 +82,7 @@ pub fn describe_columns(t: &Table, names: &[String]) -> Result<Vec<ColumnSummary
             let c = t.column(name)?;
             let header = t.headers[c].clone();
             Ok(match t.numeric_at(c) {
+                Err(e @ TableError::OutOfRange { .. }) => return Err(e.into()),
                 Ok(v) => ColumnSummary::Numeric {
                     descriptives: stats::describe(&v).map_err(stats_err(format!("`{name}`")))?,
                     name: header,

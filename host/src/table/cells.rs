@@ -32,6 +32,11 @@ pub fn parse_decimal(cell: &str) -> Option<f64> {
     t.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
+/// Largest magnitude of a number in a study table (`vestib stats`, `vestib study`):
+/// 1e15, beyond any count, score or measurement a study holds and where whole numbers
+/// stop being exact in f64; sums of squares of such numbers stay finite.
+pub const MAX_TABLE_MAGNITUDE: f64 = 1e15;
+
 /// A sample value of a recording: anything Rust's `f64` parser takes (`1.5`, `-2e-3`,
 /// `inf`, `NaN`: a sensor's out-of-range or missing readings are kept, and flagged
 /// later), or NaN for a [`MISSING_TOKENS`] cell. Surrounding double quotes are ignored.

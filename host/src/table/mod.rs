@@ -120,6 +120,20 @@ pub enum TableError {
         /// The header's names.
         columns: Vec<String>,
     },
+    /// A number too large for statistics on it to stay finite.
+    #[error("{}, line {line}, column `{column}`: `{cell}` is beyond {max:e} in magnitude; no measurement in a study table is that large (its square would overflow the statistics)", path.display())]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the row.
+        line: usize,
+        /// The column's name.
+        column: String,
+        /// The cell.
+        cell: String,
+        /// [`cells::MAX_TABLE_MAGNITUDE`].
+        max: f64,
+    },
     /// A cell of a numeric column that is neither a number nor missing.
     #[error("{}, line {line}, column `{column}`: `{cell}` is not a number (use an empty cell or NA for a missing value)", path.display())]
     NotNumber {
@@ -565,12 +579,22 @@ impl Table {
                 if is_missing(cell) {
                     return Ok(f64::NAN);
                 }
-                parse_decimal(cell).ok_or_else(|| TableError::NotNumber {
+                let v = parse_decimal(cell).ok_or_else(|| TableError::NotNumber {
                     path: self.path.clone(),
                     line: self.lines[r],
                     column: self.headers[c].clone(),
                     cell: cell.to_string(),
-                })
+                })?;
+                if v.abs() > cells::MAX_TABLE_MAGNITUDE {
+                    return Err(TableError::OutOfRange {
+                        path: self.path.clone(),
+                        line: self.lines[r],
+                        column: self.headers[c].clone(),
+                        cell: cell.to_string(),
+                        max: cells::MAX_TABLE_MAGNITUDE,
+                    });
+                }
+                Ok(v)
             })
             .collect()
     }
