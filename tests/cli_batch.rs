@@ -330,6 +330,7 @@ fn batch_verbs_explain_themselves_and_refuse_bad_options() {
     let o = vestib(dir.path(), &["batch", "run", "nowhere", "--task", "0"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && e.contains("nowhere"), "{e}");
+    std::fs::write(dir.path().join("a.csv"), "x\n").unwrap();
     let o = vestib(
         dir.path(),
         &[
@@ -343,5 +344,9 @@ fn batch_verbs_explain_themselves_and_refuse_bad_options() {
             "b",
         ],
     );
-    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("--files-per-task 0"),
+        "{e}"
+    );
 }

@@ -174,15 +174,14 @@ fn plan_files(
         (Some(0), _) => return Err("--files-per-task 0: give at least 1".into()),
         (Some(n), _) => Grouping::FilesPerTask(n),
         (None, Some(min)) => {
-            let Some((_, cost)) = &per_byte else {
+            if per_byte.is_none() {
                 return Err("--target-task-min needs the measured cost: drop --no-estimate".into());
-            };
+            }
             if !(min.is_finite() && min > 0.0) {
                 return Err(format!(
                     "--target-task-min {min}: give minutes above 0, e.g. 20"
                 ));
             }
-            let _ = cost;
             Grouping::TargetCpuS(min * 60.0)
         }
         (None, None) => Grouping::FilesPerTask(1),
@@ -737,7 +736,7 @@ fn merge(a: &MergeArgs) -> CmdResult {
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let files = match m.kind {
         Kind::Epochs => merge_epochs(&dir, &m, &st)?,
-        Kind::Counts => merge_copies(&dir, &m, &st, &out)?,
+        Kind::Counts => merge_copies(&dir, &st, &out)?,
         Kind::Sweep => merge_sweep(&dir, &m)?,
     };
     println!(
@@ -758,7 +757,7 @@ fn merge(a: &MergeArgs) -> CmdResult {
 
 /// Copies every file of the done parts except the records and row chunks into `out`;
 /// how many.
-fn merge_copies(dir: &Path, m: &Manifest, st: &[TaskState], out: &Path) -> Result<String, String> {
+fn merge_copies(dir: &Path, st: &[TaskState], out: &Path) -> Result<String, String> {
     let mut n = 0;
     for (id, s) in st.iter().enumerate() {
         let (TaskState::Done(r) | TaskState::DoneWithErrors(r)) = s else {
@@ -774,7 +773,6 @@ fn merge_copies(dir: &Path, m: &Manifest, st: &[TaskState], out: &Path) -> Resul
             n += 1;
         }
     }
-    let _ = m;
     Ok(format!("{n} files"))
 }
 
@@ -805,7 +803,7 @@ fn merge_epochs(dir: &Path, m: &Manifest, st: &[TaskState]) -> Result<String, St
     let e = epochs_of(m, Vec::new(), out)?;
     vestib::output::epochs::write_settings_json(&out.join("settings.json"), &e.params)
         .map_err(|e| e.to_string())?;
-    let extra = merge_copies(dir, m, st, out)?;
+    let extra = merge_copies(dir, st, out)?;
     Ok(format!(
         "days.csv, participants.csv, settings.json and {extra} per participant"
     ))
