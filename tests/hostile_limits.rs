@@ -1,7 +1,8 @@
 //! Hostile input (issue 18) through the binary: every f64 flag is finite and bounded
 //! (one parser), time steps stay in the scene's (0, 1] s, runs beyond the step cap are
-//! refused with the estimate, and work that follows a count is capped: a clear error
-//! naming the option, never a panic, an endless run or NaN.
+//! refused with the estimate: a clear error naming the option, never a panic, an endless
+//! run or NaN. (Counts that set the work, and the memory and time each class takes, are
+//! in `resource_limits.rs`.)
 
 use crate::util::run_vestib;
 
@@ -85,7 +86,7 @@ fn a_scene_beyond_the_step_cap_is_refused_with_the_estimate() {
         &[
             "[scene] duration_s / dt_s",
             "8.000e9 steps",
-            "at most 1e8 steps",
+            "at most 1e8 integrator steps",
         ],
     );
     // --dt-s cannot smuggle in what the scene would refuse.
@@ -93,32 +94,6 @@ fn a_scene_beyond_the_step_cap_is_refused_with_the_estimate() {
     refused(
         dir.path(),
         &["simulate", &s, "--dt-s", "1e-5"],
-        &["8.000e9 steps", "at most 1e8 steps"],
-    );
-}
-
-#[test]
-fn work_that_follows_a_count_is_capped() {
-    let dir = tempfile::tempdir().unwrap();
-    refused(
-        dir.path(),
-        &["synth", "cohort", "--n", "100000000"],
-        &["--n 100000000", "100000 participants"],
-    );
-    std::fs::write(dir.path().join("t.csv"), "a,b\n1,2\n2,3\n3,1\n").unwrap();
-    refused(
-        dir.path(),
-        &[
-            "stats",
-            "spearman",
-            "t.csv",
-            "--x",
-            "a",
-            "--y",
-            "b",
-            "--permutations",
-            "1000000000000",
-        ],
-        &["--permutations", "10000000"],
+        &["8.000e9 steps", "at most 1e8 integrator steps"],
     );
 }

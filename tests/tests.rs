@@ -20,6 +20,7 @@ mod maneuvers;
 mod modal_scenes;
 mod motion_ground_truth;
 mod nystagmus;
+mod resource_limits;
 mod serial_stream;
 mod slurm_batch;
 mod slurm_cluster;
