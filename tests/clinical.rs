@@ -188,8 +188,8 @@ canals = ["right"]
 
 [[otoconia]]
 canal = "right-horizontal"
-radius_um = 15
-count = 400
+radius_um = 30
+count = 50
 attached = true
 attachment = "{face}"
 
@@ -217,7 +217,7 @@ fn the_heavy_cupulas_null_lies_toward_the_affected_ear_and_the_face_moves_it() {
         null > 0.0 && null <= 26.5 + 11.6,
         "model null {null:.1} deg from supine toward the right ear"
     );
-    let d = 50e-6 + 15e-6;
+    let d = 50e-6 + 30e-6;
     let shift = supine_null_yaw_deg(d) - null;
     eprintln!("heavy-cupula null: mid-plane {null:.2} deg, canal face {shift:+.2} deg");
     assert!(shift.abs() > 0.5 && shift.abs() < 2.0, "{shift}");

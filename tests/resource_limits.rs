@@ -253,6 +253,18 @@ fn impossible_scenes_and_recordings_are_refused_up_front() {
         &["simulate", &s, "--out", "o"],
         &["otoconia", "--allow-large"]
     ));
+    // An otoconium of NaN density was reported as "integrator went unstable".
+    let s = canal_scene(
+        d,
+        "nan-density.toml",
+        "",
+        "[[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 5\ndensity_kg_m3 = nan\n",
+    );
+    assert!(!case(
+        d,
+        &["simulate", &s, "--out", "o"],
+        &["density_kg_m3 = NaN"]
+    ));
     // An SPH torus at 2000 particles across.
     std::fs::write(
         d.join("sph.toml"),

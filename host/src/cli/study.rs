@@ -307,7 +307,12 @@ impl StatsArgs {
 impl EpochsArgs {
     /// The validated settings of `vestib epochs`.
     pub fn settings(&self) -> Result<crate::commands::epochs::Epochs, String> {
-        check_range("--min-wear-h", self.min_wear_h, 0.0, 24.0, "hours of a day")?;
+        if !(0.0..=24.0).contains(&self.min_wear_h) {
+            return Err(format!(
+                "--min-wear-h {}: give hours in [0, 24] (0 makes every day valid)",
+                self.min_wear_h
+            ));
+        }
         // A file holding the cut points, or the cut points themselves.
         let cut = std::path::Path::new(&self.cutpoints);
         let text = if cut.is_file() {

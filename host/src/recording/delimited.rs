@@ -1231,9 +1231,13 @@ pub(super) fn preamble_rate_hz(text: &str, before: usize) -> Option<f64> {
             let l = line.to_ascii_lowercase();
             let hz = l.find("hz")?;
             let head = l[..hz].trim_end();
+            // After the last character that is not part of the number (which may be
+            // several bytes long: the fuzzer found `Ր01hz`).
             let start = head
-                .rfind(|c: char| !(c.is_ascii_digit() || c == '.'))
-                .map_or(0, |i| i + 1);
+                .char_indices()
+                .rev()
+                .find(|&(_, c)| !(c.is_ascii_digit() || c == '.'))
+                .map_or(0, |(i, c)| i + c.len_utf8());
             let number: f64 = head[start..].parse().ok()?;
             let before_number = head[..start].trim_end();
             let names_rate =
@@ -1413,6 +1417,13 @@ mod tests {
         assert_eq!(rate("Sample rate: fast"), None);
         // Only lines before the header count.
         assert_eq!(preamble_rate_hz("t,ax,ay,az\n# rate 10 Hz\n", 1), None);
+        // Fuzzing (issue 18): a multi-byte letter just before the number panicked on a
+        // byte index inside it.
+        assert_eq!(rate("Sample rate \u{550}100Hz"), Some(100.0));
+        assert_eq!(
+            preamble_rate_hz("Tros\u{550}01hzensit3\n.454688,-44", 2),
+            None
+        );
     }
 
     #[test]

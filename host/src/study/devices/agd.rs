@@ -43,6 +43,14 @@ pub fn read_agd(path: &Path) -> Result<EpochRecording, DeviceFileError> {
         OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )
     .map_err(|e| sqlite_error(path, "cannot open the file as SQLite", e))?;
+    // Nothing in the file may write, call the schema's functions, or make SQLite hold
+    // more than 64 MiB of page cache and 512 MiB in all (the heap limit is SQLite's,
+    // for the process; an .agd of a year of 1-s epochs needs a few MB of it at a time).
+    db.execute_batch(
+        "PRAGMA query_only = 1; PRAGMA trusted_schema = 0; \
+         PRAGMA cache_size = -65536; PRAGMA hard_heap_limit = 536870912;",
+    )
+    .map_err(|e| sqlite_error(path, "cannot set the reader's limits", e))?;
     let watchdog = guard_queries(path, &db, MAX_AGD_WAIT_S)?;
     check_tables(path, &db)?;
 
