@@ -827,7 +827,9 @@ mod tests {
             assert!(matches!(e, SimError::TooLarge { .. }), "{e}");
             let m = e.to_string();
             assert!(
-                m.contains("at most 1e8 steps and 1e7 outputs") && m.contains("duration_s"),
+                m.contains("at most 1e8 integrator steps per run")
+                    && m.contains("at most 1e7 output rows per run")
+                    && m.contains("duration_s"),
                 "{m}"
             );
         }

@@ -891,7 +891,7 @@ mod tests {
             e.contains("[scene] duration_s / dt_s") && e.contains("8.000e10 steps"),
             "{e}"
         );
-        assert!(e.contains("at most 1e8 steps"), "{e}");
+        assert!(e.contains("at most 1e8 integrator steps"), "{e}");
         assert!(parse("duration_s = 60\ndt_s = 0.001", "").is_ok());
     }
 
@@ -900,7 +900,7 @@ mod tests {
         let one = "[[otoconia]]\ncanal = \"right-posterior\"\nradius_um = 7.5\ncount = 1000\n";
         let e = parse("", &one.repeat(11)).unwrap_err();
         assert!(
-            e.contains("[[otoconia]] #11") && e.contains("more than 10000"),
+            e.contains("[[otoconia]] #11") && e.contains("at most 10000 otoconia per scene"),
             "{e}"
         );
         let pop = "[[otoconia]]\ncanal = \"right-posterior\"\npopulation = 10000\ncount = 2\n";
