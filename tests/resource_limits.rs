@@ -197,13 +197,8 @@ fn a_sqlite_file_built_to_hang_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let db = rusqlite::Connection::open(d.join("recursive.agd")).unwrap();
-    db.execute_batch(
-        "CREATE TABLE settings (settingID INTEGER PRIMARY KEY, settingName VARCHAR(64), settingValue VARCHAR(8192));
-         INSERT INTO settings (settingName, settingValue) VALUES ('epochlength', '60');
-         CREATE VIEW data AS WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r)
-           SELECT x AS dataTimestamp, x AS axis1, x AS axis2, x AS axis3 FROM r;",
-    )
-    .unwrap();
+    db.execute_batch(vestib::testdata::raw_files::RECURSIVE_AGD_SQL)
+        .unwrap();
     drop(db);
     assert!(!case(
         d,

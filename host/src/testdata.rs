@@ -39,6 +39,13 @@ pub fn shared_data(rel: &str, test: &str) -> Option<PathBuf> {
 pub mod raw_files {
     use std::io::{self, Write};
 
+    /// The SQL of an `.agd` built to hang: ActiLife's settings table, and a `data` that
+    /// is a recursive view, rows without end (issue 18).
+    pub const RECURSIVE_AGD_SQL: &str = "CREATE TABLE settings (settingID INTEGER PRIMARY KEY, settingName VARCHAR(64), settingValue VARCHAR(8192));
+         INSERT INTO settings (settingName, settingValue) VALUES ('epochlength', '60');
+         CREATE VIEW data AS WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r)
+           SELECT x AS dataTimestamp, x AS axis1, x AS axis2, x AS axis3 FROM r;";
+
     /// A `.gt3x` `log.bin` record: `<BBLH` header (0x1E, type, second, payload size),
     /// payload, and the checksum byte, the one's complement of the XOR of header and
     /// payload (actigraph/GT3X-File-Format README.md). `bad_checksum` writes it wrong.

@@ -449,13 +449,8 @@ mod tests {
         let path = dir.path().join("recursive.agd");
         {
             let db = Connection::open(&path).unwrap();
-            db.execute_batch(
-                "CREATE TABLE settings (settingID INTEGER PRIMARY KEY, settingName VARCHAR(64), settingValue VARCHAR(8192));
-                 INSERT INTO settings (settingName, settingValue) VALUES ('epochlength', '60');
-                 CREATE VIEW data AS WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r)
-                   SELECT x AS dataTimestamp, x AS axis1, x AS axis2, x AS axis3 FROM r;",
-            )
-            .unwrap();
+            db.execute_batch(crate::testdata::raw_files::RECURSIVE_AGD_SQL)
+                .unwrap();
         }
         let t = Instant::now();
         let e = read_agd(&path).unwrap_err().to_string();
