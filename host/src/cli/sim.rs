@@ -6,9 +6,8 @@ use clap::Args;
 use std::path::PathBuf;
 use vestib::motion::Method;
 
-/// Largest time step a flag may set, s: the same (0, 1] s a canal scene's `[scene]
-/// dt_s` allows (the cupula's long time constant is ~5 s; a coarser step says nothing).
-const MAX_DT_S: f64 = 1.0;
+// The largest time step a flag may set is the scene's own rule for `[scene] dt_s`.
+use vestib_sim::scene::canal::MAX_DT_S;
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {

@@ -185,6 +185,11 @@ const DEFAULT_GAP_RATIO: f64 = 0.05;
 /// ref. 22; REFERENCE section 4): a population's default `diameter_um`.
 const OTOCONIA_DIAMETER_RANGE_UM: [f64; 2] = [3.0, 30.0];
 
+/// Largest time step of a canal run, s (`[scene] dt_s`, and the `--dt-s` and
+/// `--dt-max-s` flags that override it): the cupula's long time constant is about 5 s,
+/// so a coarser step resolves nothing.
+pub const MAX_DT_S: f64 = 1.0;
+
 /// Densest otoconium a scene may declare, kg/m^3: calcite is 2710 (the default);
 /// 20 000 (about gold's) leaves room for heavy test particles and rejects typos whose
 /// settling speed no step resolves.
@@ -320,9 +325,9 @@ impl Scene {
         let otoconia = otoconia(&raw.otoconia, &canals, &fluid, &dims).map_err(err)?;
         let meta = &raw.meta;
         let dt_s = meta.dt_s.unwrap_or(1e-3);
-        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_DT_S) {
             return Err(err(format!(
-                "[scene] dt_s = {}: use a step in (0, 1] s",
+                "[scene] dt_s = {}: use a step in (0, {MAX_DT_S}] s",
                 super::num(dt_s)
             )));
         }
